@@ -1,0 +1,210 @@
+"""The mjx-atron command line: it parses, checks, and calls the library."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+from pathlib import Path
+
+EXIT_USAGE = 2
+
+
+class UsageError(Exception):
+    """Bad input from the user: reported in one line, exit code 2."""
+
+
+class Parser(argparse.ArgumentParser):
+    def error(self, message):
+        raise UsageError(f"{self.prog}: {message}")
+
+
+def _float_in(name: str, lo: float, hi: float, lo_open: bool):
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, not {text!r}") from None
+        ok = (lo < v if lo_open else lo <= v) and v <= hi and math.isfinite(v)
+        if not ok:
+            interval = f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
+            raise argparse.ArgumentTypeError(f"{name} must be in {interval}, not {text}")
+        return v
+
+    return parse
+
+
+def _positive(name: str, kind=float, maximum=None):
+    def parse(text: str):
+        try:
+            v = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, not {text!r}") from None
+        if not (v > 0 and math.isfinite(v)) or (maximum is not None and v > maximum):
+            limit = f" and at most {maximum}" if maximum is not None else ""
+            raise argparse.ArgumentTypeError(f"{name} must be > 0{limit}, not {text}")
+        return v
+
+    return parse
+
+
+def _seed(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"seed must be an integer, not {text!r}") from None
+    if not 0 <= v < 2**32:
+        raise argparse.ArgumentTypeError(f"seed must be in [0, 2^32), not {text}")
+    return v
+
+
+def _q_init(text: str) -> tuple[float, float, float]:
+    try:
+        values = tuple(float(v) for v in text.replace(",", " ").split())
+    except ValueError:
+        values = ()
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(
+            f"q-init must be three numbers for HomeStop,RightRotate,LeftRotate, not {text!r}"
+        )
+    return values
+
+
+def build_parser() -> Parser:
+    p = Parser(prog="mjx-atron", description=__doc__)
+    sub = p.add_subparsers(dest="command", required=True, parser_class=Parser)
+
+    run = sub.add_parser("run", help="run learning trials of one robot")
+    src = run.add_mutually_exclusive_group(required=True)
+    src.add_argument("--robot", help="a shipped robot (see `mjx-atron robots`)")
+    src.add_argument("--morphology", type=Path, help="a morphology JSON file")
+    run.add_argument("--trials", type=_positive("trials", int, 1_000_000), default=10)
+    run.add_argument("--minutes", type=_positive("minutes", float, 100_000), default=60.0)
+    run.add_argument("--strategy", choices=("accelerated", "normal", "random"), default="accelerated")
+    run.add_argument("--alpha", type=_float_in("alpha", 0.0, 1.0, True), default=0.1)
+    run.add_argument("--epsilon", type=_float_in("epsilon", 0.0, 1.0, False), default=0.2)
+    run.add_argument("--seed", type=_seed, default=0)
+    run.add_argument("--physics", choices=("realistic", "ussr2008"), default="realistic")
+    run.add_argument("--period", type=_positive("period", float, 600), default=7.0,
+                     help="learning period in seconds (default 7)")
+    run.add_argument("--reward", choices=("3d", "horizontal"), default="3d",
+                     help="distance of the centre of mass: 3-D (as in 2008) or horizontal")
+    run.add_argument("--q-init", type=_q_init, default=None,
+                     help="explicit initial Q for every module, e.g. 0.1,0,0 (skips the initial phase)")
+    run.add_argument("--chunk", type=_positive("chunk", int, 100_000), default=16,
+                     help="periods per compiled chunk (progress and saving granularity)")
+    run.add_argument("--out", type=Path, required=True, help="new folder for the results")
+    run.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    sub.add_parser("robots", help="list the shipped robots")
+
+    show = sub.add_parser("show", help="draw a robot as assembled, or export its model")
+    show_src = show.add_mutually_exclusive_group(required=True)
+    show_src.add_argument("robot", nargs="?", help="a shipped robot name")
+    show_src.add_argument("--morphology", type=Path, help="a morphology JSON file")
+    show.add_argument("--out", type=Path, help="PNG file to write")
+    show.add_argument("--mjcf", type=Path, help="MJCF XML file to write")
+    show.add_argument("--physics", choices=("realistic", "ussr2008"), default="realistic")
+    show.add_argument("--size", default="960x720", help="picture size WxH (default 960x720)")
+    return p
+
+
+def _morphology(args):
+    from mjx_atron.morphology import get_robot, load_morphology
+
+    return load_morphology(args.morphology) if args.morphology else get_robot(args.robot)
+
+
+def _new_file(path: Path) -> Path:
+    if path.exists():
+        raise UsageError(f"{path} already exists; choose a new file name")
+    if not path.parent.exists():
+        raise UsageError(f"folder {path.parent} does not exist")
+    return path
+
+
+def cmd_robots(args) -> int:
+    from mjx_atron.morphology import get_robot, robot_names
+
+    print(f"{'robot':<16} {'modules':>7} {'active':>6}  description")
+    for name in robot_names():
+        m = get_robot(name)
+        print(f"{name:<16} {m.n_modules:>7} {int(m.active.sum()):>6}  {m.description}")
+    print("millipede-N (N = 1..12) is generated on demand: 5 N modules.")
+    return 0
+
+
+def cmd_show(args) -> int:
+    if not args.out and not args.mjcf:
+        raise UsageError("show: give --out FILE.png and/or --mjcf FILE.xml")
+    try:
+        w, h = (int(v) for v in args.size.lower().split("x"))
+        assert 16 <= w <= 4096 and 16 <= h <= 4096
+    except (ValueError, AssertionError):
+        raise UsageError(f"show: --size must be WxH in pixels, e.g. 960x720, not {args.size!r}")
+    out = _new_file(args.out) if args.out else None
+    mjcf = _new_file(args.mjcf) if args.mjcf else None
+    if out and out.suffix.lower() != ".png":
+        raise UsageError(f"show: --out must end in .png, not {out.name}")
+    from mjx_atron.model import build_robot
+
+    robot = build_robot(_morphology(args), args.physics)
+    if mjcf:
+        mjcf.write_text(robot.mjcf)
+        print(f"wrote {mjcf}")
+    if out:
+        from mjx_atron.render import render_robot_png
+
+        render_robot_png(robot, out, width=w, height=h)
+        print(f"wrote {out}")
+    return 0
+
+
+def cmd_run(args) -> int:
+    from mjx_atron.run import RunRequest, execute_run
+
+    morph = _morphology(args)
+    if args.out.exists():
+        raise UsageError(f"output folder {args.out} already exists; choose a new --out")
+    request = RunRequest(
+        morph=morph,
+        trials=args.trials,
+        minutes=args.minutes,
+        strategy=args.strategy,
+        alpha=args.alpha,
+        epsilon=args.epsilon,
+        seed=args.seed,
+        physics=args.physics,
+        period_s=args.period,
+        reward=args.reward,
+        q_init=args.q_init,
+        chunk_periods=args.chunk,
+        out=args.out,
+    )
+    request.validate()
+    execute_run(request, progress=not args.quiet)
+    return 0
+
+
+COMMANDS = {"run": cmd_run, "robots": cmd_robots, "show": cmd_show}
+
+
+def main(argv=None) -> int:
+    from mjx_atron.morphology import MorphologyError
+    from mjx_atron.results import RunFolderError
+
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    try:
+        args = build_parser().parse_args(argv)
+        return COMMANDS[args.command](args)
+    except (UsageError, MorphologyError, RunFolderError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("interrupted; what was written so far is kept", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,107 @@
+"""The paper's Algorithm 1 for every module at once: a 3-entry Q-table, epsilon-greedy, EMA, acceleration."""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+from mjx_atron.pytree import dataclass
+
+N_ACTIONS = 3
+HOME_STOP, RIGHT_ROTATE, LEFT_ROTATE = 0, 1, 2
+ACTION_NAMES = ("HomeStop", "RightRotate", "LeftRotate")
+ACTION_LETTERS = "SRL"
+INIT_PERIODS = N_ACTIONS  # the initial phase: every action once, in random order
+
+
+@dataclass
+class LearnerParams:
+    """What a sweep varies per trial (all arrays, so a sweep is a vmap)."""
+
+    alpha: jax.Array  # () EMA smoothing factor
+    epsilon: jax.Array  # () exploration probability (the paper's EPSILON)
+    accelerate: jax.Array  # () bool, the acceleration heuristic
+    q_init: jax.Array  # (M, 3) explicit initial Q, used where use_q_init
+    use_q_init: jax.Array  # () bool: start from q_init and skip the initial phase
+    active: jax.Array  # (M,) bool; disabled modules always HomeStop and never learn
+
+
+@dataclass
+class LearnerState:
+    q: jax.Array  # (M, 3) action values
+    action: jax.Array  # (M,) int32, the action of the last period
+    reward: jax.Array  # () the last reward received (-inf before the first)
+    period: jax.Array  # () int32, periods completed
+    init_order: jax.Array  # (M, 3) int32, each module's random order for the initial phase
+
+
+@dataclass
+class Draws:
+    """The random numbers one period's action choice consumes, explicit so a reference can replay them."""
+
+    explore: jax.Array  # (M,) uniform [0, 1): explore when < epsilon
+    random_action: jax.Array  # (M,) int32 uniform in {0, 1, 2}
+    tie: jax.Array  # (M, 3) uniform [0, 1): tie-break among equal Q by largest draw
+
+
+def draw(key: jax.Array, n_modules: int) -> Draws:
+    k1, k2, k3 = jax.random.split(key, 3)
+    return Draws(
+        explore=jax.random.uniform(k1, (n_modules,)),
+        random_action=jax.random.randint(k2, (n_modules,), 0, N_ACTIONS, dtype=jnp.int32),
+        tie=jax.random.uniform(k3, (n_modules, N_ACTIONS)),
+    )
+
+
+def init(key: jax.Array, params: LearnerParams) -> LearnerState:
+    n_modules = params.active.shape[0]
+    keys = jax.random.split(key, n_modules)
+    order = jax.vmap(lambda k: jax.random.permutation(k, N_ACTIONS))(keys).astype(jnp.int32)
+    q = jnp.where(params.use_q_init, params.q_init, 0.0).astype(jnp.float32)
+    return LearnerState(
+        q=q,
+        action=jnp.zeros(n_modules, jnp.int32),
+        reward=jnp.array(-jnp.inf, jnp.float32),
+        period=jnp.array(0, jnp.int32),
+        init_order=order,
+    )
+
+
+def in_initial_phase(state: LearnerState, params: LearnerParams) -> jax.Array:
+    return jnp.logical_and(jnp.logical_not(params.use_q_init), state.period < INIT_PERIODS)
+
+
+def greedy(q: jax.Array, tie: jax.Array) -> jax.Array:
+    """Argmax of each row of q, ties broken by the largest tie draw."""
+    best = q == q.max(axis=-1, keepdims=True)
+    return jnp.argmax(jnp.where(best, tie, -1.0), axis=-1).astype(jnp.int32)
+
+
+def select(state: LearnerState, params: LearnerParams, draws: Draws) -> jax.Array:
+    """The actions of the next period, (M,) int32."""
+    init_action = jnp.take_along_axis(
+        state.init_order, jnp.minimum(state.period, INIT_PERIODS - 1)[None, None], axis=1
+    )[:, 0]
+    explore = draws.explore < params.epsilon
+    chosen = jnp.where(explore, draws.random_action, greedy(state.q, draws.tie))
+    repeat = jnp.logical_and(params.accelerate, state.reward > state.q.max(axis=-1))
+    action = jnp.where(repeat, state.action, chosen)
+    action = jnp.where(in_initial_phase(state, params), init_action, action)
+    return jnp.where(params.active, action, HOME_STOP).astype(jnp.int32)
+
+
+def update(
+    state: LearnerState, params: LearnerParams, action: jax.Array, reward: jax.Array
+) -> LearnerState:
+    """Learn from the reward of the period just executed with `action`."""
+    taken = jax.nn.one_hot(action, N_ACTIONS, dtype=bool)
+    ema = state.q + params.alpha * (reward - state.q)
+    new_value = jnp.where(in_initial_phase(state, params), reward, ema)
+    learn = jnp.logical_and(taken, params.active[:, None])
+    q = jnp.where(learn, new_value, state.q)
+    return state.replace(
+        q=q.astype(jnp.float32),
+        action=action,
+        reward=jnp.asarray(reward, jnp.float32),
+        period=state.period + 1,
+    )

@@ -1,0 +1,302 @@
+"""Morphology -> MuJoCo model: dome hemispheres, rigid clusters contracted into bodies, one motor a module."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from functools import cached_property
+
+import mujoco
+import numpy as np
+
+from mjx_atron.morphology import Morphology
+
+# The module (shared/reference/atron-and-ussr.md).
+HEMISPHERE_MASS = 0.4  # kg
+DOME_RADIUS = 0.0577  # m, base radius of the 24-gon dome
+DOME_HEIGHT = 0.042  # m, along the module axis
+DOME_SIDES = 24
+MOTOR_SPEED = 2 * math.pi / 6  # rad/s, one turn in 6 s unloaded
+MOTOR_TORQUE = 3.0  # N m
+MOTOR_KV = 10.0  # N m s/rad, velocity-servo gain: full torque at 0.3 rad/s speed error
+GRAVITY = 9.82
+FRICTION = 1.0
+RUBBER_SCALE, RUBBER_FREE_SCALE = 1.05, 0.95  # "wheel..." modules: north x1.05, south x0.95
+SPAWN_CLEARANCE = 0.002  # m between the lowest vertex and the floor at t = 0
+
+NORTH, SOUTH = 0, 1
+COLORS = {
+    (NORTH, True): "0.16 0.42 0.85 1",
+    (SOUTH, True): "0.90 0.32 0.20 1",
+    (NORTH, False): "0.55 0.55 0.58 1",
+    (SOUTH, False): "0.72 0.72 0.74 1",
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class PhysicsPreset:
+    """Simulation settings that a run selects by name."""
+
+    name: str
+    timestep: float
+    iterations: int
+    ls_iterations: int
+    linear_velocity_factor: float  # per-step factor on every hemisphere's linear velocity (1 = none)
+    description: str
+
+
+PRESETS = {
+    "realistic": PhysicsPreset(
+        "realistic", 0.005, 6, 6, 1.0, "5 ms step, Newton solver, no artificial damping"
+    ),
+    "ussr2008": PhysicsPreset(
+        "ussr2008",
+        0.01,
+        6,
+        6,
+        0.5,
+        "the 2008 USSR world: 10 ms step, every hemisphere's linear velocity halved each step",
+    ),
+}
+
+
+def dome_vertices(scale: float = 1.0) -> np.ndarray:
+    """The flattened 24-gon dome of one hemisphere: base on z = 0, apex at +DOME_HEIGHT.
+
+    Rings of an elliptical profile (radius DOME_RADIUS, height DOME_HEIGHT): the 24-gon rim, a
+    16-gon at 35 deg, an 8-gon at 65 deg and the apex, 49 vertices (MJX advises <= 64).
+    """
+    verts = []
+    for lat_deg, sides in ((0.0, DOME_SIDES), (35.0, 16), (65.0, 8)):
+        lat = math.radians(lat_deg)
+        r, z = DOME_RADIUS * math.cos(lat), DOME_HEIGHT * math.sin(lat)
+        for k in range(sides):
+            phi = 2 * math.pi * (k + 0.5 * (lat_deg > 0)) / sides
+            verts.append((r * math.cos(phi), r * math.sin(phi), z))
+    verts.append((0.0, 0.0, DOME_HEIGHT))
+    return np.asarray(verts) * scale
+
+
+def rotation_z_to(direction: np.ndarray) -> np.ndarray:
+    """A rotation matrix taking +z onto a unit lattice direction."""
+    d = np.asarray(direction, float)
+    z = np.array([0.0, 0.0, 1.0])
+    if np.allclose(d, z):
+        return np.eye(3)
+    if np.allclose(d, -z):
+        return np.diag([1.0, -1.0, -1.0])
+    axis = np.cross(z, d)
+    axis /= np.linalg.norm(axis)
+    angle = math.acos(np.clip(d @ z, -1, 1))
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * k @ k
+
+
+def _quat(mat: np.ndarray) -> str:
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, np.asarray(mat, float).reshape(-1))
+    return " ".join(f"{v:.9g}" for v in q)
+
+
+def _vec(v) -> str:
+    return " ".join(f"{x:.9g}" for x in v)
+
+
+def hemisphere_scale(morph: Morphology, i: int, side: int) -> float:
+    if morph.modules[i].name.lower().startswith("wheel"):
+        return RUBBER_SCALE if side == NORTH else RUBBER_FREE_SCALE
+    return 1.0
+
+
+def hemisphere_direction(morph: Morphology, i: int, side: int) -> np.ndarray:
+    """Outward direction of a hemisphere: north at -axis, south at +axis."""
+    axis = morph.modules[i].axis_vector
+    return -axis if side == NORTH else axis
+
+
+def spawn_height(morph: Morphology) -> float:
+    """Height to lift the as-assembled robot so its lowest vertex is just above the floor."""
+    lowest = math.inf
+    for i, module in enumerate(morph.modules):
+        for side in (NORTH, SOUTH):
+            rot = rotation_z_to(hemisphere_direction(morph, i, side))
+            verts = dome_vertices(hemisphere_scale(morph, i, side)) @ rot.T + module.position
+            lowest = min(lowest, verts[:, 2].min())
+    return SPAWN_CLEARANCE - lowest
+
+
+def build_mjcf(morph: Morphology, preset: PhysicsPreset) -> str:
+    """The MJCF text of a robot on a flat floor."""
+    tree = morph.kinematic_tree()
+    n_bodies = len(tree.parent)
+    lift = np.array([0.0, 0.0, spawn_height(morph)])
+    members = [[] for _ in range(n_bodies)]
+    for h, b in enumerate(tree.body_of_hemisphere):
+        members[b].append((h // 2, h % 2))
+    origin = np.zeros((n_bodies, 3))
+    for b in range(n_bodies):
+        if tree.parent[b] < 0:
+            origin[b] = np.mean([morph.modules[i].position for i, _ in members[b]], axis=0) + lift
+        else:
+            origin[b] = morph.modules[tree.joint_module[b]].position + lift
+    children = [[] for _ in range(n_bodies)]
+    for b in range(n_bodies):
+        if tree.parent[b] >= 0:
+            children[tree.parent[b]].append(b)
+
+    def body_xml(b: int, indent: str) -> list[str]:
+        parent = tree.parent[b]
+        rel = origin[b] - (origin[parent] if parent >= 0 else 0.0)
+        lines = [f'{indent}<body name="body{b}" pos="{_vec(rel)}">']
+        inner = indent + "  "
+        if parent < 0:
+            lines.append(f'{inner}<freejoint name="root"/>')
+        else:
+            i = tree.joint_module[b]
+            module = morph.modules[i]
+            # The joint angle is always the south hemisphere's turn about +axis relative to north.
+            sign = 1.0 if tree.joint_child_side[b] == SOUTH else -1.0
+            lines.append(
+                f'{inner}<joint name="{module.name}" type="hinge" pos="0 0 0" '
+                f'axis="{_vec(sign * module.axis_vector)}"/>'
+            )
+        for i, side in members[b]:
+            module = morph.modules[i]
+            rot = rotation_z_to(hemisphere_direction(morph, i, side))
+            pos = module.position + lift - origin[b]
+            scale = hemisphere_scale(morph, i, side)
+            mesh = {1.0: "dome", RUBBER_SCALE: "dome_rubber", RUBBER_FREE_SCALE: "dome_small"}[
+                scale
+            ]
+            tag = "north" if side == NORTH else "south"
+            rgba = COLORS[(side, not module.disabled)]
+            lines.append(
+                f'{inner}<geom name="{module.name}/{tag}" class="hemisphere" mesh="{mesh}" '
+                f'pos="{_vec(pos)}" quat="{_quat(rot)}" rgba="{rgba}"/>'
+            )
+            # A visual mark near the rim so a turning hemisphere can be seen turning.
+            mark = pos + rot @ np.array([DOME_RADIUS * 0.8 * scale, 0.0, DOME_HEIGHT * 0.5])
+            lines.append(
+                f'{inner}<geom name="{module.name}/{tag}/mark" class="mark" pos="{_vec(mark)}"/>'
+            )
+        for c in children[b]:
+            lines += body_xml(c, inner)
+        lines.append(f"{indent}</body>")
+        return lines
+
+    root = [b for b in range(n_bodies) if tree.parent[b] < 0]
+    assert root == [0], root
+    body_lines = body_xml(0, "    ")
+    actuators = [
+        f'    <velocity name="{m.name}" joint="{m.name}" kv="{MOTOR_KV}" ctrllimited="false"/>'
+        for m in morph.modules
+    ]
+    verts = " ".join(f"{v:.9g}" for v in dome_vertices().reshape(-1))
+    return f"""<mujoco model="{morph.name}">
+  <compiler angle="radian" inertiafromgeom="true"/>
+  <option timestep="{preset.timestep}" gravity="0 0 {-GRAVITY}" integrator="implicitfast"
+          solver="Newton" iterations="{preset.iterations}" ls_iterations="{preset.ls_iterations}"
+          cone="pyramidal">
+    <flag eulerdamp="disable"/>
+  </option>
+  <visual>
+    <headlight ambient="0.3 0.3 0.3" diffuse="0.55 0.55 0.55"/>
+    <global offwidth="1280" offheight="960"/>
+  </visual>
+  <asset>
+    <mesh name="dome" vertex="{verts}"/>
+    <mesh name="dome_rubber" vertex="{verts}" scale="{RUBBER_SCALE} {RUBBER_SCALE} {RUBBER_SCALE}"/>
+    <mesh name="dome_small" vertex="{verts}"
+          scale="{RUBBER_FREE_SCALE} {RUBBER_FREE_SCALE} {RUBBER_FREE_SCALE}"/>
+    <texture name="grid" type="2d" builtin="checker" rgb1="0.62 0.66 0.70" rgb2="0.50 0.54 0.58"
+             width="512" height="512"/>
+    <material name="floor" texture="grid" texrepeat="8 8" texuniform="true" reflectance="0.05"/>
+  </asset>
+  <default>
+    <default class="hemisphere">
+      <geom type="mesh" mass="{HEMISPHERE_MASS}" contype="0" conaffinity="1" condim="3"
+            friction="{FRICTION} 0.005 0.0001"/>
+    </default>
+    <default class="mark">
+      <geom type="sphere" size="0.006" mass="0" contype="0" conaffinity="0" group="2"
+            rgba="1 0.92 0.3 1"/>
+    </default>
+  </default>
+  <worldbody>
+    <light pos="0 0 3" dir="0 0 -1" directional="true"/>
+    <geom name="floor" type="plane" size="0 0 0.05" material="floor" contype="1" conaffinity="0"
+          condim="3" friction="{FRICTION} 0.005 0.0001"/>
+{chr(10).join(body_lines)}
+  </worldbody>
+  <actuator>
+{chr(10).join(actuators)}
+  </actuator>
+</mujoco>
+"""
+
+
+@dataclasses.dataclass(frozen=True)
+class Robot:
+    """A compiled robot: the MuJoCo model and the index maps the controller needs."""
+
+    morph: Morphology
+    preset: PhysicsPreset
+    mjcf: str
+
+    @cached_property
+    def mj_model(self) -> mujoco.MjModel:
+        return mujoco.MjModel.from_xml_string(self.mjcf)
+
+    @property
+    def n_modules(self) -> int:
+        return self.morph.n_modules
+
+    @cached_property
+    def joint_qpos(self) -> np.ndarray:
+        m = self.mj_model
+        ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, mod.name) for mod in self.morph.modules]
+        return np.asarray(m.jnt_qposadr[ids], np.int32)
+
+    @cached_property
+    def joint_dof(self) -> np.ndarray:
+        m = self.mj_model
+        ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, mod.name) for mod in self.morph.modules]
+        return np.asarray(m.jnt_dofadr[ids], np.int32)
+
+    @cached_property
+    def hemisphere_geoms(self) -> np.ndarray:
+        """Geom id of hemisphere h = 2 i + side (its compiled frame sits at the dome's centre of mass)."""
+        m = self.mj_model
+        names = [
+            f"{mod.name}/{tag}" for mod in self.morph.modules for tag in ("north", "south")
+        ]
+        return np.asarray([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, n) for n in names])
+
+    @cached_property
+    def hemisphere_dof_mask(self) -> np.ndarray:
+        """(H, nv) bool: the dofs that move hemisphere h (its body and all ancestors)."""
+        m = self.mj_model
+        mask = np.zeros((len(self.hemisphere_geoms), m.nv), bool)
+        for h, g in enumerate(self.hemisphere_geoms):
+            b = m.geom_bodyid[g]
+            while b > 0:
+                for dof in range(m.body_dofadr[b], m.body_dofadr[b] + m.body_dofnum[b]):
+                    mask[h, dof] = True
+                b = m.body_parentid[b]
+        return mask
+
+    @property
+    def damping_coefficient(self) -> float:
+        """Viscous coefficient (N s/m) per hemisphere that scales its linear velocity by the
+        preset's factor in one explicit step: c dt / m = 1 - factor."""
+        return (1.0 - self.preset.linear_velocity_factor) * HEMISPHERE_MASS / self.preset.timestep
+
+    def home_qpos(self) -> np.ndarray:
+        return np.asarray(self.mj_model.qpos0, np.float64).copy()
+
+
+def build_robot(morph: Morphology, physics: str = "realistic") -> Robot:
+    if physics not in PRESETS:
+        raise ValueError(f"unknown physics preset {physics!r}; choose from {', '.join(PRESETS)}")
+    preset = PRESETS[physics]
+    return Robot(morph=morph, preset=preset, mjcf=build_mjcf(morph, preset))

@@ -1,0 +1,178 @@
+"""Plain NumPy Algorithm 1, written the obvious way, to test the batched JAX learner against."""
+
+from __future__ import annotations
+
+import numpy as np
+
+N_ACTIONS = 3
+
+
+class ReferenceModule:
+    """One module's learning controller, line by line as in the paper's Algorithm 1."""
+
+    def __init__(self, alpha, epsilon, accelerate, init_order, q_init=None, active=True):
+        self.alpha = float(alpha)
+        self.epsilon = float(epsilon)
+        self.accelerate = bool(accelerate)
+        self.init_order = list(init_order)
+        self.active = bool(active)
+        self.explicit_q = q_init is not None
+        self.q = [float(v) for v in q_init] if q_init is not None else [0.0] * N_ACTIONS
+        self.period = 0
+        self.last_action = 0
+        self.last_reward = None
+
+    def in_initial_phase(self):
+        return not self.explicit_q and self.period < N_ACTIONS
+
+    def choose(self, explore_u, random_action, tie_u):
+        if not self.active:
+            return 0
+        if self.in_initial_phase():
+            return self.init_order[self.period]
+        if self.accelerate and self.last_reward is not None and max(self.q) < self.last_reward:
+            return self.last_action
+        if explore_u < self.epsilon:
+            return int(random_action)
+        best = max(self.q)
+        ties = [a for a in range(N_ACTIONS) if self.q[a] == best]
+        return max(ties, key=lambda a: tie_u[a])
+
+    def learn(self, action, reward):
+        if self.active:
+            if self.in_initial_phase():
+                self.q[action] = reward
+            else:
+                self.q[action] = self.q[action] + self.alpha * (reward - self.q[action])
+        self.period += 1
+        self.last_action = action
+        self.last_reward = reward
+
+
+def run_reference(rewards_for, n_periods, modules, draws):
+    """Run modules for n_periods; rewards_for(period, actions) gives each period's global reward.
+
+    draws = (explore (T, M), random_action (T, M), tie (T, M, 3)). Returns actions (T, M), q (T, M, 3)
+    after each update, rewards (T,).
+    """
+    explore, random_action, tie = draws
+    actions = np.zeros((n_periods, len(modules)), np.int64)
+    qs = np.zeros((n_periods, len(modules), N_ACTIONS))
+    rewards = np.zeros(n_periods)
+    for t in range(n_periods):
+        act = [m.choose(explore[t, i], random_action[t, i], tie[t, i]) for i, m in enumerate(modules)]
+        r = float(rewards_for(t, act))
+        for m, a in zip(modules, act, strict=True):
+            m.learn(a, r)
+        actions[t] = act
+        qs[t] = [m.q for m in modules]
+        rewards[t] = r
+    return actions, qs, rewards
+
+
+def greedy_replay_mismatches(rewards, actions, alpha, accelerate, q_init=None, active=None):
+    """Replay an epsilon = 0 trial from its recorded rewards and check every recorded action.
+
+    With no exploration, Algorithm 1 is deterministic given the rewards, except for the initial
+    phase's random order (read from the record) and exact ties (any tied action is accepted).
+    Comparisons are made with a float32-sized tolerance, since the learner runs in float32.
+    Returns a list of (period, module, recorded, allowed) for every action that breaks the rules.
+    """
+    rewards = np.asarray(rewards, np.float64)
+    actions = np.asarray(actions)
+    n_periods, n_modules = actions.shape
+    active = np.ones(n_modules, bool) if active is None else np.asarray(active, bool)
+    bad = []
+    for i in range(n_modules):
+        explicit = q_init is not None
+        q = [float(v) for v in q_init[i]] if explicit else [0.0] * N_ACTIONS
+        last_reward = None
+        for t in range(n_periods):
+            a = int(actions[t, i])
+            if not active[i]:
+                allowed = {0}
+            elif not explicit and t < N_ACTIONS:
+                allowed = set(range(N_ACTIONS)) - {int(x) for x in actions[:t, i]}
+            else:
+                # The learner runs in float32: comparisons closer than `tol` may go either way.
+                tol = 1e-6 * max(1.0, abs(max(q)))
+                allowed = {b for b in range(N_ACTIONS) if q[b] >= max(q) - tol}
+                if accelerate and last_reward is not None and last_reward > max(q) - tol:
+                    repeat = {int(actions[t - 1, i])}
+                    allowed = repeat if last_reward > max(q) + tol else allowed | repeat
+            if a not in allowed:
+                bad.append((t, i, a, sorted(allowed)))
+            r = float(rewards[t])
+            if active[i]:
+                if not explicit and t < N_ACTIONS:
+                    q[a] = r
+                else:
+                    q[a] = q[a] + alpha * (r - q[a])
+            last_reward = r
+    return bad
+
+
+def native_linear_damping(robot, model, data) -> np.ndarray:
+    """The 2008 damping as a generalized force, -c v at each hemisphere's centre of mass (C MuJoCo)."""
+    import mujoco
+
+    force = np.zeros(model.nv)
+    jacp = np.zeros((3, model.nv))
+    for g in robot.hemisphere_geoms:
+        mujoco.mj_jac(model, data, jacp, None, data.geom_xpos[g], model.geom_bodyid[g])
+        force -= robot.damping_coefficient * jacp.T @ (jacp @ data.qvel)
+    return force
+
+
+class NativeSim:
+    """The robot in C MuJoCo (float64), driven by the same action rules as the batched engine."""
+
+    def __init__(self, robot, config):
+        import mujoco
+
+        self.robot, self.config = robot, config
+        self.model = robot.mj_model
+        self.data = mujoco.MjData(self.model)
+        mujoco.mj_forward(self.model, self.data)
+
+    def run(self, action, n_steps, record=None):
+        """Execute one period's (or the settle phase's) actions for n_steps physics steps."""
+        import mujoco
+
+        from mjx_atron import actions
+
+        robot, model, data = self.robot, self.model, self.data
+        qadr, dadr = robot.joint_qpos, robot.joint_dof
+        dt = robot.preset.timestep
+        base = actions.period_base(np, data.qpos[qadr])
+        gave_up = np.zeros(robot.n_modules, bool)
+        for i in range(n_steps):
+            cmd, gave_up = actions.motor_command(
+                np, np.asarray(action), data.qpos[qadr], i * dt, self.config.period_s, base, gave_up
+            )
+            data.ctrl[:] = actions.servo_ctrl(np, cmd, data.qvel[dadr])
+            if robot.preset.linear_velocity_factor < 1.0:
+                data.qfrc_applied[:] = native_linear_damping(robot, model, data)
+            mujoco.mj_step(model, data)
+            if record is not None:
+                record.append(data.qpos.copy())
+        return self
+
+    def settle(self):
+        return self.run(np.zeros(self.robot.n_modules, int), self.config.settle_steps(self.robot))
+
+
+def native_rollout(robot, config, period_actions, settle=True):
+    """Settle, then run one row of period_actions (P, M) per period in C MuJoCo.
+
+    Returns qpos after every step of the periods (P * steps, nq) and the centre of mass at the end
+    of each period (P, 3).
+    """
+    sim = NativeSim(robot, config)
+    if settle:
+        sim.settle()
+    qpos, com = [], []
+    for action in np.asarray(period_actions):
+        sim.run(action, config.period_steps(robot), qpos)
+        com.append(sim.data.subtree_com[0].copy())
+    return np.asarray(qpos), np.asarray(com)

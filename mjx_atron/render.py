@@ -1,0 +1,79 @@
+"""Offscreen pictures of robots with MuJoCo's renderer (EGL, or OSMesa where EGL is missing)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+
+def camera_for(robot, data, elevation: float = -30.0):
+    """A camera that frames the whole robot, looking across its longest horizontal extent."""
+    import mujoco
+
+    cam = mujoco.MjvCamera()
+    points = data.geom_xpos[robot.hemisphere_geoms]
+    centre = points.mean(axis=0)
+    cam.lookat[:] = centre
+    cam.distance = 2.4 * np.linalg.norm(points - centre, axis=1).max() + 0.4
+    xy = points[:, :2] - centre[:2]
+    _, vecs = np.linalg.eigh(xy.T @ xy + 1e-9 * np.eye(2))
+    long_axis = vecs[:, -1]
+    cam.azimuth = float(np.degrees(np.arctan2(long_axis[1], long_axis[0]))) + 60.0
+    cam.elevation = elevation
+    return cam
+
+
+def _frame(robot, data, width: int, height: int):
+    import mujoco
+
+    renderer = mujoco.Renderer(robot.mj_model, height, width)
+    try:
+        cam = camera_for(robot, data)
+        renderer.update_scene(data, cam)
+        return renderer.render().copy()
+    finally:
+        renderer.close()
+
+
+def robot_image(robot, width: int = 960, height: int = 720) -> np.ndarray:
+    """The robot as assembled, after settling on the floor with every module at home (RGB)."""
+    from mjx_atron.reference import NativeSim
+    from mjx_atron.trial import TrialConfig
+
+    sim = NativeSim(robot, TrialConfig()).settle()
+    return _frame(robot, sim.data, width, height)
+
+
+def save_png(image: np.ndarray, path: Path) -> None:
+    from PIL import Image
+
+    Image.fromarray(image).save(path)
+
+
+def render_robot_png(robot, path: Path, width: int = 960, height: int = 720) -> None:
+    """Write a picture of the robot; if EGL cannot start here, retry once in OSMesa."""
+    try:
+        save_png(robot_image(robot, width, height), path)
+        return
+    except Exception as first:  # noqa: BLE001 - any GL start-up failure: try the other backend
+        if os.environ.get("MUJOCO_GL") == "osmesa":
+            raise RuntimeError(f"offscreen rendering failed: {first}") from None
+    env = dict(os.environ, MUJOCO_GL="osmesa", PYOPENGL_PLATFORM="osmesa")
+    code = (
+        "import sys; from mjx_atron.model import build_robot; from mjx_atron.morphology import "
+        "parse_morphology; import json; from mjx_atron.render import save_png, robot_image; "
+        "m = parse_morphology(json.loads(sys.argv[1])); r = build_robot(m, sys.argv[2]); "
+        "save_png(robot_image(r, int(sys.argv[3]), int(sys.argv[4])), sys.argv[5])"
+    )
+    import json
+
+    args = [json.dumps(robot.morph.to_dict()), robot.preset.name, str(width), str(height), str(path)]
+    result = subprocess.run([sys.executable, "-c", code, *args], env=env, capture_output=True,
+                            text=True)
+    if result.returncode != 0:
+        last = (result.stderr.strip().splitlines() or ["unknown error"])[-1]
+        raise RuntimeError(f"offscreen rendering failed with EGL and OSMesa: {last}")

@@ -1,0 +1,161 @@
+"""One learning trial as pure functions: init(key, params) -> state, step(state, params) -> state."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from mujoco import mjx
+
+from mjx_atron import actions, learner
+from mjx_atron.model import Robot
+from mjx_atron.pytree import dataclass
+
+STRATEGIES = ("normal", "accelerated", "random")
+REWARD_MODES = ("3d", "horizontal")
+
+
+@dataclasses.dataclass(frozen=True)
+class TrialConfig:
+    """What fixes array shapes and the compiled program (static); a change means a new compile."""
+
+    period_s: float = 7.0
+    settle_s: float = 2.0
+    reward: str = "3d"  # "3d": 3-D distance of the centre of mass (as in 2008); "horizontal"
+
+    def period_steps(self, robot: Robot) -> int:
+        return int(round(self.period_s / robot.preset.timestep))
+
+    def settle_steps(self, robot: Robot) -> int:
+        return int(round(self.settle_s / robot.preset.timestep))
+
+
+@dataclass
+class TrialState:
+    data: mjx.Data
+    learner: learner.LearnerState
+    key: jax.Array  # the trial's learner stream; period t draws from fold_in(key, t)
+    com: jax.Array  # (3,) centre of mass at the start of the current period
+
+
+@dataclass
+class PeriodRecord:
+    reward: jax.Array  # () metres moved by the centre of mass during the period
+    action: jax.Array  # (M,) int32
+    q: jax.Array  # (M, 3) after the update
+    com: jax.Array  # (3,) centre of mass at the end of the period
+
+
+def strategy_params(
+    strategy: str, alpha: float, epsilon: float, n_modules: int, active=None, q_init=None
+) -> learner.LearnerParams:
+    """Learner parameters of one trial (host arrays); `random` means epsilon = 1, no heuristic."""
+    if strategy not in STRATEGIES:
+        raise ValueError(f"unknown strategy {strategy!r}; choose from {', '.join(STRATEGIES)}")
+    active = np.ones(n_modules, bool) if active is None else np.asarray(active, bool)
+    q0 = np.zeros((n_modules, 3), np.float32) if q_init is None else np.asarray(q_init, np.float32)
+    if q0.shape == (3,):
+        q0 = np.tile(q0, (n_modules, 1))
+    return learner.LearnerParams(
+        alpha=np.float32(alpha),
+        epsilon=np.float32(1.0 if strategy == "random" else epsilon),
+        accelerate=np.bool_(strategy == "accelerated"),
+        q_init=q0,
+        use_q_init=np.bool_(q_init is not None),
+        active=active,
+    )
+
+
+class Trial:
+    """The pure trial functions for one robot and config (closures over the static model)."""
+
+    def __init__(self, robot: Robot, config: TrialConfig = TrialConfig()):
+        if config.reward not in REWARD_MODES:
+            raise ValueError(f"unknown reward {config.reward!r}; choose from {REWARD_MODES}")
+        self.robot = robot
+        self.config = config
+        self.mx = mjx.put_model(robot.mj_model)
+        self.n_modules = robot.n_modules
+        self.period_steps = config.period_steps(robot)
+        self.settle_steps = config.settle_steps(robot)
+        self.dt = robot.preset.timestep
+        self._qpos = jnp.asarray(robot.joint_qpos)
+        self._dof = jnp.asarray(robot.joint_dof)
+        self._damp = robot.preset.linear_velocity_factor < 1.0
+        self._geoms = jnp.asarray(robot.hemisphere_geoms)
+        self._mask = jnp.asarray(robot.hemisphere_dof_mask, jnp.float32)
+        self._root_of_geom = jnp.asarray(
+            robot.mj_model.body_rootid[robot.mj_model.geom_bodyid[robot.hemisphere_geoms]]
+        )
+
+    # -- physics -----------------------------------------------------------------------------
+
+    def linear_damping(self, d: mjx.Data) -> jax.Array:
+        """Generalized force of the 2008 damping: -c v at every hemisphere's centre of mass."""
+        points = d.geom_xpos[self._geoms]  # (H, 3)
+        offset = points - d.subtree_com[self._root_of_geom]
+        cdof = d.cdof  # (nv, 6): [angular; linear] at the subtree centre of mass
+        jacp = cdof[None, :, 3:] + jnp.cross(cdof[None, :, :3], offset[:, None, :])  # (H, nv, 3)
+        jacp = jacp * self._mask[..., None]
+        vel = jnp.einsum("hvk,v->hk", jacp, d.qvel)
+        return -self.robot.damping_coefficient * jnp.einsum("hvk,hk->v", jacp, vel)
+
+    def physics_step(self, d: mjx.Data, action, elapsed, base, gave_up):
+        q = d.qpos[self._qpos]
+        cmd, gave_up = actions.motor_command(
+            jnp, action, q, elapsed, self.config.period_s, base, gave_up
+        )
+        ctrl = actions.servo_ctrl(jnp, cmd, d.qvel[self._dof])
+        d = d.replace(ctrl=ctrl)
+        if self._damp:
+            d = d.replace(qfrc_applied=self.linear_damping(d))
+        return mjx.step(self.mx, d), gave_up
+
+    def run_physics(self, d: mjx.Data, action, n_steps: int) -> mjx.Data:
+        base = actions.period_base(jnp, d.qpos[self._qpos])
+        gave_up = jnp.zeros(self.n_modules, bool)
+
+        def body(carry, i):
+            d, gave_up = carry
+            d, gave_up = self.physics_step(d, action, i * self.dt, base, gave_up)
+            return (d, gave_up), None
+
+        (d, _), _ = jax.lax.scan(body, (d, gave_up), jnp.arange(n_steps))
+        return d
+
+    def com(self, d: mjx.Data) -> jax.Array:
+        return d.subtree_com[0]
+
+    def distance(self, start, end) -> jax.Array:
+        delta = end - start
+        if self.config.reward == "horizontal":
+            delta = delta[:2]
+        return jnp.linalg.norm(delta)
+
+    # -- the trial ---------------------------------------------------------------------------
+
+    def init(self, key: jax.Array, params: learner.LearnerParams) -> TrialState:
+        """The robot as assembled, settled for settle_s with every module holding home."""
+        k_learn, k_order = jax.random.split(key)
+        d = mjx.make_data(self.mx)
+        d = d.replace(qpos=jnp.asarray(self.robot.mj_model.qpos0, d.qpos.dtype))
+        d = mjx.forward(self.mx, d)
+        hold = jnp.zeros(self.n_modules, jnp.int32)
+        d = self.run_physics(d, hold, self.settle_steps)
+        return TrialState(
+            data=d, learner=learner.init(k_order, params), key=k_learn, com=self.com(d)
+        )
+
+    def step(self, state: TrialState, params: learner.LearnerParams):
+        """One learning period: choose actions, run the physics, reward, learn. Returns (state, rec)."""
+        ls = state.learner
+        draws = learner.draw(jax.random.fold_in(state.key, ls.period), self.n_modules)
+        action = learner.select(ls, params, draws)
+        d = self.run_physics(state.data, action, self.period_steps)
+        com = self.com(d)
+        reward = self.distance(state.com, com)
+        ls = learner.update(ls, params, action, reward)
+        record = PeriodRecord(reward=reward, action=action, q=ls.q, com=com)
+        return state.replace(data=d, learner=ls, com=com), record
