@@ -95,7 +95,8 @@ def update(
 ) -> LearnerState:
     """Learn from the reward of the period just executed with `action`."""
     taken = jax.nn.one_hot(action, N_ACTIONS, dtype=bool)
-    ema = state.q + params.alpha * (reward - state.q)
+    # Q += ALPHA (R - Q), written as a lerp so that ALPHA = 1 gives exactly Q = R.
+    ema = (1.0 - params.alpha) * state.q + params.alpha * reward
     new_value = jnp.where(in_initial_phase(state, params), reward, ema)
     learn = jnp.logical_and(taken, params.active[:, None])
     q = jnp.where(learn, new_value, state.q)

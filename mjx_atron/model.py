@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from xml.sax.saxutils import quoteattr
 from functools import cached_property
 
 import mujoco
@@ -192,7 +193,7 @@ def build_mjcf(morph: Morphology, preset: PhysicsPreset) -> str:
         for m in morph.modules
     ]
     verts = " ".join(f"{v:.9g}" for v in dome_vertices().reshape(-1))
-    return f"""<mujoco model="{morph.name}">
+    return f"""<mujoco model={quoteattr(morph.name)}>
   <compiler angle="radian" inertiafromgeom="true"/>
   <option timestep="{preset.timestep}" gravity="0 0 {-GRAVITY}" integrator="implicitfast"
           solver="Newton" iterations="{preset.iterations}" ls_iterations="{preset.ls_iterations}"
@@ -293,6 +294,19 @@ class Robot:
 
     def home_qpos(self) -> np.ndarray:
         return np.asarray(self.mj_model.qpos0, np.float64).copy()
+
+
+def put_mjx(mj_model: mujoco.MjModel):
+    """The MJX model (jax implementation) of a compiled robot."""
+    import warnings
+
+    from mujoco import mjx
+
+    with warnings.catch_warnings():
+        # The dome's flat base is one 24-gon face; only plane-convex collisions are used, which
+        # read vertices, not faces.
+        warnings.filterwarnings("ignore", message=".*coplanar face with more than 20")
+        return mjx.put_model(mj_model)
 
 
 def build_robot(morph: Morphology, physics: str = "realistic") -> Robot:

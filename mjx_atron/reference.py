@@ -17,7 +17,8 @@ class ReferenceModule:
         self.init_order = list(init_order)
         self.active = bool(active)
         self.explicit_q = q_init is not None
-        self.q = [float(v) for v in q_init] if q_init is not None else [0.0] * N_ACTIONS
+        q0 = q_init if q_init is not None else [0.0] * N_ACTIONS
+        self.q = [float(np.float32(v)) for v in q0]
         self.period = 0
         self.last_action = 0
         self.last_reward = None
@@ -41,12 +42,15 @@ class ReferenceModule:
     def learn(self, action, reward):
         if self.active:
             if self.in_initial_phase():
-                self.q[action] = reward
+                self.q[action] = float(np.float32(reward))
             else:
-                self.q[action] = self.q[action] + self.alpha * (reward - self.q[action])
+                # Q[A] += ALPHA (R - Q[A]) in float32 like the learner, written as a lerp so
+                # that ALPHA = 1 gives exactly Q[A] = R.
+                a, r, q = np.float32(self.alpha), np.float32(reward), np.float32(self.q[action])
+                self.q[action] = float((np.float32(1) - a) * q + a * r)
         self.period += 1
         self.last_action = action
-        self.last_reward = reward
+        self.last_reward = float(np.float32(reward))
 
 
 def run_reference(rewards_for, n_periods, modules, draws):
@@ -102,12 +106,13 @@ def greedy_replay_mismatches(rewards, actions, alpha, accelerate, q_init=None, a
                     allowed = repeat if last_reward > max(q) + tol else allowed | repeat
             if a not in allowed:
                 bad.append((t, i, a, sorted(allowed)))
-            r = float(rewards[t])
+            r = float(np.float32(rewards[t]))
             if active[i]:
                 if not explicit and t < N_ACTIONS:
                     q[a] = r
                 else:
-                    q[a] = q[a] + alpha * (r - q[a])
+                    q[a] = float((np.float32(1) - np.float32(alpha)) * np.float32(q[a])
+                                 + np.float32(alpha) * np.float32(r))
             last_reward = r
     return bad
 

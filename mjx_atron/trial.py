@@ -10,7 +10,7 @@ import numpy as np
 from mujoco import mjx
 
 from mjx_atron import actions, learner
-from mjx_atron.model import Robot
+from mjx_atron.model import Robot, put_mjx
 from mjx_atron.pytree import dataclass
 
 STRATEGIES = ("normal", "accelerated", "random")
@@ -76,7 +76,7 @@ class Trial:
             raise ValueError(f"unknown reward {config.reward!r}; choose from {REWARD_MODES}")
         self.robot = robot
         self.config = config
-        self.mx = mjx.put_model(robot.mj_model)
+        self.mx = put_mjx(robot.mj_model)
         self.n_modules = robot.n_modules
         self.period_steps = config.period_steps(robot)
         self.settle_steps = config.settle_steps(robot)
