@@ -101,8 +101,9 @@ def execute_run(request: RunRequest, progress: bool = True):
     trial = Trial(robot, config)
     n_periods = request.n_periods
     n_chunks, chunk = plan_chunks(n_periods, request.chunk_periods)
+    epsilon = 1.0 if request.strategy == "random" else request.epsilon  # recorded as in effect
     specs = [
-        TrialSpec(i, morph.name, request.strategy, request.alpha, request.epsilon, request.seed,
+        TrialSpec(i, morph.name, request.strategy, request.alpha, epsilon, request.seed,
                   request.q_init)
         for i in range(request.trials)
     ]

@@ -1,0 +1,132 @@
+"""The mjx-atron command as a user runs it: real subprocesses, real files."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+from PIL import Image
+
+import mjx_atron
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def cli(*args, cwd=None):
+    env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONWARNINGS="ignore")
+    return subprocess.run(
+        [sys.executable, "-m", "mjx_atron", *map(str, args)],
+        capture_output=True, text=True, env=env, cwd=cwd, timeout=900,
+    )
+
+
+def assert_usage_error(result, *words):
+    assert result.returncode == 2, (result.returncode, result.stderr)
+    assert "Traceback" not in result.stderr
+    lines = [ln for ln in result.stderr.splitlines() if ln.strip() and "warp" not in ln]
+    assert len(lines) == 1, result.stderr
+    for w in words:
+        assert w in lines[0], lines[0]
+
+
+def test_robots_lists_the_seven_paper_robots_with_module_counts():
+    r = cli("robots")
+    assert r.returncode == 0, r.stderr
+    counts = {ln.split()[0]: int(ln.split()[1]) for ln in r.stdout.splitlines()[1:] if ln[:1] != "m"}
+    assert counts == {"two-wheeler": 3, "snake-4": 4, "bipedal": 5, "crawler": 5, "tripedal": 6,
+                      "quadrupedal": 8, "walker": 12}
+    assert "millipede" in r.stdout
+
+
+def test_show_writes_a_picture_and_the_mjcf(tmp_path):
+    png, xml = tmp_path / "q.png", tmp_path / "q.xml"
+    r = cli("show", "quadrupedal", "--out", png, "--mjcf", xml, "--size", "320x240")
+    assert r.returncode == 0, r.stderr
+    image = np.asarray(Image.open(png).convert("RGB"), float)
+    assert image.shape == (240, 320, 3)
+    assert image.std() > 10  # not blank
+    # the robot's blue and red hemispheres are in the picture
+    red = (image[..., 0] > 150) & (image[..., 1] < 110) & (image[..., 2] < 110)
+    blue = (image[..., 2] > 150) & (image[..., 0] < 110)
+    assert red.sum() > 100 and blue.sum() > 100
+    model = mujoco.MjModel.from_xml_path(str(xml))
+    assert model.nu == 8 and model.njnt == 9
+
+
+@pytest.mark.parametrize(
+    "args,words",
+    [
+        (["--robot", "two-wheeler", "--alpha", "0"], ["alpha", "(0, 1]"]),
+        (["--robot", "two-wheeler", "--alpha", "1.5"], ["alpha"]),
+        (["--robot", "two-wheeler", "--alpha", "abc"], ["alpha", "number"]),
+        (["--robot", "two-wheeler", "--epsilon", "-0.1"], ["epsilon"]),
+        (["--robot", "two-wheeler", "--trials", "0"], ["trials"]),
+        (["--robot", "two-wheeler", "--minutes", "0.05"], ["minutes"]),
+        (["--robot", "two-wheeler", "--strategy", "greedy"], ["strategy"]),
+        (["--robot", "two-wheeler", "--physics", "ode"], ["physics"]),
+        (["--robot", "two-wheeler", "--q-init", "1,2"], ["q-init"]),
+        (["--robot", "tank"], ["tank"]),
+        (["--morphology", "missing.json"], ["missing.json"]),
+        (["--robot", "two-wheeler", "--morphology", "x.json"], ["not allowed"]),
+    ],
+)
+def test_run_rejects_bad_input_in_one_line(tmp_path, args, words):
+    out = tmp_path / "out"
+    r = cli("run", *args, "--out", out, cwd=tmp_path)
+    assert_usage_error(r, *words)
+    assert not out.exists()
+
+
+def test_run_rejects_invalid_morphology_file_naming_the_module(tmp_path):
+    bad = {"name": "bad", "connections": "auto", "modules": [
+        {"name": "a", "lattice": [0, 0, 0], "axis": "+x"},
+        {"name": "b", "lattice": [1, 1, 0], "axis": "-x"}]}
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(bad))
+    r = cli("run", "--morphology", path, "--out", tmp_path / "out")
+    assert_usage_error(r, "'a'", "'b'")
+    path.write_text("{not json")
+    assert_usage_error(cli("run", "--morphology", path, "--out", tmp_path / "out"), "JSON")
+
+
+def test_run_never_touches_an_existing_folder(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "precious.txt").write_text("keep me")
+    r = cli("run", "--robot", "two-wheeler", "--out", out)
+    assert_usage_error(r, "already exists")
+    assert [p.name for p in out.iterdir()] == ["precious.txt"]
+    assert (out / "precious.txt").read_text() == "keep me"
+
+
+def test_show_refuses_to_overwrite(tmp_path):
+    png = tmp_path / "robot.png"
+    png.write_bytes(b"old")
+    assert_usage_error(cli("show", "two-wheeler", "--out", png), "already exists")
+    assert png.read_bytes() == b"old"
+
+
+def test_run_writes_a_run_folder_that_numpy_reads(tmp_path):
+    out = tmp_path / "run"
+    r = cli("run", "--robot", "two-wheeler", "--trials", "3", "--minutes", "0.5", "--seed", "4",
+            "--physics", "ussr2008", "--strategy", "normal", "--out", out, "--chunk", "2")
+    assert r.returncode == 0, r.stderr
+    assert "mean velocity" in r.stdout and "steps/s" in r.stdout
+    run = mjx_atron.load_run(out)
+    assert run.reward.shape == (3, 4) and run.reward.dtype == np.float32
+    assert run.action.shape == (3, 4, 3)
+    assert set(np.unique(run.action)) <= {0, 1, 2}
+    assert run.period_s == 7.0
+    assert run.trials[1] == {"index": 1, "robot": "two-wheeler", "strategy": "normal",
+                             "alpha": 0.1, "epsilon": 0.2, "seed": 4, "q_init": None}
+    # the initial phase: every module tries each action once in the first three periods
+    assert all(sorted(run.action[t, :3, m]) == [0, 1, 2] for t in range(3) for m in range(3))
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["status"] == "complete" and meta["periods_done"] == 4
+    assert meta["environment"]["jax"] and meta["environment"]["mujoco"] == mujoco.__version__
+    # plain numpy reads the arrays without this package
+    np.testing.assert_array_equal(np.load(out / "reward.npy"), run.reward)

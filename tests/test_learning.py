@@ -1,0 +1,48 @@
+"""End to end on the batched engine: learning beats random on the two-wheeler, and epsilon = 0
+trials follow Algorithm 1 exactly when replayed from their recorded rewards."""
+
+import jax
+import numpy as np
+from scipy import stats
+
+from mjx_atron.model import build_robot
+from mjx_atron.morphology import get_robot
+from mjx_atron.reference import greedy_replay_mismatches
+from mjx_atron.runner import BatchRunner, plan_chunks, stack_params, trial_key
+from mjx_atron.trial import Trial, TrialConfig, strategy_params
+
+MINUTES = 5
+# (strategy, epsilon, trials): one batch, one compiled program, parameters varying per trial
+CELLS = [("accelerated", 0.2, 8), ("random", 1.0, 8), ("accelerated", 0.0, 2), ("normal", 0.0, 2)]
+
+
+def run_batch():
+    morph = get_robot("two-wheeler")
+    trial = Trial(build_robot(morph, "realistic"), TrialConfig())
+    specs = [(s, e) for s, e, n in CELLS for _ in range(n)]
+    params = stack_params([strategy_params(s, 0.1, e, morph.n_modules) for s, e in specs])
+    keys = jax.vmap(lambda i: trial_key(7, i))(np.arange(len(specs)))
+    n_periods = int(MINUTES * 60 / 7)
+    n_chunks, chunk = plan_chunks(n_periods, 12)
+    records = []
+    BatchRunner(trial, chunk).run(keys, params, n_chunks, lambda c, r, p: records.append(r))
+    reward = np.concatenate([r.reward for r in records], axis=1)[:, :n_periods]
+    action = np.concatenate([r.action for r in records], axis=1)[:, :n_periods]
+    return specs, reward, action
+
+
+def test_learning_beats_random_and_greedy_trials_replay_exactly():
+    specs, reward, action = run_batch()
+    assert np.isfinite(reward).all() and (reward >= 0).all()
+    strategies = np.array([s for s, _ in specs])
+    last = reward[:, -10:].mean(axis=1) / 7.0  # m/s over the last 70 s
+    learned, rand = last[strategies == "accelerated"][:8], last[strategies == "random"]
+    assert learned.mean() > 1.5 * rand.mean(), (learned, rand)
+    assert stats.ttest_ind(learned, rand, equal_var=False, alternative="greater").pvalue < 0.01
+
+    for i, (strategy, epsilon) in enumerate(specs):
+        bad = greedy_replay_mismatches(reward[i], action[i], 0.1, strategy == "accelerated")
+        if epsilon == 0.0:
+            assert bad == [], (i, bad[:3])
+        elif strategy == "random":
+            assert len(bad) > 5  # the replay check does catch actions Algorithm 1 would not take
