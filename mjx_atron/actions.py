@@ -1,4 +1,4 @@
-"""The three actions as motor commands: HomeStop, and Right/LeftRotate in step with the period clock.
+"""The three actions as motor commands: HomeStop, and Right/LeftRotate in step with the clock.
 
 Written against an array module `xp` (numpy or jax.numpy) so the native-MuJoCo reference and the
 batched MJX engine run the very same rules.
@@ -58,6 +58,6 @@ def motor_command(xp, action, q, elapsed, period_s, base, gave_up):
 
 
 def servo_ctrl(xp, omega_cmd, qvel):
-    """Velocity-servo control clipped so the motor force kv (ctrl - qvel) stays within its torque."""
+    """Velocity-servo control, clipped so the motor force kv (ctrl - qvel) is within its torque."""
     slack = MOTOR_TORQUE / MOTOR_KV
     return xp.clip(omega_cmd, qvel - slack, qvel + slack)

@@ -81,19 +81,37 @@ def build_parser() -> Parser:
     src.add_argument("--morphology", type=Path, help="a morphology JSON file")
     run.add_argument("--trials", type=_positive("trials", int, 1_000_000), default=10)
     run.add_argument("--minutes", type=_positive("minutes", float, 100_000), default=60.0)
-    run.add_argument("--strategy", choices=("accelerated", "normal", "random"), default="accelerated")
+    run.add_argument(
+        "--strategy", choices=("accelerated", "normal", "random"), default="accelerated"
+    )
     run.add_argument("--alpha", type=_float_in("alpha", 0.0, 1.0, True), default=0.1)
     run.add_argument("--epsilon", type=_float_in("epsilon", 0.0, 1.0, False), default=0.2)
     run.add_argument("--seed", type=_seed, default=0)
     run.add_argument("--physics", choices=("realistic", "ussr2008"), default="realistic")
-    run.add_argument("--period", type=_positive("period", float, 600), default=7.0,
-                     help="learning period in seconds (default 7)")
-    run.add_argument("--reward", choices=("3d", "horizontal"), default="3d",
-                     help="distance of the centre of mass: 3-D (as in 2008) or horizontal")
-    run.add_argument("--q-init", type=_q_init, default=None,
-                     help="explicit initial Q for every module, e.g. 0.1,0,0 (skips the initial phase)")
-    run.add_argument("--chunk", type=_positive("chunk", int, 100_000), default=16,
-                     help="periods per compiled chunk (progress and saving granularity)")
+    run.add_argument(
+        "--period",
+        type=_positive("period", float, 600),
+        default=7.0,
+        help="learning period in seconds (default 7)",
+    )
+    run.add_argument(
+        "--reward",
+        choices=("3d", "horizontal"),
+        default="3d",
+        help="distance of the centre of mass: 3-D (as in 2008) or horizontal",
+    )
+    run.add_argument(
+        "--q-init",
+        type=_q_init,
+        default=None,
+        help="explicit initial Q for every module, e.g. 0.1,0,0 (skips the initial phase)",
+    )
+    run.add_argument(
+        "--chunk",
+        type=_positive("chunk", int, 100_000),
+        default=16,
+        help="periods per compiled chunk (progress and saving granularity)",
+    )
     run.add_argument("--out", type=Path, required=True, help="new folder for the results")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -142,7 +160,9 @@ def cmd_show(args) -> int:
         w, h = (int(v) for v in args.size.lower().split("x"))
         assert 16 <= w <= 4096 and 16 <= h <= 4096
     except (ValueError, AssertionError):
-        raise UsageError(f"show: --size must be WxH in pixels, e.g. 960x720, not {args.size!r}")
+        raise UsageError(
+            f"show: --size must be WxH in pixels, e.g. 960x720, not {args.size!r}"
+        ) from None
     out = _new_file(args.out) if args.out else None
     mjcf = _new_file(args.mjcf) if args.mjcf else None
     if out and out.suffix.lower() != ".png":

@@ -1,4 +1,4 @@
-"""The paper's Algorithm 1 for every module at once: a 3-entry Q-table, epsilon-greedy, EMA, acceleration."""
+"""The paper's Algorithm 1 for all modules at once: 3-entry Q, epsilon-greedy, EMA, acceleration."""
 
 from __future__ import annotations
 
@@ -37,7 +37,7 @@ class LearnerState:
 
 @dataclass
 class Draws:
-    """The random numbers one period's action choice consumes, explicit so a reference can replay them."""
+    """The random numbers one period's choice consumes, explicit so a reference can replay them."""
 
     explore: jax.Array  # (M,) uniform [0, 1): explore when < epsilon
     random_action: jax.Array  # (M,) int32 uniform in {0, 1, 2}

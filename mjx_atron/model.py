@@ -1,11 +1,11 @@
-"""Morphology -> MuJoCo model: dome hemispheres, rigid clusters contracted into bodies, one motor a module."""
+"""Morphology -> MuJoCo model: dome hemispheres, rigid clusters as bodies, one motor a module."""
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from xml.sax.saxutils import quoteattr
 from functools import cached_property
+from xml.sax.saxutils import quoteattr
 
 import mujoco
 import numpy as np
@@ -24,6 +24,7 @@ GRAVITY = 9.82
 FRICTION = 1.0
 RUBBER_SCALE, RUBBER_FREE_SCALE = 1.05, 0.95  # "wheel..." modules: north x1.05, south x0.95
 SPAWN_CLEARANCE = 0.002  # m between the lowest vertex and the floor at t = 0
+MESHES = {1.0: "dome", RUBBER_SCALE: "dome_rubber", RUBBER_FREE_SCALE: "dome_small"}
 
 NORTH, SOUTH = 0, 1
 COLORS = {
@@ -42,7 +43,9 @@ class PhysicsPreset:
     timestep: float
     iterations: int
     ls_iterations: int
-    linear_velocity_factor: float  # per-step factor on every hemisphere's linear velocity (1 = none)
+    linear_velocity_factor: (
+        float  # per-step factor on every hemisphere's linear velocity (1 = none)
+    )
     description: str
 
 
@@ -61,14 +64,26 @@ PRESETS = {
 }
 
 
-def dome_vertices(scale: float = 1.0) -> np.ndarray:
-    """The flattened 24-gon dome of one hemisphere: base on z = 0, apex at +DOME_HEIGHT.
+DOME_RINGS = {
+    # shape: (latitude in degrees, polygon sides) of each ring below the apex
+    "dome": ((0.0, DOME_SIDES), (35.0, 16), (65.0, 8)),
+    "dome-coarse": ((0.0, 12), (45.0, 6)),
+}
+COLLISION_SHAPES = ("dome", "dome-coarse", "sphere")
+# "sphere": the sphere whose cap is the dome (through the rim and the apex), centred behind the
+# base; it bulges past the base plane, so it is only a stand-in to measure against.
+CAP_RADIUS = (DOME_RADIUS**2 + DOME_HEIGHT**2) / (2 * DOME_HEIGHT)
 
-    Rings of an elliptical profile (radius DOME_RADIUS, height DOME_HEIGHT): the 24-gon rim, a
-    16-gon at 35 deg, an 8-gon at 65 deg and the apex, 49 vertices (MJX advises <= 64).
+
+def dome_vertices(scale: float = 1.0, shape: str = "dome") -> np.ndarray:
+    """The flattened dome of one hemisphere: base on z = 0, apex at +DOME_HEIGHT.
+
+    Rings of an elliptical profile (radius DOME_RADIUS, height DOME_HEIGHT). "dome" is the 2008
+    mesh's 24-gon: the rim, a 16-gon at 35 deg, an 8-gon at 65 deg and the apex, 49 vertices (MJX
+    advises <= 64); "dome-coarse" a 12-gon rim, a 6-gon at 45 deg and the apex, 19 vertices.
     """
     verts = []
-    for lat_deg, sides in ((0.0, DOME_SIDES), (35.0, 16), (65.0, 8)):
+    for lat_deg, sides in DOME_RINGS[shape]:
         lat = math.radians(lat_deg)
         r, z = DOME_RADIUS * math.cos(lat), DOME_HEIGHT * math.sin(lat)
         for k in range(sides):
@@ -115,22 +130,32 @@ def hemisphere_direction(morph: Morphology, i: int, side: int) -> np.ndarray:
     return -axis if side == NORTH else axis
 
 
-def spawn_height(morph: Morphology) -> float:
-    """Height to lift the as-assembled robot so its lowest vertex is just above the floor."""
+def spawn_height(morph: Morphology, collision: str = "dome") -> float:
+    """Height to lift the as-assembled robot so its lowest point is just above the floor."""
     lowest = math.inf
     for i, module in enumerate(morph.modules):
         for side in (NORTH, SOUTH):
             rot = rotation_z_to(hemisphere_direction(morph, i, side))
-            verts = dome_vertices(hemisphere_scale(morph, i, side)) @ rot.T + module.position
-            lowest = min(lowest, verts[:, 2].min())
+            scale = hemisphere_scale(morph, i, side)
+            if collision == "sphere":
+                centre = module.position + rot @ np.array(
+                    [0, 0, (DOME_HEIGHT - CAP_RADIUS) * scale]
+                )
+                low = centre[2] - CAP_RADIUS * scale
+            else:
+                shape = collision if collision in DOME_RINGS else "dome"
+                low = (dome_vertices(scale, shape) @ rot.T + module.position)[:, 2].min()
+            lowest = min(lowest, low)
     return SPAWN_CLEARANCE - lowest
 
 
-def build_mjcf(morph: Morphology, preset: PhysicsPreset) -> str:
+def build_mjcf(morph: Morphology, preset: PhysicsPreset, collision: str = "dome") -> str:
     """The MJCF text of a robot on a flat floor."""
+    if collision not in COLLISION_SHAPES:
+        raise ValueError(f"unknown collision shape {collision!r}; choose from {COLLISION_SHAPES}")
     tree = morph.kinematic_tree()
     n_bodies = len(tree.parent)
-    lift = np.array([0.0, 0.0, spawn_height(morph)])
+    lift = np.array([0.0, 0.0, spawn_height(morph, collision)])
     members = [[] for _ in range(n_bodies)]
     for h, b in enumerate(tree.body_of_hemisphere):
         members[b].append((h // 2, h % 2))
@@ -166,14 +191,16 @@ def build_mjcf(morph: Morphology, preset: PhysicsPreset) -> str:
             rot = rotation_z_to(hemisphere_direction(morph, i, side))
             pos = module.position + lift - origin[b]
             scale = hemisphere_scale(morph, i, side)
-            mesh = {1.0: "dome", RUBBER_SCALE: "dome_rubber", RUBBER_FREE_SCALE: "dome_small"}[
-                scale
-            ]
             tag = "north" if side == NORTH else "south"
             rgba = COLORS[(side, not module.disabled)]
+            if collision == "sphere":
+                centre = pos + rot @ np.array([0.0, 0.0, (DOME_HEIGHT - CAP_RADIUS) * scale])
+                shape = f'type="sphere" size="{CAP_RADIUS * scale:.9g}" pos="{_vec(centre)}"'
+            else:
+                shape = f'mesh="{MESHES[scale]}" pos="{_vec(pos)}" quat="{_quat(rot)}"'
             lines.append(
-                f'{inner}<geom name="{module.name}/{tag}" class="hemisphere" mesh="{mesh}" '
-                f'pos="{_vec(pos)}" quat="{_quat(rot)}" rgba="{rgba}"/>'
+                f'{inner}<geom name="{module.name}/{tag}" class="hemisphere" {shape} '
+                f'rgba="{rgba}"/>'
             )
             # A visual mark near the rim so a turning hemisphere can be seen turning.
             mark = pos + rot @ np.array([DOME_RADIUS * 0.8 * scale, 0.0, DOME_HEIGHT * 0.5])
@@ -192,7 +219,8 @@ def build_mjcf(morph: Morphology, preset: PhysicsPreset) -> str:
         f'    <velocity name="{m.name}" joint="{m.name}" kv="{MOTOR_KV}" ctrllimited="false"/>'
         for m in morph.modules
     ]
-    verts = " ".join(f"{v:.9g}" for v in dome_vertices().reshape(-1))
+    mesh_shape = collision if collision in DOME_RINGS else "dome"
+    verts = " ".join(f"{v:.9g}" for v in dome_vertices(shape=mesh_shape).reshape(-1))
     return f"""<mujoco model={quoteattr(morph.name)}>
   <compiler angle="radian" inertiafromgeom="true"/>
   <option timestep="{preset.timestep}" gravity="0 0 {-GRAVITY}" integrator="implicitfast"
@@ -255,22 +283,24 @@ class Robot:
     @cached_property
     def joint_qpos(self) -> np.ndarray:
         m = self.mj_model
-        ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, mod.name) for mod in self.morph.modules]
+        ids = [
+            mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, mod.name) for mod in self.morph.modules
+        ]
         return np.asarray(m.jnt_qposadr[ids], np.int32)
 
     @cached_property
     def joint_dof(self) -> np.ndarray:
         m = self.mj_model
-        ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, mod.name) for mod in self.morph.modules]
+        ids = [
+            mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, mod.name) for mod in self.morph.modules
+        ]
         return np.asarray(m.jnt_dofadr[ids], np.int32)
 
     @cached_property
     def hemisphere_geoms(self) -> np.ndarray:
-        """Geom id of hemisphere h = 2 i + side (its compiled frame sits at the dome's centre of mass)."""
+        """Geom id of hemisphere h = 2 i + side; its compiled frame is at the dome's mass centre."""
         m = self.mj_model
-        names = [
-            f"{mod.name}/{tag}" for mod in self.morph.modules for tag in ("north", "south")
-        ]
+        names = [f"{mod.name}/{tag}" for mod in self.morph.modules for tag in ("north", "south")]
         return np.asarray([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, n) for n in names])
 
     @cached_property
@@ -289,7 +319,8 @@ class Robot:
     @property
     def damping_coefficient(self) -> float:
         """Viscous coefficient (N s/m) per hemisphere that scales its linear velocity by the
-        preset's factor in one explicit step: c dt / m = 1 - factor."""
+        preset's factor in one explicit step: c dt / m = 1 - factor.
+        """
         return (1.0 - self.preset.linear_velocity_factor) * HEMISPHERE_MASS / self.preset.timestep
 
     def home_qpos(self) -> np.ndarray:
@@ -300,7 +331,7 @@ def put_mjx(mj_model: mujoco.MjModel):
     """The MJX model (jax implementation) of a compiled robot."""
     import warnings
 
-    from mujoco import mjx
+    from mjx_atron.mjx_import import mjx
 
     with warnings.catch_warnings():
         # The dome's flat base is one 24-gon face; only plane-convex collisions are used, which
@@ -309,8 +340,8 @@ def put_mjx(mj_model: mujoco.MjModel):
         return mjx.put_model(mj_model)
 
 
-def build_robot(morph: Morphology, physics: str = "realistic") -> Robot:
+def build_robot(morph: Morphology, physics: str = "realistic", collision: str = "dome") -> Robot:
     if physics not in PRESETS:
         raise ValueError(f"unknown physics preset {physics!r}; choose from {', '.join(PRESETS)}")
     preset = PRESETS[physics]
-    return Robot(morph=morph, preset=preset, mjcf=build_mjcf(morph, preset))
+    return Robot(morph=morph, preset=preset, mjcf=build_mjcf(morph, preset, collision))

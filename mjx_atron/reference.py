@@ -56,15 +56,17 @@ class ReferenceModule:
 def run_reference(rewards_for, n_periods, modules, draws):
     """Run modules for n_periods; rewards_for(period, actions) gives each period's global reward.
 
-    draws = (explore (T, M), random_action (T, M), tie (T, M, 3)). Returns actions (T, M), q (T, M, 3)
-    after each update, rewards (T,).
+    draws = (explore (T, M), random_action (T, M), tie (T, M, 3)). Returns actions (T, M),
+    q (T, M, 3) after each update, rewards (T,).
     """
     explore, random_action, tie = draws
     actions = np.zeros((n_periods, len(modules)), np.int64)
     qs = np.zeros((n_periods, len(modules), N_ACTIONS))
     rewards = np.zeros(n_periods)
     for t in range(n_periods):
-        act = [m.choose(explore[t, i], random_action[t, i], tie[t, i]) for i, m in enumerate(modules)]
+        act = [
+            m.choose(explore[t, i], random_action[t, i], tie[t, i]) for i, m in enumerate(modules)
+        ]
         r = float(rewards_for(t, act))
         for m, a in zip(modules, act, strict=True):
             m.learn(a, r)
@@ -111,14 +113,16 @@ def greedy_replay_mismatches(rewards, actions, alpha, accelerate, q_init=None, a
                 if not explicit and t < N_ACTIONS:
                     q[a] = r
                 else:
-                    q[a] = float((np.float32(1) - np.float32(alpha)) * np.float32(q[a])
-                                 + np.float32(alpha) * np.float32(r))
+                    q[a] = float(
+                        (np.float32(1) - np.float32(alpha)) * np.float32(q[a])
+                        + np.float32(alpha) * np.float32(r)
+                    )
             last_reward = r
     return bad
 
 
 def native_linear_damping(robot, model, data) -> np.ndarray:
-    """The 2008 damping as a generalized force, -c v at each hemisphere's centre of mass (C MuJoCo)."""
+    """The 2008 damping as a generalized force: -c v at each hemisphere's centre of mass."""
     import mujoco
 
     force = np.zeros(model.nv)

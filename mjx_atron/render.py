@@ -71,9 +71,16 @@ def render_robot_png(robot, path: Path, width: int = 960, height: int = 720) -> 
     )
     import json
 
-    args = [json.dumps(robot.morph.to_dict()), robot.preset.name, str(width), str(height), str(path)]
-    result = subprocess.run([sys.executable, "-c", code, *args], env=env, capture_output=True,
-                            text=True)
+    args = [
+        json.dumps(robot.morph.to_dict()),
+        robot.preset.name,
+        str(width),
+        str(height),
+        str(path),
+    ]
+    result = subprocess.run(
+        [sys.executable, "-c", code, *args], env=env, capture_output=True, text=True
+    )
     if result.returncode != 0:
         last = (result.stderr.strip().splitlines() or ["unknown error"])[-1]
         raise RuntimeError(f"offscreen rendering failed with EGL and OSMesa: {last}")

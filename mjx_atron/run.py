@@ -1,4 +1,4 @@
-"""`mjx-atron run`: trials of one robot from request to finished run folder, with progress and summary."""
+"""`mjx-atron run`: one robot's trials, from request to run folder, with progress and summary."""
 
 from __future__ import annotations
 
@@ -51,7 +51,8 @@ class RunRequest:
 
 def summary_window(n_periods: int, period_s: float) -> tuple[int, float]:
     """(first period of the summary window, its length in minutes): the last 10 minutes, or the
-    second half of a run shorter than 20 minutes."""
+    second half of a run shorter than 20 minutes.
+    """
     minutes = n_periods * period_s / 60.0
     window = SUMMARY_MINUTES if minutes >= 2 * SUMMARY_MINUTES else minutes / 2
     k = max(1, int(round(window * 60.0 / period_s)))
@@ -97,14 +98,17 @@ def execute_run(request: RunRequest, progress: bool = True):
 
     morph = request.morph
     robot = build_robot(morph, request.physics)
-    config = TrialConfig(period_s=request.period_s, settle_s=request.settle_s, reward=request.reward)
+    config = TrialConfig(
+        period_s=request.period_s, settle_s=request.settle_s, reward=request.reward
+    )
     trial = Trial(robot, config)
     n_periods = request.n_periods
     n_chunks, chunk = plan_chunks(n_periods, request.chunk_periods)
     epsilon = 1.0 if request.strategy == "random" else request.epsilon  # recorded as in effect
     specs = [
-        TrialSpec(i, morph.name, request.strategy, request.alpha, epsilon, request.seed,
-                  request.q_init)
+        TrialSpec(
+            i, morph.name, request.strategy, request.alpha, epsilon, request.seed, request.q_init
+        )
         for i in range(request.trials)
     ]
     params = stack_params(
@@ -139,26 +143,43 @@ def execute_run(request: RunRequest, progress: bool = True):
         "environment": environment(),
     }
     modules = [
-        {"index": i, "name": m.name, "x": m.lattice[0], "y": m.lattice[1], "z": m.lattice[2],
-         "axis": m.axis, "disabled": int(m.disabled)}
+        {
+            "index": i,
+            "name": m.name,
+            "x": m.lattice[0],
+            "y": m.lattice[1],
+            "z": m.lattice[2],
+            "axis": m.axis,
+            "disabled": int(m.disabled),
+        }
         for i, m in enumerate(morph.modules)
     ]
-    writer = RunWriter(out, meta, [s.as_dict() for s in specs], modules,
-                       (request.trials, n_periods, morph.n_modules))
+    writer = RunWriter(
+        out,
+        meta,
+        [s.as_dict() for s in specs],
+        modules,
+        (request.trials, n_periods, morph.n_modules),
+    )
     bar = Bar(n_periods, progress, f"{morph.name} x{request.trials}")
     runner = BatchRunner(trial, chunk)
     start = time.perf_counter()
     if progress:
-        print(f"compiling {morph.name} ({morph.n_modules} modules, {request.trials} trials, "
-              f"{request.physics} physics) ...", file=sys.stderr)
+        print(
+            f"compiling {morph.name} ({morph.n_modules} modules, {request.trials} trials, "
+            f"{request.physics} physics) ...",
+            file=sys.stderr,
+        )
 
     def on_chunk(c, record, prog):
         writer.add(c * chunk, record)
         done = min(n_periods, prog.periods_done)
-        recent = writer.arrays["reward"][:, max(0, done - chunk):done]
-        bar.update(min(chunk, n_periods - c * chunk),
-                   f"{BatchRunner.steps_per_s(prog):,.0f} steps/s, "
-                   f"v={recent.mean() / request.period_s:.4f} m/s")
+        recent = writer.arrays["reward"][:, max(0, done - chunk) : done]
+        bar.update(
+            min(chunk, n_periods - c * chunk),
+            f"{BatchRunner.steps_per_s(prog):,.0f} steps/s, "
+            f"v={recent.mean() / request.period_s:.4f} m/s",
+        )
 
     try:
         prog = runner.run(keys, params, n_chunks, on_chunk)
@@ -168,13 +189,15 @@ def execute_run(request: RunRequest, progress: bool = True):
     steps_per_s = BatchRunner.steps_per_s(prog)
     first, window_min = summary_window(n_periods, request.period_s)
     velocity = writer.arrays["reward"][:, first:].mean(axis=1) / request.period_s
-    writer.finish(timing={
-        "wall_s": wall,
-        "compile_s": prog.compile_s,
-        "physics_steps": prog.physics_steps,
-        "steps_per_s": steps_per_s,
-        "simulated_s_per_trial": n_periods * request.period_s + request.settle_s,
-    })
+    writer.finish(
+        timing={
+            "wall_s": wall,
+            "compile_s": prog.compile_s,
+            "physics_steps": prog.physics_steps,
+            "steps_per_s": steps_per_s,
+            "simulated_s_per_trial": n_periods * request.period_s + request.settle_s,
+        }
+    )
     sd = velocity.std(ddof=1) if len(velocity) > 1 else 0.0
     print(
         f"{morph.name}, {request.strategy}, {request.trials} trials x {request.minutes:g} min: "

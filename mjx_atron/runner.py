@@ -83,7 +83,7 @@ class BatchRunner:
         n_chunks: int,
         on_chunk: Callable[[int, PeriodRecord, Progress], None],
     ) -> Progress:
-        """Run n_chunks chunks; on_chunk(chunk_index, host record (trials, periods, ...), progress)."""
+        """Run n_chunks chunks; on_chunk(index, host record (trials, periods, ...), progress)."""
         progress = Progress()
         n_trials = keys.shape[0]
         t0 = time.perf_counter()

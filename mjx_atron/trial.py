@@ -1,4 +1,4 @@
-"""One learning trial as pure functions: init(key, params) -> state, step(state, params) -> state."""
+"""One learning trial as pure functions: init(key, params) -> state, step(state, params)."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 import numpy as np
-from mujoco import mjx
 
 from mjx_atron import actions, learner
+from mjx_atron.mjx_import import mjx
 from mjx_atron.model import Robot, put_mjx
 from mjx_atron.pytree import dataclass
 
@@ -149,7 +149,7 @@ class Trial:
         )
 
     def step(self, state: TrialState, params: learner.LearnerParams):
-        """One learning period: choose actions, run the physics, reward, learn. Returns (state, rec)."""
+        """One learning period: choose, run the physics, reward, learn. Returns (state, record)."""
         ls = state.learner
         draws = learner.draw(jax.random.fold_in(state.key, ls.period), self.n_modules)
         action = learner.select(ls, params, draws)

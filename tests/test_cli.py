@@ -20,7 +20,11 @@ def cli(*args, cwd=None):
     env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONWARNINGS="ignore")
     return subprocess.run(
         [sys.executable, "-m", "mjx_atron", *map(str, args)],
-        capture_output=True, text=True, env=env, cwd=cwd, timeout=900,
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=cwd,
+        timeout=900,
     )
 
 
@@ -36,9 +40,18 @@ def assert_usage_error(result, *words):
 def test_robots_lists_the_seven_paper_robots_with_module_counts():
     r = cli("robots")
     assert r.returncode == 0, r.stderr
-    counts = {ln.split()[0]: int(ln.split()[1]) for ln in r.stdout.splitlines()[1:] if ln[:1] != "m"}
-    assert counts == {"two-wheeler": 3, "snake-4": 4, "bipedal": 5, "crawler": 5, "tripedal": 6,
-                      "quadrupedal": 8, "walker": 12}
+    counts = {
+        ln.split()[0]: int(ln.split()[1]) for ln in r.stdout.splitlines()[1:] if ln[:1] != "m"
+    }
+    assert counts == {
+        "two-wheeler": 3,
+        "snake-4": 4,
+        "bipedal": 5,
+        "crawler": 5,
+        "tripedal": 6,
+        "quadrupedal": 8,
+        "walker": 12,
+    }
     assert "millipede" in r.stdout
 
 
@@ -82,9 +95,14 @@ def test_run_rejects_bad_input_in_one_line(tmp_path, args, words):
 
 
 def test_run_rejects_invalid_morphology_file_naming_the_module(tmp_path):
-    bad = {"name": "bad", "connections": "auto", "modules": [
-        {"name": "a", "lattice": [0, 0, 0], "axis": "+x"},
-        {"name": "b", "lattice": [1, 1, 0], "axis": "-x"}]}
+    bad = {
+        "name": "bad",
+        "connections": "auto",
+        "modules": [
+            {"name": "a", "lattice": [0, 0, 0], "axis": "+x"},
+            {"name": "b", "lattice": [1, 1, 0], "axis": "-x"},
+        ],
+    }
     path = tmp_path / "bad.json"
     path.write_text(json.dumps(bad))
     r = cli("run", "--morphology", path, "--out", tmp_path / "out")
@@ -112,8 +130,25 @@ def test_show_refuses_to_overwrite(tmp_path):
 
 def test_run_writes_a_run_folder_that_numpy_reads(tmp_path):
     out = tmp_path / "run"
-    r = cli("run", "--robot", "two-wheeler", "--trials", "3", "--minutes", "0.5", "--seed", "4",
-            "--physics", "ussr2008", "--strategy", "normal", "--out", out, "--chunk", "2")
+    r = cli(
+        "run",
+        "--robot",
+        "two-wheeler",
+        "--trials",
+        "3",
+        "--minutes",
+        "0.5",
+        "--seed",
+        "4",
+        "--physics",
+        "ussr2008",
+        "--strategy",
+        "normal",
+        "--out",
+        out,
+        "--chunk",
+        "2",
+    )
     assert r.returncode == 0, r.stderr
     assert "mean velocity" in r.stdout and "steps/s" in r.stdout
     run = mjx_atron.load_run(out)
@@ -121,8 +156,15 @@ def test_run_writes_a_run_folder_that_numpy_reads(tmp_path):
     assert run.action.shape == (3, 4, 3)
     assert set(np.unique(run.action)) <= {0, 1, 2}
     assert run.period_s == 7.0
-    assert run.trials[1] == {"index": 1, "robot": "two-wheeler", "strategy": "normal",
-                             "alpha": 0.1, "epsilon": 0.2, "seed": 4, "q_init": None}
+    assert run.trials[1] == {
+        "index": 1,
+        "robot": "two-wheeler",
+        "strategy": "normal",
+        "alpha": 0.1,
+        "epsilon": 0.2,
+        "seed": 4,
+        "q_init": None,
+    }
     # the initial phase: every module tries each action once in the first three periods
     assert all(sorted(run.action[t, :3, m]) == [0, 1, 2] for t in range(3) for m in range(3))
     meta = json.loads((out / "run.json").read_text())

@@ -54,8 +54,12 @@ def test_jax_learner_matches_numpy_reference(strategy, alpha, epsilon, q_init):
 
     modules = [
         ReferenceModule(
-            alpha, float(params.epsilon), bool(params.accelerate), order[i],
-            None if q_init is None else q_init, active[i],
+            alpha,
+            float(params.epsilon),
+            bool(params.accelerate),
+            order[i],
+            None if q_init is None else q_init,
+            active[i],
         )
         for i in range(N_MODULES)
     ]
@@ -115,8 +119,11 @@ def test_greedy_replay_accepts_algorithm_1_and_rejects_other_actions():
     rng = np.random.default_rng(5)
     reward = reward_table(5)
     modules = [ReferenceModule(0.1, 0.0, True, rng.permutation(3)) for _ in range(N_MODULES)]
-    no_explore = (np.ones((N_PERIODS, N_MODULES)), np.zeros((N_PERIODS, N_MODULES), int),
-                  rng.uniform(size=(N_PERIODS, N_MODULES, 3)))
+    no_explore = (
+        np.ones((N_PERIODS, N_MODULES)),
+        np.zeros((N_PERIODS, N_MODULES), int),
+        rng.uniform(size=(N_PERIODS, N_MODULES, 3)),
+    )
     actions, _, rewards = run_reference(reward, N_PERIODS, modules, no_explore)
     assert greedy_replay_mismatches(rewards, actions, 0.1, True) == []
     tampered = actions.copy()

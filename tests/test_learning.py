@@ -1,5 +1,6 @@
 """End to end on the batched engine: learning beats random on the two-wheeler, and epsilon = 0
-trials follow Algorithm 1 exactly when replayed from their recorded rewards."""
+trials follow Algorithm 1 exactly when replayed from their recorded rewards.
+"""
 
 import jax
 import numpy as np

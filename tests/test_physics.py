@@ -7,10 +7,10 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 import pytest
-from mujoco import mjx
 
 from mjx_atron import actions
 from mjx_atron.learner import HOME_STOP, LEFT_ROTATE, RIGHT_ROTATE
+from mjx_atron.mjx_import import mjx
 from mjx_atron.model import MOTOR_SPEED, build_robot, put_mjx
 from mjx_atron.morphology import get_robot, parse_morphology, robot_names
 from mjx_atron.reference import NativeSim, native_rollout
@@ -87,8 +87,11 @@ def test_every_robot_builds_and_settles(name, physics):
     np.testing.assert_allclose(d.qpos[robot.joint_qpos], 0.0, atol=0.02)  # joints held at home
 
 
-ONE_MODULE = {"name": "one", "modules": [{"name": "m", "lattice": [0, 0, 0], "axis": "+z"}],
-              "connections": []}
+ONE_MODULE = {
+    "name": "one",
+    "modules": [{"name": "m", "lattice": [0, 0, 0], "axis": "+z"}],
+    "connections": [],
+}
 
 
 def floating_module():
