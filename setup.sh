@@ -9,17 +9,17 @@ ok() { "$1" -c 'import sys; sys.exit(sys.version_info < (3, 12))' >/dev/null 2>&
 
 find_python() {
   local c v
-  for c in ${PYTHON:-} python3.13 python3.12 python3; do
+  # Prefer 3.12 (what the GPU machines run), then any newer one.
+  for c in ${PYTHON:-} python3.12 python3 python3.13 python3.14; do
     if command -v "$c" >/dev/null 2>&1 && ok "$c"; then command -v "$c"; return; fi
   done
   # pyenv installs that are not active (e.g. python3 is 3.11, 3.12.1 installed beside it)
+  local root="${PYENV_ROOT:-$HOME/.pyenv}"
   if command -v pyenv >/dev/null 2>&1; then
-    for v in $(pyenv versions --bare 2>/dev/null | sort -rV); do
-      c="$(pyenv prefix "$v" 2>/dev/null)/bin/python3"
-      if [ -x "$c" ] && ok "$c"; then echo "$c"; return; fi
-    done
+    root="$(pyenv root 2>/dev/null || echo "$root")"
   fi
-  for c in $(ls -d "${PYENV_ROOT:-$HOME/.pyenv}"/versions/*/bin/python3 2>/dev/null | sort -rV); do
+  for c in $(ls -d "$root"/versions/3.12*/bin/python3 2>/dev/null | sort -rV) \
+           $(ls -d "$root"/versions/*/bin/python3 2>/dev/null | sort -rV); do
     if ok "$c"; then echo "$c"; return; fi
   done
   return 1
