@@ -113,17 +113,22 @@ class Trial:
             d = d.replace(qfrc_applied=self.linear_damping(d))
         return mjx.step(self.mx, d), gave_up
 
-    def run_physics(self, d: mjx.Data, action, n_steps: int) -> mjx.Data:
+    def run_physics(self, d: mjx.Data, action, n_steps: int, trace_every: int = 0):
+        """Run n_steps physics steps of one period's actions. Returns d, or (d, qpos trace) with
+        the qpos after every trace_every-th step, (n_steps // trace_every, nq), if trace_every.
+        """
         base = actions.period_base(jnp, d.qpos[self._qpos])
         gave_up = jnp.zeros(self.n_modules, bool)
 
         def body(carry, i):
             d, gave_up = carry
             d, gave_up = self.physics_step(d, action, i * self.dt, base, gave_up)
-            return (d, gave_up), None
+            return (d, gave_up), (d.qpos if trace_every else None)
 
-        (d, _), _ = jax.lax.scan(body, (d, gave_up), jnp.arange(n_steps))
-        return d
+        (d, _), qpos = jax.lax.scan(body, (d, gave_up), jnp.arange(n_steps))
+        if not trace_every:
+            return d
+        return d, qpos[trace_every - 1 :: trace_every]
 
     def com(self, d: mjx.Data) -> jax.Array:
         return d.subtree_com[0]
@@ -148,14 +153,18 @@ class Trial:
             data=d, learner=learner.init(k_order, params), key=k_learn, com=self.com(d)
         )
 
-    def step(self, state: TrialState, params: learner.LearnerParams):
-        """One learning period: choose, run the physics, reward, learn. Returns (state, record)."""
+    def step(self, state: TrialState, params: learner.LearnerParams, trace_every: int = 0):
+        """One learning period: choose, run the physics, reward, learn. Returns (state, record),
+        or (state, record, qpos trace) when trace_every > 0 (see run_physics).
+        """
         ls = state.learner
         draws = learner.draw(jax.random.fold_in(state.key, ls.period), self.n_modules)
         action = learner.select(ls, params, draws)
-        d = self.run_physics(state.data, action, self.period_steps)
+        out = self.run_physics(state.data, action, self.period_steps, trace_every)
+        d = out[0] if trace_every else out
         com = self.com(d)
         reward = self.distance(state.com, com)
         ls = learner.update(ls, params, action, reward)
         record = PeriodRecord(reward=reward, action=action, q=ls.q, com=com)
-        return state.replace(data=d, learner=ls, com=com), record
+        state = state.replace(data=d, learner=ls, com=com)
+        return (state, record, out[1]) if trace_every else (state, record)
