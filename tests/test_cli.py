@@ -12,6 +12,7 @@ import pytest
 from PIL import Image
 
 import mjx_atron
+from mjx_atron.reference import greedy_replay_mismatches
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -137,38 +138,43 @@ def test_run_writes_a_run_folder_that_numpy_reads(tmp_path):
         "--trials",
         "3",
         "--minutes",
-        "0.5",
+        "1.2",
         "--seed",
         "4",
         "--physics",
         "ussr2008",
         "--strategy",
-        "normal",
+        "accelerated",
+        "--epsilon",
+        "0",
         "--out",
         out,
         "--chunk",
-        "2",
+        "4",
     )
     assert r.returncode == 0, r.stderr
     assert "mean velocity" in r.stdout and "steps/s" in r.stdout
     run = mjx_atron.load_run(out)
-    assert run.reward.shape == (3, 4) and run.reward.dtype == np.float32
-    assert run.action.shape == (3, 4, 3)
+    assert run.reward.shape == (3, 10) and run.reward.dtype == np.float32
+    assert run.action.shape == (3, 10, 3)
     assert set(np.unique(run.action)) <= {0, 1, 2}
     assert run.period_s == 7.0
     assert run.trials[1] == {
         "index": 1,
         "robot": "two-wheeler",
-        "strategy": "normal",
+        "strategy": "accelerated",
         "alpha": 0.1,
-        "epsilon": 0.2,
+        "epsilon": 0.0,
         "seed": 4,
         "q_init": None,
     }
     # the initial phase: every module tries each action once in the first three periods
     assert all(sorted(run.action[t, :3, m]) == [0, 1, 2] for t in range(3) for m in range(3))
+    # with epsilon 0, the recorded actions are Algorithm 1's, replayed from the recorded rewards
+    for t in range(3):
+        assert greedy_replay_mismatches(run.reward[t], run.action[t], 0.1, True) == []
     meta = json.loads((out / "run.json").read_text())
-    assert meta["status"] == "complete" and meta["periods_done"] == 4
+    assert meta["status"] == "complete" and meta["periods_done"] == 10
     assert meta["environment"]["jax"] and meta["environment"]["mujoco"] == mujoco.__version__
     # plain numpy reads the arrays without this package
     np.testing.assert_array_equal(np.load(out / "reward.npy"), run.reward)
