@@ -239,7 +239,7 @@ def build_mjcf(morph: Morphology, preset: PhysicsPreset, collision: str = "dome"
           scale="{RUBBER_FREE_SCALE} {RUBBER_FREE_SCALE} {RUBBER_FREE_SCALE}"/>
     <texture name="grid" type="2d" builtin="checker" rgb1="0.62 0.66 0.70" rgb2="0.50 0.54 0.58"
              width="512" height="512"/>
-    <material name="floor" texture="grid" texrepeat="8 8" texuniform="true" reflectance="0.05"/>
+    <material name="floor" texture="grid" texrepeat="8 8" texuniform="true"/>
   </asset>
   <default>
     <default class="hemisphere">
