@@ -1,0 +1,278 @@
+"""mjx_atron.analysis on synthetic sequences with known answers, and scipy cross-checks."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mjx_atron import analysis as an
+
+A, B, C = 0, 1, 2
+
+
+def seq(text):
+    """A code sequence from letters, one letter a period: "AAB" -> [0, 0, 1]."""
+    return np.array(["ABCDEFGH".index(ch) for ch in text])
+
+
+def unseq(codes):
+    return "".join("ABCDEFGH"[int(c)] for c in codes)
+
+
+# -- codes ----------------------------------------------------------------------------------------
+
+
+def test_letters_codes_roundtrip():
+    assert an.letters_to_code("SRL") == 5
+    assert an.letters_to_code("lss") == 18
+    assert an.code_to_letters(5, 3) == "SRL"
+    assert an.code_to_letters(0, 0) == ""
+    for code in range(27):
+        assert an.letters_to_code(an.code_to_letters(code, 3)) == code
+    np.testing.assert_array_equal(an.code_to_letters(np.array([[5, 0]]), 3), [["SRL", "SSS"]])
+    with pytest.raises(ValueError):
+        an.letters_to_code("SXR")
+
+
+def test_hamming():
+    assert an.hamming(an.letters_to_code("SRL"), an.letters_to_code("SRL"), 3) == 0
+    assert an.hamming(an.letters_to_code("SRL"), an.letters_to_code("LRL"), 3) == 1
+    assert an.hamming(an.letters_to_code("SRLS"), an.letters_to_code("RLSL"), 4) == 4
+
+
+def test_controller_codes_active_ties_and_shapes():
+    q = np.zeros((2, 4, 3), np.float32)  # 2 periods, 4 modules
+    q[0, 0] = [0, 1, 0]  # R
+    q[0, 1] = [5, 5, 5]  # tie -> S
+    q[0, 2] = [0, 1, 1]  # tie R/L -> R
+    q[0, 3] = [0, 0, 2]  # L (disabled below)
+    q[1, :, 2] = 1  # all L
+    assert an.controller_codes(q).tolist() == [an.letters_to_code("RSRL"), 80]
+    active = np.array([True, True, True, False])
+    assert an.controller_codes(q, active, letters=True).tolist() == ["RSR", "LLL"]
+    assert an.controller_codes(q, [0, 3], letters=True).tolist() == ["RL", "LL"]
+    batch = np.stack([q, q[::-1]])
+    assert an.controller_codes(batch, active).tolist() == [[10, 26], [26, 10]]
+    with pytest.raises(ValueError):
+        an.controller_codes(np.zeros((4, 3)))
+
+
+# -- censoring ------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "raw, censored",
+    [
+        ("AAABAA", "AAAAAA"),  # a blip that returns
+        ("AAABBBB", "AAABBBB"),  # a real transition
+        ("AABCCCC", "AAACCCC"),  # a blip on the way from A to C
+        ("BAAAAA", "BAAAAA"),  # the first run is always kept
+        ("AAAAB", "AAAAA"),  # a blip at the end
+        ("AAABB", "AAAAA"),  # two periods at the end: still a blip
+        ("AAABBB", "AAABBB"),  # three at the end: real
+        ("AAAA", "AAAA"),
+        ("ABABABAB", "AAAAAAAA"),  # alternating: all blips
+        ("AABBAABBCCC", "AAAAAAAACCC"),
+        ("AAABBCBBB", "AAAAAABBB"),  # a run of 2 is a blip even if B comes back
+        ("", ""),
+    ],
+)
+def test_censor_examples(raw, censored):
+    assert unseq(an.censor_blips(seq(raw))) == censored
+
+
+def test_censor_max_blip_and_batch():
+    assert unseq(an.censor_blips(seq("AABAA"), max_blip=0)) == "AABAA"
+    assert unseq(an.censor_blips(seq("AAABBBAA"), max_blip=3)) == "AAAAAAAA"
+    batch = np.stack([seq("AAABAA"), seq("AABCCC")])
+    out = an.censor_blips(batch)
+    assert [unseq(r) for r in out] == ["AAAAAA", "AAACCC"]
+    with pytest.raises(ValueError):
+        an.censor_blips(seq("AB"), max_blip=-1)
+
+
+def test_transitions_sizes():
+    s = an.letters_to_code
+    codes = [s("SSS")] * 4 + [s("SRS")] + [s("LRL")] * 5 + [s("LLL")] * 3
+    # SRS is a one-period blip: the transition SSS -> LRL is where LRL starts, size 3.
+    assert an.transitions(codes, 3) == [
+        (5, s("SSS"), s("LRL"), 3),
+        (10, s("LRL"), s("LLL"), 1),
+    ]
+    assert an.transitions(codes, 3, max_blip=0)[0] == (4, s("SSS"), s("SRS"), 1)
+    assert an.transitions([7, 7, 7], 2) == []
+
+
+# -- convergence ----------------------------------------------------------------------------------
+
+
+def test_convergence_cases():
+    opt = [C]
+    assert an.convergence_period(seq("AAACCCCBBBCCCC"), opt) == 10  # left for 3: later entry
+    assert an.convergence_period(seq("AAACCCCBBCCCC"), opt) == 3  # left for 2: censored
+    assert an.convergence_period(seq("AAACCCCBDCCCC"), opt) == 3  # 2 periods, 2 controllers
+    assert an.convergence_period(seq("AAACCCDDDD"), [C, 3]) == 3  # moves within the set
+    assert an.convergence_period(seq("AAACCCCBBB"), opt) == -1  # leaves at the end
+    assert an.convergence_period(seq("AAACCCCBB"), opt) == 3  # the trailing blip is censored
+    assert an.convergence_period(seq("CCCC"), opt) == 0
+    assert an.convergence_period(seq("AAAA"), opt) == -1
+    assert an.convergence_period(seq("AAAACC"), opt) == -1  # entered only for a blip
+    assert an.convergence_period(seq("AAAACC"), opt, max_blip=1) == 4
+    assert an.convergence_period(seq(""), opt) == -1
+    batch = np.stack([seq("AAACCC"), seq("AAAAAA")])
+    np.testing.assert_array_equal(an.convergence_period(batch, opt), [3, -1])
+
+
+def test_convergence_with_letter_set_and_time():
+    s = an.letters_to_code
+    codes = [s("SS")] * 5 + [s("RL")] * 5
+    assert an.convergence_period(codes, {"RL", "LR"}) == 5
+    assert an.convergence_time_s(5) == 42.0
+    assert np.isnan(an.convergence_time_s(-1))
+    np.testing.assert_array_equal(an.convergence_time_s(np.array([0, 9]), 2.0), [2.0, 20.0])
+
+
+def test_transitions_before_convergence_table1():
+    s = an.letters_to_code
+    opt = {"LLLL"}
+    t1 = [s("SSSS")] * 3 + [s("RSSS")] * 3 + [s("LLLL")] * 6  # sizes 1, 4; converges at 6
+    t2 = [s("SSSS")] * 3 + [s("RRSS")] * 3 + [s("LLSS")] * 3 + [s("LLLL")] * 3  # 2, 2, 2
+    t3 = [s("LLLL")] * 12  # converged at 0, no transitions
+    t4 = [s("SSSS")] * 4 + [s("RRRS")] * 8  # never converges: one transition of size 3
+    t5 = [s("SSSS")] * 3 + [s("LLLL")] * 3 + [s("SLLL")] * 3 + [s("LLLL")] * 3  # 4, 1, 1
+    codes = np.array([t1, t2, t3, t5, t4])
+    r = an.transitions_before_convergence(codes, 4, opt)
+    assert r["n_trials"] == 5 and r["n_converged"] == 4 and r["n_counted"] == 4
+    np.testing.assert_array_equal(r["per_trial"], [2, 3, 0, 3])
+    assert r["mean"] == pytest.approx(2.0)
+    assert r["sd"] == pytest.approx(np.std([2, 3, 0, 3], ddof=1))
+    assert r["n_transitions"] == 8
+    assert r["size_counts"] == {1: 3, 2: 3, 3: 0, 4: 2}
+    assert r["fractions"] == pytest.approx({1: 3 / 8, 2: 3 / 8, 3: 0.0, 4: 2 / 8})
+    everything = an.transitions_before_convergence(codes, 4, opt, converged_only=False)
+    assert everything["n_counted"] == 5 and everything["size_counts"][3] == 1
+    # start drops the first periods: t1 then starts in RSSS (one transition to LLLL).
+    later = an.transitions_before_convergence(codes[:1], 4, opt, start=3)
+    np.testing.assert_array_equal(later["per_trial"], [1])
+    assert later["size_counts"][4] == 1
+    empty = an.transitions_before_convergence(codes[4:], 4, opt)
+    assert empty["n_counted"] == 0 and np.isnan(empty["mean"]) and np.isnan(empty["fractions"][1])
+
+
+# -- velocity -------------------------------------------------------------------------------------
+
+
+def test_window_mean_velocity():
+    period_s = 7.0
+    n = 515  # ends at 3605 s
+    reward = np.tile(np.arange(n, dtype=float), (2, 1))
+    reward[1] *= 2
+    end = (np.arange(n) + 1) * period_s
+    inside = (end > 3000) & (end <= 3600)
+    assert inside.sum() == 86 and np.flatnonzero(inside)[0] == 428
+    v = an.window_mean_velocity(reward, period_s, 50, 60)
+    np.testing.assert_allclose(v, [reward[0, inside].mean() / 7, reward[1, inside].mean() / 7])
+    # An end time exactly on the window's start is out, one on its end is in.
+    r = np.array([1.0, 2.0, 4.0, 8.0])  # periods end at 60, 120, 180, 240 s
+    assert an.window_mean_velocity(r, 60.0, 1, 3) == pytest.approx((2 + 4) / 2 / 60)
+    with pytest.raises(ValueError):
+        an.window_mean_velocity(r, 60.0, 10, 20)  # no period in the window
+    with pytest.raises(ValueError):
+        an.window_mean_velocity(r, 60.0, 2, 6)  # the recording stops short of the window
+
+
+# -- statistics -----------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_welch_against_scipy_and_formula(seed):
+    from scipy import stats
+
+    rng = np.random.default_rng(seed)
+    a = rng.normal(0.0, 1.0, 12 + seed)
+    b = rng.normal(0.5, 3.0, 30 - seed)
+    t, df, p = an.welch(a, b)
+    ref = stats.ttest_ind(a, b, equal_var=False)
+    np.testing.assert_allclose([t, p], [ref.statistic, ref.pvalue], rtol=1e-12)
+    np.testing.assert_allclose([t, df, p], an.welch_manual(a, b), rtol=1e-10)
+    assert 0 < p < 1 and min(a.size, b.size) - 1 <= df <= a.size + b.size - 2
+
+
+def test_bootstrap_ci_contains_mean_and_shrinks():
+    rng = np.random.default_rng(1)
+    small, large = rng.normal(2.0, 1.0, 20), rng.normal(2.0, 1.0, 2000)
+    lo, hi = an.bootstrap_ci(small, n=2000)
+    assert lo < small.mean() < hi
+    lo2, hi2 = an.bootstrap_ci(large, n=2000)
+    assert lo2 < large.mean() < hi2
+    assert hi2 - lo2 < (hi - lo) / 4
+    assert an.bootstrap_ci(small, n=2000) == (lo, hi)  # seeded
+    lo3, hi3 = an.bootstrap_ci(small, stat=np.median, n=2000, level=0.5, method="BCa")
+    assert lo3 <= np.median(small) <= hi3 and hi3 - lo3 < hi - lo
+
+
+# -- summary --------------------------------------------------------------------------------------
+
+
+def q_for(letters_per_period, n_modules):
+    """Q (periods, modules, 3) whose argmax spells the given controllers (all modules active)."""
+    q = np.zeros((len(letters_per_period), n_modules, 3), np.float32)
+    for t, word in enumerate(letters_per_period):
+        for m, ch in enumerate(word):
+            q[t, m, "SRL".index(ch)] = 1.0
+    return q
+
+
+def test_summarize_trials():
+    period_s = 7.0
+    n = 100
+    t1 = ["SSS"] * 10 + ["RSS"] * 10 + ["RLS"] * (n - 20)  # converges at 10
+    t2 = ["SSS"] * n  # never
+    q = np.stack([q_for(t1, 3), q_for(t2, 3)])
+    q = np.concatenate([q, np.ones((2, n, 1, 3), np.float32)], axis=2)  # a disabled 4th module
+    active = np.array([True, True, True, False])
+    reward = np.stack([np.full(n, 0.7), np.full(n, 0.07)])
+    s = an.summarize_trials(q, reward, active, {"RSS", "RLS"}, period_s)
+    np.testing.assert_array_equal(s["convergence_period"], [10, -1])
+    np.testing.assert_array_equal(s["converged"], [True, False])
+    assert s["convergence_time_s"][0] == 77.0 and np.isnan(s["convergence_time_s"][1])
+    np.testing.assert_array_equal(s["n_transitions"], [2, 0])
+    np.testing.assert_array_equal(s["n_transitions_to_convergence"], [1, -1])
+    np.testing.assert_allclose(s["velocity"], [0.1, 0.01])
+    assert s["final_controller"].tolist() == ["RLS", "SSS"]
+    assert s["window_min"] == pytest.approx((n * period_s / 60 - 10, n * period_s / 60))
+    one = an.summarize_trials(q[0], reward[0], active, {"RSS", "RLS"}, period_s, start=12)
+    np.testing.assert_array_equal(one["convergence_period"], [12])
+    with pytest.raises(ValueError):
+        an.summarize_trials(q, reward, active, {"RS"}, period_s)  # wrong controller length
+
+
+# -- properties -----------------------------------------------------------------------------------
+
+sequences = st.lists(st.integers(0, 3), max_size=40).map(np.array)
+
+
+@settings(max_examples=200, deadline=None)
+@given(sequences, st.integers(0, 4))
+def test_censoring_idempotent_and_runs_long(s, max_blip):
+    once = an.censor_blips(s, max_blip)
+    np.testing.assert_array_equal(an.censor_blips(once, max_blip), once)
+    assert once.shape == s.shape
+    if s.size:
+        assert once[0] == s[0]
+        starts = np.concatenate([[0], np.flatnonzero(once[1:] != once[:-1]) + 1, [s.size]])
+        assert (np.diff(starts)[1:] > max_blip).all()  # every run after the first is long
+        assert set(once.tolist()) <= set(s.tolist())
+
+
+@settings(max_examples=200, deadline=None)
+@given(sequences, st.sets(st.integers(0, 3), max_size=3), st.integers(0, 3))
+def test_converged_stays_optimal(s, opt, max_blip):
+    p = an.convergence_period(s, opt, max_blip)
+    censored = an.censor_blips(s, max_blip)
+    if p >= 0:
+        assert np.isin(censored[p:], list(opt)).all()
+        assert p == 0 or censored[p - 1] not in opt
+        assert s[p] in opt  # the entry is a real entry, not a censored one
+    else:
+        assert s.size == 0 or censored[-1] not in opt
