@@ -1,7 +1,8 @@
 """The run folder: plain JSON, CSV and .npy files that numpy/pandas read without this package.
 
     DIR/run.json      format, status, the resolved configuration, versions, device, timings
-    DIR/trials.csv    one row per trial: index, robot, strategy, alpha, epsilon, seed, q_init
+    DIR/trials.csv    one row per trial: index, robot, strategy, alpha, epsilon, seed, q_init,
+                      cell (its cell of a sweep; 0 in a run), physics
     DIR/modules.csv   one row per module: index, name, x, y, z (lattice), axis, disabled
     DIR/reward.npy    float32 (trials, periods): metres the centre of mass moved in each period
     DIR/action.npy    int8 (trials, periods, modules): 0 HomeStop, 1 RightRotate, 2 LeftRotate
@@ -27,7 +28,17 @@ import numpy as np
 
 FORMAT = "mjx-atron-run/1"
 ARRAYS = {"reward": np.float32, "action": np.int8, "q": np.float32, "com": np.float32}
-TRIAL_FIELDS = ["index", "robot", "strategy", "alpha", "epsilon", "seed", "q_init"]
+TRIAL_FIELDS = [
+    "index",
+    "robot",
+    "strategy",
+    "alpha",
+    "epsilon",
+    "seed",
+    "q_init",
+    "cell",
+    "physics",
+]
 
 
 class RunFolderError(ValueError):
@@ -203,14 +214,80 @@ def _trial_row(row: dict) -> dict:
     out["epsilon"] = float(row["epsilon"])
     out["seed"] = int(row["seed"])
     out["q_init"] = [float(v) for v in row["q_init"].split()] if row.get("q_init") else None
+    if "cell" in row:
+        out["cell"] = int(row["cell"])
     return out
 
 
-def load_run(path, robot=None) -> Run:
+@dataclass
+class SweepResults:
+    """A sweep folder: one Run per (robot, physics) group, and every trial with its cell."""
+
+    path: Path
+    manifest: dict
+    cells: list[dict]
+    runs: dict[str, Run]  # group name "ROBOT__PHYSICS" -> Run
+
+    @property
+    def trials(self) -> list[dict]:
+        """Every trial of the sweep, each with its cell and group."""
+        return [dict(t, group=g) for g, run in self.runs.items() for t in run.trials]
+
+    @property
+    def reward(self) -> np.ndarray:
+        """(all trials, periods) in the order of `trials` (every group has the same periods)."""
+        return np.concatenate([run.reward for run in self.runs.values()])
+
+    @property
+    def period_s(self) -> float:
+        return float(self.manifest["period_s"])
+
+    def run(self, robot: str, physics: str | None = None) -> Run:
+        return _select_group(self, robot, physics)
+
+    def __repr__(self) -> str:
+        return f"SweepResults({self.path}, groups={list(self.runs)}, trials={len(self.trials)})"
+
+
+def _select_group(sweep: SweepResults, robot: str, physics: str | None) -> Run:
+    names = [
+        g
+        for g, r in sweep.runs.items()
+        if r.robot == robot and (physics is None or r.meta["config"]["physics"] == physics)
+    ]
+    if not names:
+        known = ", ".join(sorted({r.robot for r in sweep.runs.values()}))
+        raise RunFolderError(f"{sweep.path}: no group for robot {robot!r} (robots: {known})")
+    if len(names) > 1:
+        raise RunFolderError(
+            f"{sweep.path}: robot {robot!r} ran under several physics presets; "
+            f"give physics= one of "
+            f"{', '.join(sweep.runs[n].meta['config']['physics'] for n in names)}"
+        )
+    return sweep.runs[names[0]]
+
+
+def load_sweep_results(path: Path) -> SweepResults:
+    manifest = json.loads((path / "sweep.json").read_text())
+    if manifest.get("format") != "mjx-atron-sweep/1":
+        raise RunFolderError(f"{path}: unknown sweep format {manifest.get('format')!r}")
+    runs = {
+        g: load_run(path / info["folder"])
+        for g, info in manifest["groups"].items()
+        if (path / info["folder"] / "run.json").is_file()
+    }
+    return SweepResults(path, manifest, _read_csv(path / "cells.csv"), runs)
+
+
+def load_run(path, robot=None, physics=None):
+    """A run folder as a Run; a sweep folder as SweepResults, or one robot's Run with robot=."""
     path = Path(path)
+    if (path / "sweep.json").is_file():
+        sweep = load_sweep_results(path)
+        return sweep if robot is None else sweep.run(robot, physics)
     meta_path = path / "run.json"
     if not meta_path.is_file():
-        raise RunFolderError(f"{path} is not a run folder (no run.json)")
+        raise RunFolderError(f"{path} is not a run or sweep folder (no run.json or sweep.json)")
     meta = json.loads(meta_path.read_text())
     if meta.get("format") != FORMAT:
         raise RunFolderError(f"{path}: unknown run format {meta.get('format')!r}")

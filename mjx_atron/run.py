@@ -87,62 +87,8 @@ class Bar:
             self.bar.close()
 
 
-def execute_run(request: RunRequest, progress: bool = True):
-    """Run the request and write its run folder; returns the loaded Run."""
-    import jax
-
-    from mjx_atron.model import build_robot
-    from mjx_atron.results import RunWriter, create_run_folder, environment, load_run
-    from mjx_atron.runner import BatchRunner, TrialSpec, plan_chunks, stack_params, trial_key
-    from mjx_atron.trial import Trial, TrialConfig, strategy_params
-
-    morph = request.morph
-    robot = build_robot(morph, request.physics)
-    config = TrialConfig(
-        period_s=request.period_s, settle_s=request.settle_s, reward=request.reward
-    )
-    trial = Trial(robot, config)
-    n_periods = request.n_periods
-    n_chunks, chunk = plan_chunks(n_periods, request.chunk_periods)
-    epsilon = 1.0 if request.strategy == "random" else request.epsilon  # recorded as in effect
-    specs = [
-        TrialSpec(
-            i, morph.name, request.strategy, request.alpha, epsilon, request.seed, request.q_init
-        )
-        for i in range(request.trials)
-    ]
-    params = stack_params(
-        [
-            strategy_params(s.strategy, s.alpha, s.epsilon, morph.n_modules, morph.active, s.q_init)
-            for s in specs
-        ]
-    )
-    keys = jax.vmap(lambda i: trial_key(request.seed, i))(np.arange(request.trials))
-
-    out = create_run_folder(request.out)
-    meta = {
-        "config": {
-            "robot": morph.name,
-            "morphology": morph.to_dict(),
-            "physics": request.physics,
-            "timestep": robot.preset.timestep,
-            "period_s": request.period_s,
-            "settle_s": request.settle_s,
-            "reward": request.reward,
-            "minutes": request.minutes,
-            "n_periods": n_periods,
-            "chunk_periods": chunk,
-            "n_trials": request.trials,
-            "strategy": request.strategy,
-            "alpha": request.alpha,
-            "epsilon": request.epsilon,
-            "seed": request.seed,
-            "q_init": list(request.q_init) if request.q_init else None,
-            "command": " ".join(sys.argv),
-        },
-        "environment": environment(),
-    }
-    modules = [
+def module_rows(morph: Morphology) -> list[dict]:
+    return [
         {
             "index": i,
             "name": m.name,
@@ -154,22 +100,76 @@ def execute_run(request: RunRequest, progress: bool = True):
         }
         for i, m in enumerate(morph.modules)
     ]
+
+
+@dataclass
+class GroupResult:
+    """What running one robot's batch gave: timings and the summary velocity per trial."""
+
+    out: Path
+    wall_s: float
+    compile_s: float
+    steps_per_s: float
+    physics_steps: int
+    velocity: np.ndarray  # (trials,) m/s over the summary window
+    window_min: float
+
+
+def execute_group(
+    out: Path,
+    morph: Morphology,
+    physics: str,
+    config,
+    specs,
+    n_periods: int,
+    chunk_periods: int,
+    meta: dict,
+    bar: Bar,
+) -> GroupResult:
+    """Run every trial of one robot and physics as one batched program into run folder `out`.
+
+    specs: TrialSpec per trial (their parameters may differ: one compiled program serves all).
+    """
+    from mjx_atron.model import build_robot
+    from mjx_atron.results import RunWriter, create_run_folder, environment
+    from mjx_atron.runner import BatchRunner, plan_chunks, stack_params, trial_keys
+    from mjx_atron.trial import Trial, strategy_params
+
+    robot = build_robot(morph, physics)
+    trial = Trial(robot, config)
+    n_chunks, chunk = plan_chunks(n_periods, chunk_periods)
+    params = stack_params(
+        [
+            strategy_params(s.strategy, s.alpha, s.epsilon, morph.n_modules, morph.active, s.q_init)
+            for s in specs
+        ]
+    )
+    keys = trial_keys(specs)
+    create_run_folder(out)
+    meta = dict(meta)
+    meta["config"] = dict(
+        meta.get("config", {}),
+        robot=morph.name,
+        morphology=morph.to_dict(),
+        physics=physics,
+        timestep=robot.preset.timestep,
+        period_s=config.period_s,
+        settle_s=config.settle_s,
+        reward=config.reward,
+        n_periods=n_periods,
+        chunk_periods=chunk,
+        n_trials=len(specs),
+    )
+    meta["environment"] = environment()
     writer = RunWriter(
         out,
         meta,
         [s.as_dict() for s in specs],
-        modules,
-        (request.trials, n_periods, morph.n_modules),
+        module_rows(morph),
+        (len(specs), n_periods, morph.n_modules),
     )
-    bar = Bar(n_periods, progress, f"{morph.name} x{request.trials}")
     runner = BatchRunner(trial, chunk)
     start = time.perf_counter()
-    if progress:
-        print(
-            f"compiling {morph.name} ({morph.n_modules} modules, {request.trials} trials, "
-            f"{request.physics} physics) ...",
-            file=sys.stderr,
-        )
 
     def on_chunk(c, record, prog):
         writer.add(c * chunk, record)
@@ -177,33 +177,101 @@ def execute_run(request: RunRequest, progress: bool = True):
         recent = writer.arrays["reward"][:, max(0, done - chunk) : done]
         bar.update(
             min(chunk, n_periods - c * chunk),
-            f"{BatchRunner.steps_per_s(prog):,.0f} steps/s, "
-            f"v={recent.mean() / request.period_s:.4f} m/s",
+            f"{morph.name}: {BatchRunner.steps_per_s(prog):,.0f} steps/s, "
+            f"v={recent.mean() / config.period_s:.4f} m/s",
         )
 
-    try:
-        prog = runner.run(keys, params, n_chunks, on_chunk)
-    finally:
-        bar.close()
+    prog = runner.run(keys, params, n_chunks, on_chunk)
     wall = time.perf_counter() - start
-    steps_per_s = BatchRunner.steps_per_s(prog)
-    first, window_min = summary_window(n_periods, request.period_s)
-    velocity = writer.arrays["reward"][:, first:].mean(axis=1) / request.period_s
+    first, window_min = summary_window(n_periods, config.period_s)
+    velocity = writer.arrays["reward"][:, first:].mean(axis=1) / config.period_s
+    result = GroupResult(
+        out,
+        wall,
+        prog.compile_s,
+        BatchRunner.steps_per_s(prog),
+        prog.physics_steps,
+        velocity,
+        window_min,
+    )
     writer.finish(
         timing={
             "wall_s": wall,
             "compile_s": prog.compile_s,
             "physics_steps": prog.physics_steps,
-            "steps_per_s": steps_per_s,
-            "simulated_s_per_trial": n_periods * request.period_s + request.settle_s,
+            "steps_per_s": result.steps_per_s,
+            "simulated_s_per_trial": n_periods * config.period_s + config.settle_s,
         }
     )
-    sd = velocity.std(ddof=1) if len(velocity) > 1 else 0.0
+    return result
+
+
+def describe_velocity(v: np.ndarray) -> str:
+    sd = v.std(ddof=1) if len(v) > 1 else 0.0
+    return f"{v.mean():.4f} m/s (sd {sd:.4f}, min {v.min():.4f}, max {v.max():.4f})"
+
+
+def execute_run(request: RunRequest, progress: bool = True):
+    """Run the request and write its run folder; returns the loaded Run."""
+    from mjx_atron.results import load_run
+    from mjx_atron.runner import TrialSpec
+    from mjx_atron.trial import TrialConfig
+
+    morph = request.morph
+    config = TrialConfig(
+        period_s=request.period_s, settle_s=request.settle_s, reward=request.reward
+    )
+    epsilon = 1.0 if request.strategy == "random" else request.epsilon  # recorded as in effect
+    specs = [
+        TrialSpec(
+            i,
+            morph.name,
+            request.strategy,
+            request.alpha,
+            epsilon,
+            request.seed,
+            request.q_init,
+            0,
+            request.physics,
+        )
+        for i in range(request.trials)
+    ]
+    meta = {
+        "config": {
+            "minutes": request.minutes,
+            "strategy": request.strategy,
+            "alpha": request.alpha,
+            "epsilon": request.epsilon,
+            "seed": request.seed,
+            "q_init": list(request.q_init) if request.q_init else None,
+            "command": " ".join(sys.argv),
+        }
+    }
+    if progress:
+        print(
+            f"compiling {morph.name} ({morph.n_modules} modules, {request.trials} trials, "
+            f"{request.physics} physics) ...",
+            file=sys.stderr,
+        )
+    bar = Bar(request.n_periods, progress, f"{morph.name} x{request.trials}")
+    try:
+        res = execute_group(
+            Path(request.out),
+            morph,
+            request.physics,
+            config,
+            specs,
+            request.n_periods,
+            request.chunk_periods,
+            meta,
+            bar,
+        )
+    finally:
+        bar.close()
     print(
         f"{morph.name}, {request.strategy}, {request.trials} trials x {request.minutes:g} min: "
-        f"mean velocity over the last {window_min:g} min {velocity.mean():.4f} m/s "
-        f"(sd {sd:.4f}, min {velocity.min():.4f}, max {velocity.max():.4f})\n"
-        f"wall time {wall:.1f} s (compile {prog.compile_s:.1f} s), "
-        f"{steps_per_s:,.0f} physics steps/s, results in {out}"
+        f"mean velocity over the last {res.window_min:g} min {describe_velocity(res.velocity)}\n"
+        f"wall time {res.wall_s:.1f} s (compile {res.compile_s:.1f} s), "
+        f"{res.steps_per_s:,.0f} physics steps/s, results in {res.out}"
     )
-    return load_run(out)
+    return load_run(res.out)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import time
+import zlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -26,6 +27,17 @@ class TrialSpec:
     epsilon: float
     seed: int
     q_init: tuple[float, float, float] | None = None
+    cell: int = 0
+    physics: str = "realistic"
+
+    @property
+    def cell_label(self) -> str:
+        """The cell's identity: what its trials share (their random streams derive from it)."""
+        q = "-" if self.q_init is None else ",".join(f"{v:g}" for v in self.q_init)
+        return f"{self.physics}|{self.strategy}|{self.alpha:g}|{self.epsilon:g}|{q}"
+
+    def key(self) -> jax.Array:
+        return trial_key(self.seed, self.index, self.robot, self.cell_label)
 
     def as_dict(self) -> dict:
         return {
@@ -36,12 +48,23 @@ class TrialSpec:
             "epsilon": self.epsilon,
             "seed": self.seed,
             "q_init": "" if self.q_init is None else " ".join(f"{v:g}" for v in self.q_init),
+            "cell": self.cell,
+            "physics": self.physics,
         }
 
 
-def trial_key(seed: int, index: int) -> jax.Array:
-    """A trial's random stream: from the recorded root seed and the trial's index alone."""
-    return jax.random.fold_in(jax.random.key(seed), index)
+def trial_key(seed: int, index: int, robot: str = "", cell: str = "") -> jax.Array:
+    """A trial's random stream, from the recorded root seed and the trial's identity alone
+    (robot, cell, index within the cell), never from its place in a batch.
+    """
+    key = jax.random.key(seed)
+    for label in (robot, cell):
+        key = jax.random.fold_in(key, np.uint32(zlib.crc32(label.encode())))
+    return jax.random.fold_in(key, index)
+
+
+def trial_keys(specs: list[TrialSpec]) -> jax.Array:
+    return jnp.stack([s.key() for s in specs])
 
 
 def stack_params(params: list[learner.LearnerParams]) -> learner.LearnerParams:

@@ -167,6 +167,8 @@ def test_run_writes_a_run_folder_that_numpy_reads(tmp_path):
         "epsilon": 0.0,
         "seed": 4,
         "q_init": None,
+        "cell": 0,
+        "physics": "ussr2008",
     }
     # the initial phase: every module tries each action once in the first three periods
     assert all(sorted(run.action[t, :3, m]) == [0, 1, 2] for t in range(3) for m in range(3))

@@ -1,0 +1,386 @@
+"""Sweep files (TOML) and running them: robots x physics x strategies x ALPHA x EPSILON x seeds.
+
+A sweep file:
+
+    name = "quick"                 # required
+    description = "..."            # optional
+    minutes = 4                    # simulated minutes of every trial (required)
+    seed = 0                       # root seed (default 0)
+    period_s = 7.0                 # optional, default 7
+    settle_s = 2.0                 # optional, default 2
+    reward = "3d"                  # or "horizontal"
+    chunk_periods = 16             # periods per compiled chunk
+
+    [[grid]]                       # one or more grids; each is a full product
+    robots = ["two-wheeler"]       # shipped names, millipede-N, or morphology files (relative to
+                                   # the sweep file)
+    physics = ["realistic"]        # default ["realistic"]
+    strategies = ["random", "normal", "accelerated"]
+    alpha = [0.1]                  # default [0.1]
+    epsilon = [0.2]                # default [0.2]
+    trials = 10                    # trials per cell
+    q_init = [0.1, 0.0, 0.0]       # optional explicit initial Q
+    disabled = ["y1", "y2"]        # optional: modules held at home; the robot becomes NAME-Kactive
+
+Each (robot, physics) pair runs as one batched program holding all its cells and trials. A
+cell is one (robot, physics, strategy, ALPHA, EPSILON, initial Q); its trials are numbered
+0..trials-1 and draw their random streams from (seed, robot, cell, index) alone.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+import time
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from mjx_atron.morphology import Morphology, MorphologyError, get_robot, load_morphology
+
+FORMAT = "mjx-atron-sweep/1"
+STRATEGIES = ("normal", "accelerated", "random")
+PHYSICS = ("realistic", "ussr2008")
+TOP_KEYS = {
+    "name",
+    "description",
+    "minutes",
+    "seed",
+    "period_s",
+    "settle_s",
+    "reward",
+    "chunk_periods",
+    "grid",
+}
+GRID_KEYS = {"robots", "physics", "strategies", "alpha", "epsilon", "trials", "q_init", "disabled"}
+MAX_TRIALS = 10_000_000
+
+
+class SweepError(ValueError):
+    """An invalid sweep file; the message is one line."""
+
+
+@dataclass(frozen=True)
+class Cell:
+    index: int
+    robot: str
+    physics: str
+    strategy: str
+    alpha: float
+    epsilon: float
+    q_init: tuple[float, float, float] | None
+    trials: int
+
+    @property
+    def group(self) -> str:
+        return f"{self.robot}__{self.physics}"
+
+
+@dataclass(frozen=True)
+class Sweep:
+    name: str
+    description: str
+    minutes: float
+    seed: int
+    period_s: float
+    settle_s: float
+    reward: str
+    chunk_periods: int
+    cells: tuple[Cell, ...]
+    morphologies: dict  # robot name -> Morphology
+
+    @property
+    def n_periods(self) -> int:
+        return int(math.floor(self.minutes * 60.0 / self.period_s + 1e-9))
+
+    @property
+    def n_trials(self) -> int:
+        return sum(c.trials for c in self.cells)
+
+    def groups(self) -> dict[str, list[Cell]]:
+        out: dict[str, list[Cell]] = {}
+        for c in self.cells:
+            out.setdefault(c.group, []).append(c)
+        return out
+
+    def trial_hours(self) -> float:
+        return self.n_trials * self.n_periods * self.period_s / 3600.0
+
+
+def _fail(source, message):
+    raise SweepError(f"{source}: {message}")
+
+
+def _number(source, where, value, lo=None, hi=None, lo_open=False, integer=False):
+    ok_type = isinstance(value, int) if integer else isinstance(value, int | float)
+    if isinstance(value, bool) or not ok_type or not math.isfinite(value):
+        kind = "an integer" if integer else "a number"
+        _fail(source, f"{where} must be {kind}, not {value!r}")
+    if lo is not None and (value <= lo if lo_open else value < lo):
+        _fail(source, f"{where} must be {'>' if lo_open else '>='} {lo}, not {value!r}")
+    if hi is not None and value > hi:
+        _fail(source, f"{where} must be <= {hi}, not {value!r}")
+    return value
+
+
+def _list(source, where, value, default=None):
+    if value is None:
+        if default is None:
+            _fail(source, f"{where} is required")
+        return default
+    if not isinstance(value, list) or not value:
+        _fail(source, f"{where} must be a non-empty list, not {value!r}")
+    return value
+
+
+def _morphology(source, base: Path, name, disabled):
+    if not isinstance(name, str) or not name:
+        _fail(source, f"robot names must be strings, not {name!r}")
+    try:
+        if name.endswith(".json"):
+            morph = load_morphology(base / name)
+        else:
+            morph = get_robot(name)
+    except MorphologyError as e:
+        _fail(source, str(e))
+    if disabled is None:
+        return morph
+    if not isinstance(disabled, list) or not all(isinstance(d, str) for d in disabled):
+        _fail(source, f"disabled must be a list of module names, not {disabled!r}")
+    unknown = sorted(set(disabled) - set(morph.names))
+    if unknown:
+        _fail(source, f"robot {morph.name!r} has no module {unknown[0]!r} (in disabled)")
+    modules = tuple(
+        dataclasses.replace(m, disabled=m.disabled or m.name in disabled) for m in morph.modules
+    )
+    active = sum(not m.disabled for m in modules)
+    try:
+        return dataclasses.replace(morph, name=f"{morph.name}-{active}active", modules=modules)
+    except MorphologyError as e:
+        _fail(source, str(e))
+
+
+def parse_sweep(data: object, source: str = "<sweep>", base: Path = Path(".")) -> Sweep:
+    """Validate a parsed sweep file; every problem is a one-line SweepError."""
+    if not isinstance(data, dict):
+        _fail(source, "a sweep file must be a TOML table")
+    unknown = sorted(set(data) - TOP_KEYS)
+    if unknown:
+        _fail(source, f"unknown key {unknown[0]!r} (known: {', '.join(sorted(TOP_KEYS))})")
+    name = data.get("name")
+    if not isinstance(name, str) or not name.strip():
+        _fail(source, "name must be a non-empty string")
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        _fail(source, "description must be a string")
+    if "minutes" not in data:
+        _fail(source, "minutes is required")
+    minutes = float(_number(source, "minutes", data["minutes"], 0, 100_000, lo_open=True))
+    seed = _number(source, "seed", data.get("seed", 0), 0, 2**32 - 1, integer=True)
+    period_s = float(_number(source, "period_s", data.get("period_s", 7.0), 0, 600, True))
+    settle_s = float(_number(source, "settle_s", data.get("settle_s", 2.0), 0, 600))
+    reward = data.get("reward", "3d")
+    if reward not in ("3d", "horizontal"):
+        _fail(source, f"reward must be '3d' or 'horizontal', not {reward!r}")
+    chunk = _number(
+        source, "chunk_periods", data.get("chunk_periods", 16), 1, 100_000, integer=True
+    )
+    if minutes * 60.0 / period_s < 1:
+        _fail(source, f"minutes {minutes:g} is shorter than one {period_s:g} s period")
+    grids = data.get("grid")
+    if not isinstance(grids, list) or not grids or not all(isinstance(g, dict) for g in grids):
+        _fail(source, "at least one [[grid]] table is required")
+
+    cells: list[Cell] = []
+    seen = set()
+    morphs: dict[str, Morphology] = {}
+    for gi, grid in enumerate(grids):
+        where = f"grid {gi + 1}"
+        unknown = sorted(set(grid) - GRID_KEYS)
+        if unknown:
+            _fail(
+                source,
+                f"{where}: unknown key {unknown[0]!r} (known: {', '.join(sorted(GRID_KEYS))})",
+            )
+        robots = _list(source, f"{where}: robots", grid.get("robots"))
+        physics = _list(source, f"{where}: physics", grid.get("physics"), ["realistic"])
+        strategies = _list(source, f"{where}: strategies", grid.get("strategies"))
+        alphas = _list(source, f"{where}: alpha", grid.get("alpha"), [0.1])
+        epsilons = _list(source, f"{where}: epsilon", grid.get("epsilon"), [0.2])
+        if "trials" not in grid:
+            _fail(source, f"{where}: trials is required")
+        trials = _number(source, f"{where}: trials", grid["trials"], 1, MAX_TRIALS, integer=True)
+        for p in physics:
+            if p not in PHYSICS:
+                _fail(source, f"{where}: unknown physics {p!r} (choose from {', '.join(PHYSICS)})")
+        for s in strategies:
+            if s not in STRATEGIES:
+                _fail(
+                    source, f"{where}: unknown strategy {s!r} (choose from {', '.join(STRATEGIES)})"
+                )
+        for a in alphas:
+            _number(source, f"{where}: alpha", a, 0, 1, lo_open=True)
+        for e in epsilons:
+            _number(source, f"{where}: epsilon", e, 0, 1)
+        q_init = grid.get("q_init")
+        if q_init is not None:
+            if not isinstance(q_init, list) or len(q_init) != 3:
+                _fail(source, f"{where}: q_init must be three numbers, not {q_init!r}")
+            q_init = tuple(float(_number(source, f"{where}: q_init", v)) for v in q_init)
+        for r in robots:
+            morph = _morphology(source, base, r, grid.get("disabled"))
+            if morph.name in morphs and morphs[morph.name].to_dict() != morph.to_dict():
+                _fail(source, f"{where}: two different robots are both named {morph.name!r}")
+            morphs[morph.name] = morph
+            for p in physics:
+                for s in strategies:
+                    for a in alphas:
+                        for e in [1.0] if s == "random" else epsilons:
+                            key = (morph.name, p, s, float(a), float(e), q_init)
+                            if key in seen:
+                                _fail(
+                                    source,
+                                    f"{where}: cell {morph.name}/{p}/{s}/alpha {a}/"
+                                    f"epsilon {e} appears twice",
+                                )
+                            seen.add(key)
+                            cells.append(
+                                Cell(
+                                    len(cells),
+                                    morph.name,
+                                    p,
+                                    s,
+                                    float(a),
+                                    float(e),
+                                    q_init,
+                                    int(trials),
+                                )
+                            )
+    return Sweep(
+        name.strip(),
+        description,
+        minutes,
+        int(seed),
+        period_s,
+        settle_s,
+        reward,
+        int(chunk),
+        tuple(cells),
+        morphs,
+    )
+
+
+def load_sweep(path) -> Sweep:
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise SweepError(f"{path}: no such sweep file") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise SweepError(f"{path}: cannot read: {e}") from None
+    except tomllib.TOMLDecodeError as e:
+        raise SweepError(f"{path}: not valid TOML: {e}") from None
+    return parse_sweep(data, str(path), path.parent)
+
+
+def cell_rows(sweep: Sweep) -> list[dict]:
+    return [
+        {
+            "cell": c.index,
+            "robot": c.robot,
+            "physics": c.physics,
+            "strategy": c.strategy,
+            "alpha": c.alpha,
+            "epsilon": c.epsilon,
+            "q_init": "" if c.q_init is None else " ".join(f"{v:g}" for v in c.q_init),
+            "trials": c.trials,
+            "group": c.group,
+        }
+        for c in sweep.cells
+    ]
+
+
+def execute_sweep(sweep: Sweep, out: Path, source_text: str, progress: bool = True) -> Path:
+    """Run every group of the sweep into `out`; returns the sweep folder."""
+    from mjx_atron.results import create_run_folder, environment, write_csv, write_json
+    from mjx_atron.run import Bar, describe_velocity, execute_group
+    from mjx_atron.runner import TrialSpec
+    from mjx_atron.trial import TrialConfig
+
+    out = create_run_folder(out)
+    (out / "sweep.toml").write_text(source_text)
+    write_csv(out / "cells.csv", list(cell_rows(sweep)[0]), cell_rows(sweep))
+    groups = sweep.groups()
+    manifest = {
+        "format": FORMAT,
+        "name": sweep.name,
+        "status": "running",
+        "minutes": sweep.minutes,
+        "n_periods": sweep.n_periods,
+        "period_s": sweep.period_s,
+        "seed": sweep.seed,
+        "n_trials": sweep.n_trials,
+        "trial_hours": sweep.trial_hours(),
+        "groups": {
+            g: {"folder": f"groups/{g}", "status": "pending", "cells": [c.index for c in cs]}
+            for g, cs in groups.items()
+        },
+        "environment": environment(),
+        "command": " ".join(sys.argv),
+    }
+    write_json(out / "sweep.json", manifest)
+    config = TrialConfig(period_s=sweep.period_s, settle_s=sweep.settle_s, reward=sweep.reward)
+    bar = Bar(sweep.n_periods * len(groups), progress, f"{sweep.name}")
+    start = time.perf_counter()
+    lines = []
+    try:
+        for g, cs in groups.items():
+            robot, physics = cs[0].robot, cs[0].physics
+            specs = [
+                TrialSpec(
+                    i, robot, c.strategy, c.alpha, c.epsilon, sweep.seed, c.q_init, c.index, physics
+                )
+                for c in cs
+                for i in range(c.trials)
+            ]
+            meta = {"config": {"sweep": sweep.name, "minutes": sweep.minutes, "seed": sweep.seed}}
+            res = execute_group(
+                out / "groups" / g,
+                sweep.morphologies[robot],
+                physics,
+                config,
+                specs,
+                sweep.n_periods,
+                sweep.chunk_periods,
+                meta,
+                bar,
+            )
+            manifest["groups"][g].update(
+                status="complete",
+                wall_s=res.wall_s,
+                compile_s=res.compile_s,
+                steps_per_s=res.steps_per_s,
+            )
+            write_json(out / "sweep.json", manifest)
+            offset = 0
+            for c in cs:
+                v = res.velocity[offset : offset + c.trials]
+                offset += c.trials
+                lines.append(
+                    f"  {robot:<20} {physics:<9} {c.strategy:<11} alpha {c.alpha:<5g} "
+                    f"epsilon {c.epsilon:<4g} x{c.trials}: {describe_velocity(v)}"
+                )
+    finally:
+        bar.close()
+    wall = time.perf_counter() - start
+    manifest.update(status="complete", wall_s=wall)
+    write_json(out / "sweep.json", manifest)
+    print(
+        f"sweep {sweep.name}: {sweep.n_trials} trials x {sweep.minutes:g} min "
+        f"({sweep.trial_hours():.1f} trial-hours) in {wall:.1f} s; mean velocity over the last "
+        f"minutes per cell:"
+    )
+    print("\n".join(lines))
+    print(f"results in {out}")
+    return out

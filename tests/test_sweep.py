@@ -1,0 +1,110 @@
+"""Sweep files: validation, one batched program per robot, the sweep folder and load_run."""
+
+import json
+
+import numpy as np
+import pytest
+
+import mjx_atron
+from mjx_atron.runner import TrialSpec
+from mjx_atron.sweep import SweepError, execute_sweep, load_sweep, parse_sweep
+
+GOOD = {
+    "name": "t",
+    "minutes": 0.25,
+    "grid": [{"robots": ["two-wheeler"], "strategies": ["random", "accelerated"], "trials": 2}],
+}
+
+
+def with_(**changes):
+    d = json.loads(json.dumps(GOOD))
+    for k, v in changes.items():
+        if k.startswith("grid_"):
+            d["grid"][0][k[5:]] = v
+        else:
+            d[k] = v
+    return d
+
+
+@pytest.mark.parametrize(
+    "data,words",
+    [
+        ([], ["TOML table"]),
+        (with_(name=""), ["name"]),
+        (with_(minutes=-1), ["minutes"]),
+        (with_(minutes=0.01), ["shorter than one"]),
+        (with_(colour="red"), ["unknown key", "colour"]),
+        (with_(grid=[]), ["[[grid]]"]),
+        (with_(grid_robots=["tank"]), ["tank"]),
+        (with_(grid_strategies=["greedy"]), ["greedy"]),
+        (with_(grid_alpha=[0.0]), ["alpha"]),
+        (with_(grid_epsilon=[1.5]), ["epsilon"]),
+        (with_(grid_trials=0), ["trials"]),
+        (with_(grid_trials=True), ["trials"]),
+        (with_(grid_physics=["ode"]), ["ode"]),
+        (with_(grid_q_init=[1, 2]), ["q_init"]),
+        (with_(grid_disabled=["nope"]), ["nope"]),
+        (with_(grid_strategies=["normal", "normal"]), ["twice"]),
+        (with_(grid_speed=3), ["unknown key", "speed"]),
+    ],
+)
+def test_bad_sweeps_are_one_line_errors(data, words):
+    with pytest.raises(SweepError) as e:
+        parse_sweep(data, "s.toml")
+    msg = str(e.value)
+    assert "\n" not in msg
+    for w in words:
+        assert w in msg
+
+
+def test_shipped_sweeps_parse():
+    paper = load_sweep("sweeps/paper.toml")
+    assert {c.robot for c in paper.cells} >= {"quadrupedal-4active", "walker", "two-wheeler"}
+    q4 = [c for c in paper.cells if c.robot == "quadrupedal-4active"]
+    assert {c.strategy for c in q4} == {"normal", "accelerated"} and q4[0].q_init == (0.1, 0, 0)
+    assert int(paper.morphologies["quadrupedal-4active"].active.sum()) == 4
+    assert all(c.trials == 1000 for c in load_sweep("sweeps/paper-x100.toml").cells)
+    grid = load_sweep("sweeps/alpha-epsilon.toml")
+    assert len({c.alpha for c in grid.cells}) >= 6 and len({c.epsilon for c in grid.cells}) >= 6
+    assert load_sweep("sweeps/quick.toml").trial_hours() < 2
+
+
+def test_random_cells_collapse_to_epsilon_one():
+    s = parse_sweep(with_(grid_epsilon=[0.1, 0.2]))
+    assert sorted((c.strategy, c.epsilon) for c in s.cells) == [
+        ("accelerated", 0.1),
+        ("accelerated", 0.2),
+        ("random", 1.0),
+    ]
+
+
+def test_trial_keys_depend_on_identity_only():
+    a = TrialSpec(3, "two-wheeler", "normal", 0.1, 0.2, 7, None, cell=0)
+    b = TrialSpec(3, "two-wheeler", "normal", 0.1, 0.2, 7, None, cell=5)  # another cell index
+    c = TrialSpec(3, "two-wheeler", "normal", 0.1, 0.3, 7, None, cell=0)
+    d = TrialSpec(3, "snake-4", "normal", 0.1, 0.2, 7, None, cell=0)
+    key = lambda s: np.asarray(mjx_atron.runner.jax.random.key_data(s.key()))  # noqa: E731
+    np.testing.assert_array_equal(key(a), key(b))  # same parameters: same stream
+    assert not np.array_equal(key(a), key(c)) and not np.array_equal(key(a), key(d))
+
+
+def test_sweep_runs_every_cell_and_load_run_reads_it(tmp_path):
+    sweep = parse_sweep(with_(grid_epsilon=[0.0, 0.2]), "t.toml")
+    out = execute_sweep(sweep, tmp_path / "sw", "# source\n", progress=False)
+    results = mjx_atron.load_run(out)
+    assert list(results.runs) == ["two-wheeler__realistic"]
+    trials = results.trials
+    assert len(trials) == 6 and results.reward.shape == (6, 2)
+    assert sorted({(t["strategy"], t["epsilon"]) for t in trials}) == [
+        ("accelerated", 0.0),
+        ("accelerated", 0.2),
+        ("random", 1.0),
+    ]
+    assert {t["cell"] for t in trials} == {0, 1, 2}
+    run = mjx_atron.load_run(out, robot="two-wheeler")
+    assert run.action.shape == (6, 2, 3)
+    manifest = json.loads((out / "sweep.json").read_text())
+    assert manifest["status"] == "complete"
+    assert (out / "sweep.toml").read_text() == "# source\n"
+    with pytest.raises(mjx_atron.results.RunFolderError):
+        mjx_atron.load_run(out, robot="walker")
