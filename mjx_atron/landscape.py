@@ -1,0 +1,278 @@
+"""Ground truth of gaits: the velocity of every fixed controller (one action per active module).
+
+Each controller runs from the settled robot for `periods` learning periods; the first is
+dropped as the transient out of standing still, the rest are its velocity samples. Each repeat
+starts from the robot turned to a random heading on the floor: the physics is deterministic, so
+repeats differ only by that (an exact symmetry of a flat floor) and the rounding it brings, and
+their spread shows how sensitive a gait is to tiny perturbations. The optimal set is every
+controller whose mean velocity is within `tolerance` (relative) of the best, so symmetric twins
+are all in it. Where 3^k controllers are too many, a uniform random sample is evaluated, plus
+every controller named in `extra` (e.g. those learning trials ended on).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from mjx_atron.learner import ACTION_LETTERS
+from mjx_atron.mjx_import import mjx
+from mjx_atron.model import build_robot
+from mjx_atron.morphology import Morphology
+from mjx_atron.trial import Trial, TrialConfig
+
+
+@dataclass
+class Landscape:
+    robot: str
+    physics: str
+    controllers: list[str]  # letters, one per active module in module order
+    mean_velocity: np.ndarray  # m/s
+    std_velocity: np.ndarray  # over periods and repeats
+    optimal: np.ndarray  # bool
+    enumerated: bool  # all 3^k controllers (else a sample plus extras)
+    space: int  # 3^k
+    tolerance: float
+    periods: int
+    repeats: int
+    wall_s: float
+
+    def order(self) -> np.ndarray:
+        return np.argsort(-self.mean_velocity, kind="stable")
+
+    def write_csv(self, path: Path) -> None:
+        with open(path, "w") as f:
+            f.write("controller,mean_velocity,std_velocity,optimal\n")
+            for i in self.order():
+                f.write(
+                    f"{self.controllers[i]},{self.mean_velocity[i]:.6g},"
+                    f"{self.std_velocity[i]:.6g},{int(self.optimal[i])}\n"
+                )
+
+
+def letters(codes: np.ndarray) -> list[str]:
+    return ["".join(ACTION_LETTERS[a] for a in row) for row in codes]
+
+
+def controller_space(n_active: int, limit: int, extra=(), seed: int = 0):
+    """(codes (C, k) int, enumerated): all 3^k controllers, or `limit` sampled plus extras."""
+    space = 3**n_active
+    if space <= limit:
+        return np.array(list(itertools.product(range(3), repeat=n_active)), np.int32), True
+    rng = np.random.default_rng(seed)
+    picked = set(int(v) for v in rng.choice(space, size=limit, replace=False))
+    for e in extra:
+        picked.add(
+            int(sum(ACTION_LETTERS.index(c) * 3 ** (n_active - 1 - i) for i, c in enumerate(e)))
+        )
+    codes = np.array(sorted(picked))
+    digits = (codes[:, None] // 3 ** np.arange(n_active - 1, -1, -1)[None, :]) % 3
+    return digits.astype(np.int32), False
+
+
+class Evaluator:
+    """Runs fixed controllers of one robot in batches: one compiled program per batch size."""
+
+    def __init__(self, morph: Morphology, physics: str, periods: int, config=None):
+        self.morph = morph
+        self.trial = Trial(build_robot(morph, physics), config or TrialConfig())
+        self.periods = periods
+        self.active = np.flatnonzero(morph.active)
+        trial = self.trial
+        qpos0 = jnp.asarray(trial.robot.mj_model.qpos0)
+
+        def one(action, yaw):
+            # Turn the robot about the vertical through its spawn position, then settle.
+            c, s = jnp.cos(yaw / 2), jnp.sin(yaw / 2)
+            turn = jnp.array([c, 0.0, 0.0, s])
+            quat = _quat_mul(turn, qpos0[3:7])
+            qpos = qpos0.at[3:7].set(quat)
+            d = mjx.make_data(trial.mx)
+            d = d.replace(qpos=qpos.astype(d.qpos.dtype))
+            d = mjx.forward(trial.mx, d)
+            d = trial.run_physics(d, jnp.zeros(trial.n_modules, jnp.int32), trial.settle_steps)
+
+            def period(d, _):
+                start = trial.com(d)
+                d = trial.run_physics(d, action, trial.period_steps)
+                return d, trial.distance(start, trial.com(d)) / trial.config.period_s
+
+            _, v = jax.lax.scan(period, d, None, periods)
+            return v
+
+        self._fn = jax.jit(jax.vmap(one))
+
+    def velocities(self, codes: np.ndarray, yaw: np.ndarray, batch: int) -> np.ndarray:
+        """(C, periods) velocities of controllers codes (C, k), in batches of `batch`."""
+        n = len(codes)
+        actions = np.zeros((n, self.morph.n_modules), np.int32)
+        actions[:, self.active] = codes
+        out = np.zeros((n, self.periods), np.float32)
+        for s in range(0, n, batch):
+            a, y = actions[s : s + batch], yaw[s : s + batch]
+            k = len(a)
+            if k < batch:  # pad the last batch so every call uses one compiled shape
+                a = np.concatenate([a, np.repeat(a[-1:], batch - k, 0)])
+                y = np.concatenate([y, np.repeat(y[-1:], batch - k, 0)])
+            out[s : s + k] = np.asarray(self._fn(jnp.asarray(a), jnp.asarray(y)))[:k]
+        return out
+
+
+def _quat_mul(a, b):
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return jnp.array(
+        [
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+        ]
+    )
+
+
+def compute_landscape(
+    morph: Morphology,
+    physics: str = "realistic",
+    periods: int = 3,
+    repeats: int = 2,
+    limit: int = 729,
+    extra=(),
+    tolerance: float = 0.10,
+    batch: int = 0,
+    seed: int = 0,
+    progress=None,
+) -> Landscape:
+    """Evaluate every controller (or a sample) and mark the optimal set."""
+    if periods < 2:
+        raise ValueError("periods must be at least 2 (the first is dropped as the transient)")
+    start = time.perf_counter()
+    k = int(morph.active.sum())
+    codes, enumerated = controller_space(k, limit, extra, seed)
+    rng = np.random.default_rng(seed + 1)
+    n = len(codes)
+    all_codes = np.repeat(codes, repeats, axis=0)
+    yaw = rng.uniform(0, 2 * math.pi, len(all_codes)).astype(np.float32)
+    if batch <= 0:
+        batch = min(len(all_codes), 64 if jax.default_backend() == "cpu" else 8192)
+    ev = Evaluator(morph, physics, periods)
+    v = ev.velocities(all_codes, yaw, batch)[:, 1:].reshape(n, repeats * (periods - 1))
+    mean, std = v.mean(axis=1), v.std(axis=1)
+    best = mean.max()
+    optimal = mean >= best * (1 - tolerance)
+    return Landscape(
+        morph.name,
+        physics,
+        letters(codes),
+        mean,
+        std,
+        optimal,
+        enumerated,
+        3**k,
+        tolerance,
+        periods,
+        repeats,
+        time.perf_counter() - start,
+    )
+
+
+def plot_landscape(land: Landscape, path: Path, active_names: list[str]) -> None:
+    """The velocity map: a 9x9 grid for 4 active modules (the paper's Fig. 2b), a 3x9 / 3x3 grid
+    for 3 / 2, else the controllers ranked by velocity.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    k = len(land.controllers[0])
+    fig, ax = plt.subplots(figsize=(7.5, 6))
+    if land.enumerated and 2 <= k <= 4:
+        # rows: modules 1 and 3 (or 1), columns: modules 2 and 4 (or 2, 3)
+        rows_idx = [0, 2] if k == 4 else [0]
+        cols_idx = [i for i in range(k) if i not in rows_idx]
+        pairs = lambda n: ["".join(p) for p in itertools.product("LSR", repeat=n)]  # noqa: E731
+        rl, cl = pairs(len(rows_idx)), pairs(len(cols_idx))
+        grid = np.full((len(rl), len(cl)), np.nan)
+        lookup = dict(zip(land.controllers, land.mean_velocity, strict=True))
+        for i, r in enumerate(rl):
+            for j, c in enumerate(cl):
+                ctrl = [""] * k
+                for idx, ch in zip(rows_idx, r, strict=True):
+                    ctrl[idx] = ch
+                for idx, ch in zip(cols_idx, c, strict=True):
+                    ctrl[idx] = ch
+                grid[i, j] = lookup["".join(ctrl)]
+        im = ax.imshow(grid, cmap="viridis", origin="lower", aspect="auto")
+        ax.set_xticks(range(len(cl)), cl)
+        ax.set_yticks(range(len(rl)), rl)
+        ax.set_xlabel("actions of " + " and ".join(active_names[i] for i in cols_idx))
+        ax.set_ylabel("actions of " + " and ".join(active_names[i] for i in rows_idx))
+        opt = set(np.array(land.controllers)[land.optimal])
+        for i, r in enumerate(rl):
+            for j, c in enumerate(cl):
+                ctrl = [""] * k
+                for idx, ch in zip(rows_idx, r, strict=True):
+                    ctrl[idx] = ch
+                for idx, ch in zip(cols_idx, c, strict=True):
+                    ctrl[idx] = ch
+                if "".join(ctrl) in opt:
+                    ax.plot(j, i, marker="*", color="white", markersize=12, mec="black")
+        fig.colorbar(im, ax=ax, label="velocity (m/s)")
+    else:
+        order = land.order()
+        ax.plot(np.arange(len(order)), land.mean_velocity[order], lw=1)
+        ax.fill_between(
+            np.arange(len(order)),
+            (land.mean_velocity - land.std_velocity)[order],
+            (land.mean_velocity + land.std_velocity)[order],
+            alpha=0.3,
+        )
+        n_opt = int(land.optimal.sum())
+        ax.axvspan(-0.5, n_opt - 0.5, color="gold", alpha=0.3, label=f"optimal set ({n_opt})")
+        ax.set_xlabel("controllers, fastest first")
+        ax.set_ylabel("velocity (m/s)")
+        ax.legend()
+    how = "all" if land.enumerated else "a sample of"
+    ax.set_title(
+        f"{land.robot} ({land.physics}): {how} {len(land.controllers)} of "
+        f"{land.space} controllers\nbest {land.controllers[land.order()[0]]} "
+        f"{land.mean_velocity.max():.4f} m/s; stars: within {land.tolerance:.0%} of it"
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def write_landscape(land: Landscape, morph: Morphology, out: Path) -> None:
+    """landscape.csv (fastest first), landscape.png and landscape.json into folder `out`."""
+    import json
+
+    land.write_csv(out / "landscape.csv")
+    active_names = [m.name for m in morph.modules if not m.disabled]
+    plot_landscape(land, out / "landscape.png", active_names)
+    order = land.order()
+    meta = {
+        "robot": land.robot,
+        "physics": land.physics,
+        "active_modules": active_names,
+        "controllers_evaluated": len(land.controllers),
+        "controller_space": land.space,
+        "method": "enumerated" if land.enumerated else "sampled uniformly, plus extras",
+        "periods": land.periods,
+        "repeats": land.repeats,
+        "tolerance": land.tolerance,
+        "best": land.controllers[order[0]],
+        "best_velocity": float(land.mean_velocity.max()),
+        "optimal": [land.controllers[i] for i in order if land.optimal[i]],
+        "wall_s": land.wall_s,
+        "morphology": morph.to_dict(),
+    }
+    (out / "landscape.json").write_text(json.dumps(meta, indent=2) + "\n")

@@ -1,0 +1,32 @@
+"""The controller landscape: the two-wheeler's best controllers drive both wheels the same way."""
+
+import csv
+
+import numpy as np
+
+from mjx_atron.landscape import compute_landscape, controller_space, write_landscape
+from mjx_atron.morphology import get_robot
+
+
+def test_controller_space_enumerates_or_samples_with_extras():
+    codes, full = controller_space(3, 1000)
+    assert full and len(codes) == 27 and len({tuple(c) for c in codes}) == 27
+    codes, full = controller_space(12, 50, extra=["LLLLLLLLLLLL"])
+    assert not full and 50 <= len(codes) <= 51 and [2] * 12 in codes.tolist()
+
+
+def test_two_wheeler_best_controllers_drive_both_wheels_the_same_way(tmp_path):
+    morph = get_robot("two-wheeler")
+    land = compute_landscape(morph, "realistic", periods=2, repeats=1)
+    write_landscape(land, morph, tmp_path)
+    rows = list(csv.DictReader(open(tmp_path / "landscape.csv")))
+    assert len(rows) == 27
+    v = [float(r["mean_velocity"]) for r in rows]
+    assert v == sorted(v, reverse=True)
+    # The wheels face opposite ways (axes -y and +y): "the same way" is one R and one L.
+    top = [r["controller"] for r in rows[:6]]
+    assert all({c[1], c[2]} == {"R", "L"} for c in top), top
+    optimal = [r["controller"] for r in rows if r["optimal"] == "1"]
+    assert optimal and all({c[1], c[2]} == {"R", "L"} for c in optimal)
+    assert v[0] > 2 * np.median(v)
+    assert (tmp_path / "landscape.png").stat().st_size > 10_000
