@@ -1,0 +1,166 @@
+"""The study subcommands of mjx-atron: `sweep`, `landscape` and `report` (parsing and calling)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def add_study_commands(sub, positive, float_in) -> None:
+    """Register the subcommands on the main parser's subparsers."""
+    sweep = sub.add_parser("sweep", help="run a sweep file (a grid of robots and parameters)")
+    sweep.add_argument("file", type=Path, help="a sweep .toml (see sweeps/)")
+    sweep.add_argument("--out", type=Path, required=True, help="new folder for the results")
+    sweep.add_argument("--quiet", action="store_true", help="no progress bar")
+    sweep.add_argument(
+        "--dry-run", action="store_true", help="check the file and print the cells; run nothing"
+    )
+
+    land = sub.add_parser("landscape", help="velocity of every fixed controller of a robot")
+    src = land.add_mutually_exclusive_group(required=True)
+    src.add_argument("robot", nargs="?", help="a shipped robot name")
+    src.add_argument("--morphology", type=Path, help="a morphology JSON file")
+    land.add_argument("--disable", default="", help="modules to hold at home, e.g. y1,y2,y3,y4")
+    land.add_argument("--physics", choices=("realistic", "ussr2008"), default="realistic")
+    land.add_argument(
+        "--periods",
+        type=positive("periods", int, 1000),
+        default=3,
+        help="periods per controller; the first is dropped (default 3)",
+    )
+    land.add_argument("--repeats", type=positive("repeats", int, 1000), default=2)
+    land.add_argument(
+        "--limit",
+        type=positive("limit", int, 10**8),
+        default=729,
+        help="enumerate when 3^k <= limit, else sample this many (default 729)",
+    )
+    land.add_argument(
+        "--from-run",
+        type=Path,
+        action="append",
+        default=[],
+        help="a run or sweep folder: add every controller its trials ended on",
+    )
+    land.add_argument(
+        "--tolerance",
+        type=float_in("tolerance", 0.0, 1.0, False),
+        default=0.10,
+        help="optimal set: within this fraction of the best (default 0.10)",
+    )
+    land.add_argument("--seed", type=positive("seed", int, 2**31), default=1)
+    land.add_argument("--out", type=Path, help="new folder (default landscape-ROBOT-PHYSICS)")
+
+    rep = sub.add_parser("report", help="convergence report of a sweep folder")
+    rep.add_argument("folder", type=Path, help="a sweep folder")
+    rep.add_argument("--out", type=Path, help="new folder for the report (default FOLDER/report)")
+
+
+def cmd_sweep(args, usage_error) -> int:
+    from mjx_atron.sweep import execute_sweep, load_sweep
+
+    sweep = load_sweep(args.file)
+    if args.out.exists():
+        raise usage_error(f"output folder {args.out} already exists; choose a new --out")
+    if args.dry_run:
+        for c in sweep.cells:
+            print(
+                f"cell {c.index:>3}: {c.robot} {c.physics} {c.strategy} alpha {c.alpha:g} "
+                f"epsilon {c.epsilon:g} x{c.trials}"
+            )
+        print(
+            f"{len(sweep.cells)} cells, {sweep.n_trials} trials, {sweep.trial_hours():.1f} "
+            f"trial-hours in {len(sweep.groups())} batched programs"
+        )
+        return 0
+    execute_sweep(sweep, args.out, args.file.read_text(), progress=not args.quiet)
+    return 0
+
+
+def _final_controllers(folder: Path) -> list[str]:
+    """Letters of the preferred controller every trial of a run or sweep folder ended on."""
+    import numpy as np
+
+    from mjx_atron.analysis import code_to_letters, controller_codes
+    from mjx_atron.morphology import parse_morphology
+    from mjx_atron.results import SweepResults, load_run
+
+    loaded = load_run(folder)
+    runs = loaded.runs.values() if isinstance(loaded, SweepResults) else [loaded]
+    out = []
+    for run in runs:
+        active = parse_morphology(run.meta["config"]["morphology"]).active
+        codes = controller_codes(run.q[:, -1:], active)[:, -1]
+        out += list(np.atleast_1d(code_to_letters(codes, int(active.sum()))))
+    return out
+
+
+def cmd_landscape(args, usage_error, morphology_of) -> int:
+    import dataclasses
+
+    from mjx_atron.landscape import compute_landscape, write_landscape
+    from mjx_atron.results import create_run_folder
+
+    morph = morphology_of(args)
+    if args.disable:
+        names = [n.strip() for n in args.disable.split(",") if n.strip()]
+        unknown = sorted(set(names) - set(morph.names))
+        if unknown:
+            raise usage_error(f"robot {morph.name!r} has no module {unknown[0]!r} (--disable)")
+        modules = tuple(
+            dataclasses.replace(m, disabled=m.disabled or m.name in names) for m in morph.modules
+        )
+        k = sum(not m.disabled for m in modules)
+        morph = dataclasses.replace(morph, name=f"{morph.name}-{k}active", modules=modules)
+    if not morph.active.any():
+        raise usage_error(f"robot {morph.name!r} has no active module")
+    out = args.out or Path(f"landscape-{morph.name}-{args.physics}")
+    if out.exists():
+        raise usage_error(f"output folder {out} already exists; choose a new --out")
+    extra = []
+    for folder in args.from_run:
+        ends = _final_controllers(folder)
+        k = int(morph.active.sum())
+        extra += [e for e in ends if len(e) == k]
+    k = int(morph.active.sum())
+    space = 3**k
+    how = "all" if space <= args.limit else f"a sample of {args.limit} (plus {len(extra)} ended on)"
+    print(
+        f"{morph.name}: {k} active modules, {space:,} controllers; evaluating {how}, "
+        f"{args.repeats} repeats x {args.periods} periods, {args.physics} physics ..."
+    )
+    land = compute_landscape(
+        morph,
+        args.physics,
+        args.periods,
+        args.repeats,
+        args.limit,
+        extra,
+        args.tolerance,
+        seed=args.seed,
+    )
+    create_run_folder(out)
+    write_landscape(land, morph, out)
+    order = land.order()
+    print(f"{'controller':<14} {'velocity m/s':>12} {'sd':>8}  optimal")
+    for i in order[:10]:
+        print(
+            f"{land.controllers[i]:<14} {land.mean_velocity[i]:12.4f} {land.std_velocity[i]:8.4f}"
+            f"  {'*' if land.optimal[i] else ''}"
+        )
+    print(
+        f"{int(land.optimal.sum())} controllers within {land.tolerance:.0%} of the best; "
+        f"{'enumerated' if land.enumerated else 'sampled'}; {land.wall_s:.1f} s; "
+        f"wrote {out}/landscape.csv, landscape.png, landscape.json"
+    )
+    return 0
+
+
+def cmd_report(args, usage_error) -> int:
+    from mjx_atron.report import write_report
+
+    out = write_report(args.folder, args.out)
+    print(f"wrote {out}/report.html, report.md, summary.json, summary.csv and figures")
+    return 0
+
+
+__all__ = ["add_study_commands", "cmd_landscape", "cmd_report", "cmd_sweep"]
