@@ -8,6 +8,8 @@ import os
 import sys
 from pathlib import Path
 
+from mjx_atron.cli_study import add_study_commands, cmd_landscape, cmd_report, cmd_sweep
+
 EXIT_USAGE = 2
 
 
@@ -125,7 +127,51 @@ def build_parser() -> Parser:
     show.add_argument("--mjcf", type=Path, help="MJCF XML file to write")
     show.add_argument("--physics", choices=("realistic", "ussr2008"), default="realistic")
     show.add_argument("--size", default="960x720", help="picture size WxH (default 960x720)")
+
+    record = sub.add_parser("record", help="write an MCAP recording of a robot for Foxglove")
+    _add_clip_arguments(record, fps=30)
+    record.add_argument("--out", type=Path, required=True, help="new .mcap file to write")
+
+    render = sub.add_parser("render", help="render a video (.mp4, .gif) or picture (.png)")
+    _add_clip_arguments(render, fps=20)
+    render.add_argument("--size", help="frame size WxH (default 480x360 for GIF, else 640x480)")
+    render.add_argument("--out", type=Path, required=True, help="new .mp4, .gif or .png file")
+    add_study_commands(sub, _positive, _float_in)
     return p
+
+
+def _add_clip_arguments(p, fps: int) -> None:
+    """The options `record` and `render` share: what to replay and for how long."""
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--robot", help="a shipped robot (not needed with --run)")
+    src.add_argument("--morphology", type=Path, help="a morphology JSON file")
+    mode = p.add_mutually_exclusive_group(required=True)
+    mode.add_argument("--run", type=Path, help="a run folder: replay one of its trials")
+    mode.add_argument(
+        "--controller",
+        help="one letter a module, held every period: S HomeStop, R RightRotate, L LeftRotate",
+    )
+    p.add_argument("--trial", type=int, default=None, help="trial index in --run (default 0)")
+    p.add_argument(
+        "--minutes",
+        type=_positive("minutes", float, 100_000),
+        default=None,
+        help="how long (default: all of --run; 1 minute of --controller)",
+    )
+    p.add_argument("--physics", choices=("realistic", "ussr2008"), default=None)
+    p.add_argument(
+        "--period",
+        type=_positive("period", float, 600),
+        default=None,
+        help="period in seconds with --controller (default 7; a run has its own)",
+    )
+    p.add_argument(
+        "--fps",
+        type=_positive("fps", float, 1000),
+        default=float(fps),
+        help=f"frames a second (default {fps})",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
 def _morphology(args):
@@ -207,18 +253,114 @@ def cmd_run(args) -> int:
     return 0
 
 
-COMMANDS = {"run": cmd_run, "robots": cmd_robots, "show": cmd_show}
+def _clip(args):
+    """The clip that `record` or `render` was asked for."""
+    from mjx_atron.record import controller_clip, run_clip
+
+    morph = _morphology(args) if (args.robot or args.morphology) else None
+    if args.run is not None:
+        if args.period is not None:
+            raise UsageError(f"{args.command}: --period comes from the run folder; leave it out")
+        trial = 0 if args.trial is None else args.trial
+        return run_clip(args.run, trial, args.minutes, morph, args.physics)
+    if morph is None:
+        raise UsageError(f"{args.command}: --controller needs --robot NAME or --morphology FILE")
+    if args.trial is not None:
+        raise UsageError(f"{args.command}: --trial goes with --run, not --controller")
+    return controller_clip(
+        morph,
+        args.controller,
+        minutes=1.0 if args.minutes is None else args.minutes,
+        physics=args.physics or "realistic",
+        period_s=7.0 if args.period is None else args.period,
+    )
+
+
+def cmd_record(args) -> int:
+    from mjx_atron.record import ClipError, check_fps, write_mcap
+
+    out = _new_file(args.out)
+    if out.suffix.lower() != ".mcap":
+        raise UsageError(f"record: --out must end in .mcap, not {out.name}")
+    try:
+        clip = _clip(args)
+        check_fps(clip, args.fps)
+    except ClipError as e:
+        raise UsageError(f"record: {e}") from None
+    from mjx_atron.run import Bar
+
+    bar = Bar(clip.n_periods, not args.quiet, f"recording {clip.morph.name}")
+    try:
+        n = write_mcap(clip, out, fps=args.fps, progress=lambda k: bar.update(1, ""))
+    finally:
+        bar.close()
+    periods = f"{clip.n_periods} period{'s' if clip.n_periods != 1 else ''}"
+    print(
+        f"wrote {out}: {clip.source}, {periods} of {clip.config.period_s:g} s "
+        f"({clip.physics} physics), {n} frames at {args.fps:g} fps"
+    )
+    return 0
+
+
+def cmd_render(args) -> int:
+    from mjx_atron.record import ClipError, check_fps
+    from mjx_atron.video import DEFAULT_SIZE, check_render, render_clip
+
+    out = _new_file(args.out)
+    suffix = out.suffix.lower()
+    if suffix not in DEFAULT_SIZE:
+        raise UsageError(f"render: --out must end in .mp4, .gif or .png, not {out.name}")
+    w, h = DEFAULT_SIZE[suffix]
+    if args.size is not None:
+        try:
+            w, h = (int(v) for v in args.size.lower().split("x"))
+            assert 16 <= w <= 4096 and 16 <= h <= 4096
+        except (ValueError, AssertionError):
+            raise UsageError(
+                f"render: --size must be WxH in pixels, e.g. 640x480, not {args.size!r}"
+            ) from None
+    try:
+        clip = _clip(args)
+        check_fps(clip, args.fps)
+        check_render(clip, out, args.fps, w, h)
+        from mjx_atron.run import Bar
+
+        bar = Bar(clip.n_periods, not args.quiet, f"rendering {clip.morph.name}")
+        try:
+            n = render_clip(clip, out, args.fps, w, h, progress=lambda k: bar.update(1, ""))
+        finally:
+            bar.close()
+    except ClipError as e:
+        raise UsageError(f"render: {e}") from None
+    what = "1 frame (the last)" if suffix == ".png" else f"{n} frames at {args.fps:g} fps"
+    periods = f"{clip.n_periods} period{'s' if clip.n_periods != 1 else ''}"
+    print(f"wrote {out}: {clip.source}, {periods}, {w}x{h}, {what}")
+    return 0
+
+
+COMMANDS = {
+    "run": cmd_run,
+    "robots": cmd_robots,
+    "show": cmd_show,
+    "record": cmd_record,
+    "render": cmd_render,
+    "sweep": lambda args: cmd_sweep(args, UsageError),
+    "landscape": lambda args: cmd_landscape(args, UsageError, _morphology),
+    "report": lambda args: cmd_report(args, UsageError),
+}
 
 
 def main(argv=None) -> int:
     from mjx_atron.morphology import MorphologyError
+    from mjx_atron.report import ReportError
     from mjx_atron.results import RunFolderError
+    from mjx_atron.sweep import SweepError
 
     os.environ.setdefault("MUJOCO_GL", "egl")
     try:
         args = build_parser().parse_args(argv)
         return COMMANDS[args.command](args)
-    except (UsageError, MorphologyError, RunFolderError) as e:
+    except (UsageError, MorphologyError, RunFolderError, SweepError, ReportError) as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:

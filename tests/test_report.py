@@ -1,0 +1,413 @@
+"""The sweep report on a synthetic sweep folder whose right answers are known (no physics runs).
+
+The folder has the layout sweep.py writes (sweep.json, cells.csv, groups/ROBOT__PHYSICS run
+folders written by results.RunWriter) plus cached landscapes, so write_report never simulates.
+Each trial's Q is built so that its preferred controller follows a planned path: it enters the
+optimal set at a known period, with blips that censoring must ignore and one fallback that it
+must not.
+"""
+
+import csv
+import json
+import re
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from mjx_atron import report
+from mjx_atron.analysis import code_to_letters
+from mjx_atron.morphology import get_robot, parse_morphology
+from mjx_atron.results import RunWriter, create_run_folder, write_csv, write_json
+from mjx_atron.run import module_rows
+
+PERIOD_S = 7.0
+MINUTES = 60.0
+N_PERIODS = int(MINUTES * 60 / PERIOD_S)  # 514
+QUAD_OPT = ("LRLR", "RLRL", "RRLL", "LLRR")
+WHEEL_OPT = ("SLR", "SRL")
+QUAD_NORMAL_CONV = [240, 260, 280, 300]
+QUAD_ACCEL_CONV = [150, 160, 170, None]
+WHEEL_CONV = {"normal": [12, 20, 3], "accelerated": [5, 8, 40]}
+
+
+@dataclass
+class Record:
+    reward: np.ndarray
+    action: np.ndarray
+    q: np.ndarray
+    com: np.ndarray
+
+
+def _landscape(k: int, optimal) -> dict:
+    """Velocity of every controller: the optimal set at 0.03-0.031 m/s, the rest below 0.015."""
+    out = {}
+    for code in range(3**k):
+        c = code_to_letters(code, k)
+        out[c] = (
+            0.03 + 0.001 * optimal.index(c) / len(optimal)
+            if c in optimal
+            else (0.002 + 0.012 * ((code * 7) % 11) / 11)
+        )
+    return out
+
+
+def _write_landscape(sweep_dir, robot, physics, velocity: dict, optimal) -> None:
+    csv_path, json_path = report.landscape_paths(sweep_dir, robot, physics)
+    csv_path.parent.mkdir(parents=True, exist_ok=True)
+    order = sorted(velocity, key=lambda c: -velocity[c])
+    with open(csv_path, "w") as f:
+        f.write("controller,mean_velocity,std_velocity,optimal\n")
+        for c in order:
+            f.write(f"{c},{velocity[c]:.6g},0.0005,{int(c in optimal)}\n")
+    json_path.write_text(
+        json.dumps(
+            {
+                "robot": robot,
+                "physics": physics,
+                "controllers_evaluated": len(velocity),
+                "controller_space": len(velocity),
+                "method": "enumerated",
+                "periods": 3,
+                "repeats": 2,
+                "tolerance": 0.1,
+                "optimal": list(optimal),
+                "wall_s": 1.0,
+            }
+        )
+    )
+
+
+def _path(segments, n=N_PERIODS) -> list[str]:
+    """Controllers per period from [(first period, controller), ...]."""
+    out = []
+    for i, (start, c) in enumerate(segments):
+        end = segments[i + 1][0] if i + 1 < len(segments) else n
+        out += [c] * (end - start)
+    return out
+
+
+def _quad_paths():
+    """(strategy, path, expected convergence period or None, transitions to convergence)."""
+    trials = []
+    for i, cn in enumerate(QUAD_NORMAL_CONV):
+        seg = [(0, "SSSS"), (cn - 90, "LSSS"), (cn - 60, "LRSS"), (cn - 30, "LRLS"), (cn, "LRLR")]
+        path = _path(seg)
+        expected, n_tr = cn, 4
+        if i == 0:  # a 1-period blip before and a 2-period excursion after: both censored
+            path[cn - 75] = "RRRR"
+            path[cn + 50 : cn + 52] = ["LRLS"] * 2
+        if i == 1:  # a 3-period fallback is real: convergence comes after it (2 more moves)
+            path[cn + 40 : cn + 43] = ["LRLS"] * 3
+            expected, n_tr = cn + 43, 6
+        if i == 2:  # one extra 1-step move before converging, within the optimal set after
+            path[cn - 10 : cn] = ["LRLL"] * 10
+            path[cn + 100 :] = ["RLRL"] * (N_PERIODS - cn - 100)
+            n_tr = 5
+        trials.append(("normal", path, expected, n_tr))
+    for cn in QUAD_ACCEL_CONV:
+        if cn is None:
+            trials.append(("accelerated", _path([(0, "SSSS"), (40, "LLLL")]), None, None))
+            continue
+        seg = [(0, "SSSS"), (cn - 60, "RSSS"), (cn - 30, "RLSS"), (cn, "RLRL")]
+        trials.append(("accelerated", _path(seg), cn, 3))
+    return trials
+
+
+def _wheel_paths():
+    trials = []
+    rng = np.random.default_rng(1)
+    init = ["RRR", "LLL", "SSS"]  # the initial phase: ignored by the report
+    for _ in range(3):
+        trials.append(("random", 0.1, 1.0, init + _path([(0, "SSS"), (200, "RSS")])[3:], None))
+    for strategy, convs in WHEEL_CONV.items():
+        for alpha in (0.1, 0.5):
+            for cn in convs:
+                start_c = ["RRS", "LSS", "SSR"][int(rng.integers(3))]
+                seg = [(0, start_c), (cn, WHEEL_OPT[int(rng.integers(2))])]
+                if cn <= 3:
+                    seg = [(0, WHEEL_OPT[0])]
+                trials.append((strategy, alpha, 0.2, init + _path(seg)[3:], cn))
+    return trials
+
+
+def _q_of(path, active, n_modules) -> np.ndarray:
+    q = np.zeros((len(path), n_modules, 3), np.float32)
+    for t, c in enumerate(path):
+        for m, letter in zip(active, c, strict=True):
+            q[t, m, "SRL".index(letter)] = 1.0
+    return q
+
+
+def _write_group(sweep_dir, morph, physics, trials, cells_of, velocity, env, rng):
+    """trials: (cell, path, q_init); writes groups/ROBOT__PHYSICS with RunWriter."""
+    group = f"{morph.name}__{physics}"
+    folder = create_run_folder(sweep_dir / "groups" / group)
+    active = np.flatnonzero(morph.active)
+    n = len(trials)
+    q = np.stack([_q_of(p, active, morph.n_modules) for _, p, _ in trials])
+    v = np.array([[velocity[c] for c in p] for _, p, _ in trials])
+    reward = ((v + rng.normal(0, 0.001, v.shape)) * PERIOD_S).astype(np.float32)
+    rec = Record(
+        reward=reward,
+        action=q.argmax(-1).astype(np.int8),
+        q=q,
+        com=np.zeros((n, N_PERIODS, 3), np.float32),
+    )
+    specs = []
+    for i, (cell, _, q_init) in enumerate(trials):
+        c = cells_of[cell]
+        specs.append(
+            {
+                "index": sum(1 for x in trials[:i] if x[0] == cell),
+                "robot": morph.name,
+                "strategy": c["strategy"],
+                "alpha": c["alpha"],
+                "epsilon": c["epsilon"],
+                "seed": 0,
+                "q_init": q_init,
+                "cell": cell,
+                "physics": physics,
+            }
+        )
+    meta = {
+        "config": {
+            "sweep": "synthetic",
+            "minutes": MINUTES,
+            "seed": 0,
+            "robot": morph.name,
+            "morphology": morph.to_dict(),
+            "physics": physics,
+            "timestep": 0.005,
+            "period_s": PERIOD_S,
+            "settle_s": 2.0,
+            "reward": "3d",
+            "n_periods": N_PERIODS,
+            "chunk_periods": 16,
+            "n_trials": n,
+        },
+        "environment": env,
+    }
+    writer = RunWriter(folder, meta, specs, module_rows(morph), (n, N_PERIODS, morph.n_modules))
+    writer.add(0, rec)
+    writer.finish(timing={"wall_s": 1.0, "compile_s": 0.5, "physics_steps": 1, "steps_per_s": 1.0})
+    return group
+
+
+def make_sweep(tmp_path):
+    """A sweep folder with known answers; returns (folder, expected convergence per trial)."""
+    sweep_dir = tmp_path / "sweep"
+    sweep_dir.mkdir()
+    env = {"mjx_atron": "0.1.0", "python": "3.12", "jax": "x", "mujoco": "y", "platform": "cpu",
+           "device": "cpu", "device_count": 1, "git_commit": "abc"}  # fmt: skip
+    rng = np.random.default_rng(0)
+    quad = get_robot("quadrupedal").to_dict()
+    quad.update(name="quadrupedal-4active", disabled=["y1", "y2", "y3", "y4"])
+    quad = parse_morphology(quad)
+    wheel = get_robot("two-wheeler")
+    cells, expected, groups = [], {}, {}
+
+    def cell(robot, physics, strategy, alpha, epsilon, q_init, trials):
+        cells.append(
+            {"cell": len(cells), "robot": robot, "physics": physics, "strategy": strategy,
+             "alpha": alpha, "epsilon": epsilon, "q_init": q_init, "trials": trials,
+             "group": f"{robot}__{physics}"}
+        )  # fmt: skip
+        return len(cells) - 1
+
+    quad_v = _landscape(4, QUAD_OPT)
+    _write_landscape(sweep_dir, quad.name, "realistic", quad_v, QUAD_OPT)
+    qt = _quad_paths()
+    c_norm = cell(quad.name, "realistic", "normal", 0.1, 0.2, "0.1 0 0", 4)
+    c_acc = cell(quad.name, "realistic", "accelerated", 0.1, 0.2, "0.1 0 0", 4)
+    rows = [(c_norm if s == "normal" else c_acc, p, "0.1 0 0") for s, p, _, _ in qt]
+    by = {c["cell"]: c for c in cells}
+    g = _write_group(sweep_dir, quad, "realistic", rows, by, quad_v, env, rng)
+    groups[g] = [c_norm, c_acc]
+    for i, (s, _, cn, ntr) in enumerate(qt):
+        cid = c_norm if s == "normal" else c_acc
+        index = sum(1 for x in rows[:i] if x[0] == cid)
+        expected[(g, cid, index)] = (None if cn is None else (cn + 1) * PERIOD_S, ntr)
+
+    wheel_v = _landscape(3, WHEEL_OPT)
+    for physics in ("realistic", "ussr2008"):
+        _write_landscape(sweep_dir, wheel.name, physics, wheel_v, WHEEL_OPT)
+        wt = _wheel_paths()
+        ids = {}
+        for s, a, e, _, _ in wt:
+            if (s, a) not in ids:
+                ids[(s, a)] = cell(wheel.name, physics, s, a, e, "", 0)
+        for s, a, _, _, _ in wt:
+            cells[ids[(s, a)]]["trials"] += 1
+        rows = [(ids[(s, a)], p, "") for s, a, _, p, _ in wt]
+        by = {c["cell"]: c for c in cells}
+        g = _write_group(sweep_dir, wheel, physics, rows, by, wheel_v, env, rng)
+        groups[g] = sorted(set(ids.values()))
+        for i, (s, a, _, _, cn) in enumerate(wt):
+            cid = ids[(s, a)]
+            index = sum(1 for x in rows[:i] if x[0] == cid)
+            expected[(g, cid, index)] = (None if cn is None else (cn + 1) * PERIOD_S, None)
+
+    write_csv(sweep_dir / "cells.csv", list(cells[0]), cells)
+    (sweep_dir / "sweep.toml").write_text('name = "synthetic"\ndescription = "test sweep"\n')
+    write_json(
+        sweep_dir / "sweep.json",
+        {
+            "format": "mjx-atron-sweep/1",
+            "name": "synthetic",
+            "status": "complete",
+            "minutes": MINUTES,
+            "n_periods": N_PERIODS,
+            "period_s": PERIOD_S,
+            "seed": 0,
+            "n_trials": sum(c["trials"] for c in cells),
+            "trial_hours": 1.0,
+            "groups": {
+                g: {"folder": f"groups/{g}", "status": "complete", "cells": cs, "wall_s": 1.0}
+                for g, cs in groups.items()
+            },
+            "environment": env,
+            "command": "synthetic",
+            "wall_s": 3.0,
+        },
+    )
+    return sweep_dir, expected
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("report")
+    sweep_dir, expected = make_sweep(tmp)
+    logs = []
+
+    def no_physics(*a, **k):
+        raise AssertionError("the report must use the cached landscapes")
+
+    old = report._compute_landscape
+    report._compute_landscape = no_physics
+    try:
+        out = report.write_report(sweep_dir, log=logs.append)
+    finally:
+        report._compute_landscape = old
+    return sweep_dir, out, expected, logs
+
+
+def test_files_exist_and_the_cache_is_used(built):
+    sweep_dir, out, _, logs = built
+    assert out == sweep_dir / "report"
+    for name in ("report.html", "report.md", "summary.json", "summary.csv"):
+        assert (out / name).stat().st_size > 500, name
+    pngs = sorted(p.name for p in out.glob("*.png"))
+    assert any(p.startswith("s3-map-quadrupedal-4active") for p in pngs)
+    assert any(p.startswith("s3-ranked-two-wheeler") for p in pngs)
+    assert any(p.startswith("s8-alpha-epsilon-two-wheeler") for p in pngs)  # alpha 0.1 and 0.5
+    assert {"s6-velocity-realistic.png", "s6-velocity-ussr2008.png"} <= set(pngs)
+    assert all((out / p).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)
+    assert not any("computing" in m for m in logs)
+
+
+def test_convergence_times_are_the_constructed_ones(built):
+    _, out, expected, _ = built
+    summary = json.loads((out / "summary.json").read_text())
+    got = {(t["group"], t["cell"], t["index"]): t for t in summary["trials"]}
+    assert set(got) == set(expected)
+    for key, (time_s, n_tr) in expected.items():
+        t = got[key]
+        assert t["convergence_time_s"] == time_s, (key, t["convergence_time_s"], time_s)
+        assert t["converged"] == (time_s is not None)
+        if n_tr is not None:
+            assert t["n_transitions_to_convergence"] == n_tr, key
+    # per cell: mean of the constructed convergence times of the converged trials
+    cells = {c["cell"]: c for c in summary["cells"]}
+    normal = [(c + 1) * PERIOD_S for c in QUAD_NORMAL_CONV]
+    normal[1] += 43 * PERIOD_S  # the fallback
+    assert cells[0]["convergence_s_mean"] == pytest.approx(np.mean(normal))
+    assert cells[0]["converged_fraction"] == 1.0
+    assert cells[1]["converged_fraction"] == 0.75
+    assert cells[1]["convergence_s_mean"] == pytest.approx(np.mean([151, 161, 171]) * PERIOD_S)
+    lo, hi = cells[0]["convergence_s_ci_lo"], cells[0]["convergence_s_ci_hi"]
+    assert min(normal) <= lo <= np.mean(normal) <= hi <= max(normal)
+    assert cells[0]["transitions_mean"] == pytest.approx(np.mean([4, 6, 5, 4]))
+    with open(out / "summary.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == len(summary["cells"])
+    assert float(rows[0]["convergence_s_mean"]) == pytest.approx(np.mean(normal))
+
+
+def test_table1_counts_censored_transitions(built):
+    _, out, _, _ = built
+    summary = json.loads((out / "summary.json").read_text())
+    quad = [t for t in summary["transitions"] if t["robot"] == "quadrupedal-4active"]
+    normal = next(t for t in quad if t["strategy"] == "normal")
+    assert sorted(normal["per_trial"]) == [4, 4, 5, 6]
+    # all moves are 1-step except none: every planned change differs in one module, save the
+    # fallback's return (LRLS -> LRLR is 1-step too)
+    assert normal["size_counts"] == {"1": 19, "2": 0, "3": 0, "4": 0}
+    acc = next(t for t in quad if t["strategy"] == "accelerated")
+    assert acc["n_counted"] == 3 and acc["per_trial"] == [3, 3, 3]
+
+
+def test_sections_and_self_contained_html(built):
+    _, out, _, _ = built
+    md = (out / "report.md").read_text()
+    page = (out / "report.html").read_text()
+    for heading in report.SECTIONS:
+        assert f"## {heading}" in md, heading
+        assert f">{heading}</h2>" in page, heading
+    n_png = len(list(out.glob("*.png")))
+    assert page.count('src="data:image/png;base64,') == n_png
+    assert not re.search(r'(src|href)="(https?:|//|[^"#d][^"]*\.(png|css|js))', page)
+    assert "<link" not in page and "<script" not in page
+    for png in out.glob("*.png"):
+        assert f"]({png.name})" in md
+
+
+def test_paper_comparison_statuses(built):
+    _, out, _, _ = built
+    rows = json.loads((out / "summary.json").read_text())["paper_comparison"]
+    real = {r["result"]: r for r in rows if r["physics"] == "realistic"}
+    # normal converges at ~1900 s as in the paper; accelerated at ~1127 s vs 1146
+    assert real["4-active quadrupedal, normal: time to converge (s)"]["status"] == "agrees"
+    assert real["4-active quadrupedal, accelerated: time to converge (s)"]["status"] == "agrees"
+    welch = "4-active quadrupedal: accelerated converges faster than normal (Welch P)"
+    assert real[welch]["status"] == "agrees"
+    wheel = "two-wheeler: learning beats random (window velocity, one-sided Welch)"
+    assert real[wheel]["status"] == "agrees"
+    absent = next(r for r in real.values() if r["result"].startswith("snake-4, bipedal"))
+    assert absent["status"] == "not comparable" and "lacks" in absent["note"]
+    statuses = {r["status"] for r in rows}
+    assert statuses <= {"agrees", "differs (significant)", "inconclusive", "not comparable"}
+    page = (out / "report.html").read_text()
+    assert '<td class="agrees">agrees</td>' in page and '<td class="nc">' in page
+
+
+def test_existing_report_folder_is_refused(built):
+    sweep_dir, out, _, _ = built
+    with pytest.raises(report.ReportError, match="already exists"):
+        report.write_report(sweep_dir)
+    with pytest.raises(ValueError):
+        report.write_report(sweep_dir, out_dir=out)
+
+
+def test_a_sweep_without_landscapes_still_renders(tmp_path):
+    """A sweep whose groups have no landscape and cannot compute one: every section renders."""
+    sweep_dir, _ = make_sweep(tmp_path)
+    for p in (sweep_dir / "landscapes").glob("landscape-two-wheeler-*"):
+        p.unlink()
+    for p in (sweep_dir / "landscapes").glob("landscape-quadrupedal-*"):
+        p.write_text("garbage")
+
+    def fail(*a, **k):
+        raise RuntimeError("no physics in this test")
+
+    old = report._compute_landscape
+    report._compute_landscape = fail
+    try:
+        out = report.write_report(sweep_dir, tmp_path / "r", log=lambda m: None)
+    finally:
+        report._compute_landscape = old
+    md = (out / "report.md").read_text()
+    assert all(f"## {h}" in md for h in report.SECTIONS)
+    assert "could not be computed" in md
+    summary = json.loads((out / "summary.json").read_text())
+    assert all(t["convergence_time_s"] is None for t in summary["trials"])
