@@ -95,22 +95,12 @@ def _final_controllers(folder: Path) -> list[str]:
 
 
 def cmd_landscape(args, usage_error, morphology_of) -> int:
-    import dataclasses
-
     from mjx_atron.landscape import compute_landscape, write_landscape
     from mjx_atron.results import create_run_folder
 
     morph = morphology_of(args)
     if args.disable:
-        names = [n.strip() for n in args.disable.split(",") if n.strip()]
-        unknown = sorted(set(names) - set(morph.names))
-        if unknown:
-            raise usage_error(f"robot {morph.name!r} has no module {unknown[0]!r} (--disable)")
-        modules = tuple(
-            dataclasses.replace(m, disabled=m.disabled or m.name in names) for m in morph.modules
-        )
-        k = sum(not m.disabled for m in modules)
-        morph = dataclasses.replace(morph, name=f"{morph.name}-{k}active", modules=modules)
+        morph = morph.with_disabled([n.strip() for n in args.disable.split(",") if n.strip()])
     if not morph.active.any():
         raise usage_error(f"robot {morph.name!r} has no active module")
     out = args.out or Path(f"landscape-{morph.name}-{args.physics}")

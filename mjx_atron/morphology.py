@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import numbers
 import re
@@ -377,6 +378,17 @@ class Morphology:
             ],
             "disabled": [m.name for m in self.modules if m.disabled],
         }
+
+    def with_disabled(self, names) -> Morphology:
+        """The robot with the named modules held at home, renamed NAME-Kactive (K active)."""
+        unknown = sorted(set(names) - set(self.names))
+        if unknown:
+            raise MorphologyError(f"robot {self.name!r} has no module {unknown[0]!r} to disable")
+        modules = tuple(
+            dataclasses.replace(m, disabled=m.disabled or m.name in names) for m in self.modules
+        )
+        active = sum(not m.disabled for m in modules)
+        return dataclasses.replace(self, name=f"{self.name}-{active}active", modules=modules)
 
     def to_json(self) -> str:
         """Return readable JSON text of ``to_dict()``: one module per line."""

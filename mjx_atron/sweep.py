@@ -29,7 +29,6 @@ cell is one (robot, physics, strategy, ALPHA, EPSILON, initial Q); its trials ar
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import sys
 import time
@@ -148,15 +147,8 @@ def _morphology(source, base: Path, name, disabled):
         return morph
     if not isinstance(disabled, list) or not all(isinstance(d, str) for d in disabled):
         _fail(source, f"disabled must be a list of module names, not {disabled!r}")
-    unknown = sorted(set(disabled) - set(morph.names))
-    if unknown:
-        _fail(source, f"robot {morph.name!r} has no module {unknown[0]!r} (in disabled)")
-    modules = tuple(
-        dataclasses.replace(m, disabled=m.disabled or m.name in disabled) for m in morph.modules
-    )
-    active = sum(not m.disabled for m in modules)
     try:
-        return dataclasses.replace(morph, name=f"{morph.name}-{active}active", modules=modules)
+        return morph.with_disabled(disabled)
     except MorphologyError as e:
         _fail(source, str(e))
 
