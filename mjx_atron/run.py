@@ -82,6 +82,13 @@ class Bar:
         elif self.enabled:
             print(f"{self.desc}: {self.done}/{self.total} periods, {info}", file=sys.stderr)
 
+    def note(self, message: str) -> None:
+        """A line above the bar."""
+        if self.bar is not None:
+            self.bar.write(message, file=sys.stderr)
+        elif self.enabled:
+            print(message, file=sys.stderr)
+
     def close(self) -> None:
         if self.bar is not None:
             self.bar.close()

@@ -337,6 +337,7 @@ def execute_sweep(sweep: Sweep, out: Path, source_text: str, progress: bool = Tr
                 for i in range(c.trials)
             ]
             meta = {"config": {"sweep": sweep.name, "minutes": sweep.minutes, "seed": sweep.seed}}
+            bar.note(f"{g}: {len(cs)} cells, {len(specs)} trials in one batch; compiling ...")
             res = execute_group(
                 out / "groups" / g,
                 sweep.morphologies[robot],
