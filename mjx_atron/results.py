@@ -8,6 +8,8 @@
     DIR/action.npy    int8 (trials, periods, modules): 0 HomeStop, 1 RightRotate, 2 LeftRotate
     DIR/q.npy         float32 (trials, periods, modules, 3): Q after each period's update
     DIR/com.npy       float32 (trials, periods, 3): centre of mass (m) at the end of each period
+    DIR/diverged.npy  bool (trials, periods): the trial's physics had gone bad (non-finite or
+                      exploded) by this period; it is frozen there and its rewards are NaN
 
 Periods include the initial phase. Every file is written aside and renamed into place, after
 every chunk of periods, so a folder read at any moment is consistent; run.json's
@@ -27,7 +29,13 @@ from pathlib import Path
 import numpy as np
 
 FORMAT = "mjx-atron-run/1"
-ARRAYS = {"reward": np.float32, "action": np.int8, "q": np.float32, "com": np.float32}
+ARRAYS = {
+    "reward": np.float32,
+    "action": np.int8,
+    "q": np.float32,
+    "com": np.float32,
+    "diverged": np.bool_,
+}
 TRIAL_FIELDS = [
     "index",
     "robot",
@@ -136,6 +144,7 @@ class RunWriter:
             "action": np.zeros((n_trials, n_periods, n_modules), np.int8),
             "q": np.zeros((n_trials, n_periods, n_modules, 3), np.float32),
             "com": np.zeros((n_trials, n_periods, 3), np.float32),
+            "diverged": np.zeros((n_trials, n_periods), bool),
         }
         write_csv(self.path / "trials.csv", TRIAL_FIELDS, trials)
         write_csv(
@@ -178,6 +187,12 @@ class Run:
     action: np.ndarray
     q: np.ndarray
     com: np.ndarray
+    diverged: np.ndarray
+
+    @property
+    def diverged_trials(self) -> np.ndarray:
+        """Indices of the trials whose physics diverged (their later rewards are NaN)."""
+        return np.flatnonzero(self.diverged.any(axis=1))
 
     @property
     def period_s(self) -> float:
@@ -293,7 +308,11 @@ def load_run(path, robot=None, physics=None):
         raise RunFolderError(f"{path}: unknown run format {meta.get('format')!r}")
     if robot is not None and robot != meta["config"]["robot"]:
         raise RunFolderError(f"{path} holds robot {meta['config']['robot']!r}, not {robot!r}")
-    arrays = {name: np.load(path / f"{name}.npy") for name in ARRAYS}
+    arrays = {name: np.load(path / f"{name}.npy") for name in ARRAYS if name != "diverged"}
+    diverged = path / "diverged.npy"
+    arrays["diverged"] = (
+        np.load(diverged) if diverged.is_file() else np.zeros(arrays["reward"].shape, bool)
+    )
     return Run(
         path=path,
         meta=meta,

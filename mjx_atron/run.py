@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import sys
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -120,6 +121,7 @@ class GroupResult:
     physics_steps: int
     velocity: np.ndarray  # (trials,) m/s over the summary window
     window_min: float
+    n_diverged: int = 0
 
 
 def execute_group(
@@ -191,7 +193,15 @@ def execute_group(
     prog = runner.run(keys, params, n_chunks, on_chunk)
     wall = time.perf_counter() - start
     first, window_min = summary_window(n_periods, config.period_s)
-    velocity = writer.arrays["reward"][:, first:].mean(axis=1) / config.period_s
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN rows: diverged trials
+        velocity = np.nanmean(writer.arrays["reward"][:, first:], axis=1) / config.period_s
+    diverged = np.flatnonzero(writer.arrays["diverged"].any(axis=1))
+    if len(diverged):
+        bar.note(
+            f"{morph.name}: {len(diverged)} of {len(specs)} trials diverged (physics went "
+            f"non-finite or exploded) and were frozen: trials {diverged[:10].tolist()}"
+        )
     result = GroupResult(
         out,
         wall,
@@ -200,20 +210,25 @@ def execute_group(
         prog.physics_steps,
         velocity,
         window_min,
+        len(diverged),
     )
     writer.finish(
+        diverged_trials=diverged.tolist(),
         timing={
             "wall_s": wall,
             "compile_s": prog.compile_s,
             "physics_steps": prog.physics_steps,
             "steps_per_s": result.steps_per_s,
             "simulated_s_per_trial": n_periods * config.period_s + config.settle_s,
-        }
+        },
     )
     return result
 
 
 def describe_velocity(v: np.ndarray) -> str:
+    v = v[np.isfinite(v)]  # diverged trials have no velocity
+    if len(v) == 0:
+        return "no finite velocity (every trial diverged)"
     sd = v.std(ddof=1) if len(v) > 1 else 0.0
     return f"{v.mean():.4f} m/s (sd {sd:.4f}, min {v.min():.4f}, max {v.max():.4f})"
 
@@ -279,6 +294,7 @@ def execute_run(request: RunRequest, progress: bool = True):
         f"{morph.name}, {request.strategy}, {request.trials} trials x {request.minutes:g} min: "
         f"mean velocity over the last {res.window_min:g} min {describe_velocity(res.velocity)}\n"
         f"wall time {res.wall_s:.1f} s (compile {res.compile_s:.1f} s), "
-        f"{res.steps_per_s:,.0f} physics steps/s, results in {res.out}"
+        f"{res.steps_per_s:,.0f} physics steps/s, {res.n_diverged} diverged trials, "
+        f"results in {res.out}"
     )
     return load_run(res.out)

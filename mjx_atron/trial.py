@@ -38,6 +38,7 @@ class TrialState:
     learner: learner.LearnerState
     key: jax.Array  # the trial's learner stream; period t draws from fold_in(key, t)
     com: jax.Array  # (3,) centre of mass at the start of the current period
+    diverged_at: jax.Array  # () int32: the period whose physics went bad, -1 while sane
 
 
 @dataclass
@@ -46,6 +47,12 @@ class PeriodRecord:
     action: jax.Array  # (M,) int32
     q: jax.Array  # (M, 3) after the update
     com: jax.Array  # (3,) centre of mass at the end of the period
+    diverged: jax.Array  # () bool: the trial is frozen (reward NaN) from its divergence on
+
+
+# Physics counted as diverged: non-finite, or beyond these (an ATRON robot moves ~0.1 m/s).
+DIVERGED_SPEED = 1e3  # rad/s or m/s, any generalized velocity
+DIVERGED_DISTANCE = 1e3  # m from the origin
 
 
 def strategy_params(
@@ -150,8 +157,19 @@ class Trial:
         hold = jnp.zeros(self.n_modules, jnp.int32)
         d = self.run_physics(d, hold, self.settle_steps)
         return TrialState(
-            data=d, learner=learner.init(k_order, params), key=k_learn, com=self.com(d)
+            data=d,
+            learner=learner.init(k_order, params),
+            key=k_learn,
+            com=self.com(d),
+            diverged_at=jnp.array(-1, jnp.int32),
         )
+
+    def sane(self, d: mjx.Data) -> jax.Array:
+        """False where the physics went non-finite or exploded."""
+        finite = jnp.isfinite(d.qpos).all() & jnp.isfinite(d.qvel).all()
+        fast = jnp.abs(d.qvel).max() > DIVERGED_SPEED
+        far = jnp.abs(d.qpos[:3]).max() > DIVERGED_DISTANCE
+        return finite & ~fast & ~far
 
     def step(self, state: TrialState, params: learner.LearnerParams, trace_every: int = 0):
         """One learning period: choose, run the physics, reward, learn. Returns (state, record),
@@ -164,7 +182,18 @@ class Trial:
         d = out[0] if trace_every else out
         com = self.com(d)
         reward = self.distance(state.com, com)
-        ls = learner.update(ls, params, action, reward)
-        record = PeriodRecord(reward=reward, action=action, q=ls.q, com=com)
-        state = state.replace(data=d, learner=ls, com=com)
+        new_ls = learner.update(ls, params, action, reward)
+        # A trial whose physics went bad is frozen where it was before the bad period: no more
+        # learning, NaN rewards, and the period recorded; the other trials of a batch go on.
+        frozen = (state.diverged_at >= 0) | ~self.sane(d)
+        diverged_at = jnp.where(
+            state.diverged_at >= 0, state.diverged_at, jnp.where(frozen, ls.period, -1)
+        )
+        keep = lambda old, new: jnp.where(frozen, old, new)  # noqa: E731
+        d = jax.tree.map(keep, state.data, d)
+        new_ls = jax.tree.map(keep, ls, new_ls).replace(period=ls.period + 1)
+        com = keep(state.com, com)
+        reward = jnp.where(frozen, jnp.nan, reward)
+        record = PeriodRecord(reward=reward, action=action, q=new_ls.q, com=com, diverged=frozen)
+        state = state.replace(data=d, learner=new_ls, com=com, diverged_at=diverged_at)
         return (state, record, out[1]) if trace_every else (state, record)

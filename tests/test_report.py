@@ -37,6 +37,7 @@ class Record:
     action: np.ndarray
     q: np.ndarray
     com: np.ndarray
+    diverged: np.ndarray
 
 
 def _landscape(k: int, optimal) -> dict:
@@ -153,6 +154,7 @@ def _write_group(sweep_dir, morph, physics, trials, cells_of, velocity, env, rng
         action=q.argmax(-1).astype(np.int8),
         q=q,
         com=np.zeros((n, N_PERIODS, 3), np.float32),
+        diverged=np.zeros((n, N_PERIODS), bool),
     )
     specs = []
     for i, (cell, _, q_init) in enumerate(trials):
