@@ -200,30 +200,24 @@ def plot_landscape(land: Landscape, path: Path, active_names: list[str]) -> None
         cols_idx = [i for i in range(k) if i not in rows_idx]
         pairs = lambda n: ["".join(p) for p in itertools.product("LSR", repeat=n)]  # noqa: E731
         rl, cl = pairs(len(rows_idx)), pairs(len(cols_idx))
-        grid = np.full((len(rl), len(cl)), np.nan)
         lookup = dict(zip(land.controllers, land.mean_velocity, strict=True))
-        for i, r in enumerate(rl):
-            for j, c in enumerate(cl):
-                ctrl = [""] * k
-                for idx, ch in zip(rows_idx, r, strict=True):
-                    ctrl[idx] = ch
-                for idx, ch in zip(cols_idx, c, strict=True):
-                    ctrl[idx] = ch
-                grid[i, j] = lookup["".join(ctrl)]
+        opt = set(np.array(land.controllers)[land.optimal])
+
+        def controller(r: str, c: str) -> str:
+            letters = [""] * k
+            for idx, ch in zip(rows_idx + cols_idx, r + c, strict=True):
+                letters[idx] = ch
+            return "".join(letters)
+
+        grid = np.array([[lookup[controller(r, c)] for c in cl] for r in rl])
         im = ax.imshow(grid, cmap="viridis", origin="lower", aspect="auto")
         ax.set_xticks(range(len(cl)), cl)
         ax.set_yticks(range(len(rl)), rl)
         ax.set_xlabel("actions of " + " and ".join(active_names[i] for i in cols_idx))
         ax.set_ylabel("actions of " + " and ".join(active_names[i] for i in rows_idx))
-        opt = set(np.array(land.controllers)[land.optimal])
         for i, r in enumerate(rl):
             for j, c in enumerate(cl):
-                ctrl = [""] * k
-                for idx, ch in zip(rows_idx, r, strict=True):
-                    ctrl[idx] = ch
-                for idx, ch in zip(cols_idx, c, strict=True):
-                    ctrl[idx] = ch
-                if "".join(ctrl) in opt:
+                if controller(r, c) in opt:
                     ax.plot(j, i, marker="*", color="white", markersize=12, mec="black")
         fig.colorbar(im, ax=ax, label="velocity (m/s)")
     else:

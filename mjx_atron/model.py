@@ -281,20 +281,23 @@ class Robot:
         return self.morph.n_modules
 
     @cached_property
-    def joint_qpos(self) -> np.ndarray:
+    def joint_ids(self) -> np.ndarray:
+        """MuJoCo joint id of each module's hinge, in module order."""
         m = self.mj_model
-        ids = [
-            mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, mod.name) for mod in self.morph.modules
-        ]
-        return np.asarray(m.jnt_qposadr[ids], np.int32)
+        return np.asarray(
+            [
+                mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, mod.name)
+                for mod in self.morph.modules
+            ]
+        )
+
+    @cached_property
+    def joint_qpos(self) -> np.ndarray:
+        return np.asarray(self.mj_model.jnt_qposadr[self.joint_ids], np.int32)
 
     @cached_property
     def joint_dof(self) -> np.ndarray:
-        m = self.mj_model
-        ids = [
-            mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, mod.name) for mod in self.morph.modules
-        ]
-        return np.asarray(m.jnt_dofadr[ids], np.int32)
+        return np.asarray(self.mj_model.jnt_dofadr[self.joint_ids], np.int32)
 
     @cached_property
     def hemisphere_geoms(self) -> np.ndarray:

@@ -1,41 +1,15 @@
 """The mjx-atron command as a user runs it: real subprocesses, real files."""
 
 import json
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
+from cli_helpers import assert_usage_error, cli
 from PIL import Image
 
 import mjx_atron
 from mjx_atron.reference import greedy_replay_mismatches
-
-ROOT = Path(__file__).resolve().parent.parent
-
-
-def cli(*args, cwd=None):
-    env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONWARNINGS="ignore")
-    return subprocess.run(
-        [sys.executable, "-m", "mjx_atron", *map(str, args)],
-        capture_output=True,
-        text=True,
-        env=env,
-        cwd=cwd,
-        timeout=900,
-    )
-
-
-def assert_usage_error(result, *words):
-    assert result.returncode == 2, (result.returncode, result.stderr)
-    assert "Traceback" not in result.stderr
-    lines = [ln for ln in result.stderr.splitlines() if ln.strip() and "warp" not in ln]
-    assert len(lines) == 1, result.stderr
-    for w in words:
-        assert w in lines[0], lines[0]
 
 
 def test_robots_lists_the_seven_paper_robots_with_module_counts():

@@ -1,18 +1,15 @@
 """`mjx-atron record`: MCAP files read back with the mcap package, checked against the physics."""
 
 import json
-import os
 import struct
-import subprocess
-import sys
 from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
+from cli_helpers import assert_usage_error, cli
 from mcap.reader import make_reader
 
-ROOT = Path(__file__).resolve().parent.parent
 TOPICS = {
     "/robot": ("foxglove.SceneUpdate", "protobuf", "protobuf"),
     "/tf": ("foxglove.FrameTransforms", "protobuf", "protobuf"),
@@ -21,26 +18,6 @@ TOPICS = {
     "/reward": ("mjx_atron.PeriodReward", "jsonschema", "json"),
     "/modules": ("mjx_atron.ModulesPeriod", "jsonschema", "json"),
 }
-
-
-def cli(*args, **env_extra):
-    env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONWARNINGS="ignore", **env_extra)
-    return subprocess.run(
-        [sys.executable, "-m", "mjx_atron", *map(str, args)],
-        capture_output=True,
-        text=True,
-        env=env,
-        timeout=600,
-    )
-
-
-def assert_usage_error(result, *words):
-    assert result.returncode == 2, (result.returncode, result.stderr)
-    assert "Traceback" not in result.stderr
-    lines = [ln for ln in result.stderr.splitlines() if ln.strip() and "warp" not in ln]
-    assert len(lines) == 1, result.stderr
-    for w in words:
-        assert w in lines[0], lines[0]
 
 
 # -- a minimal protobuf wire-format reader (the foxglove messages are protobuf) ---------------

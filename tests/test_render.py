@@ -1,36 +1,11 @@
 """`mjx-atron render`: GIF, PNG and MP4 files rendered offscreen on the CPU, then looked at."""
 
-import os
-import subprocess
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
+from cli_helpers import assert_usage_error, cli
 from PIL import Image
 
-ROOT = Path(__file__).resolve().parent.parent
 CLIP = ["--robot", "two-wheeler", "--controller", "LRL", "--period", "1", "--physics", "ussr2008"]
-
-
-def cli(*args):
-    env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONWARNINGS="ignore")
-    return subprocess.run(
-        [sys.executable, "-m", "mjx_atron", *map(str, args)],
-        capture_output=True,
-        text=True,
-        env=env,
-        timeout=600,
-    )
-
-
-def assert_usage_error(result, *words):
-    assert result.returncode == 2, (result.returncode, result.stderr)
-    assert "Traceback" not in result.stderr
-    lines = [ln for ln in result.stderr.splitlines() if ln.strip() and "warp" not in ln]
-    assert len(lines) == 1, result.stderr
-    for w in words:
-        assert w in lines[0], lines[0]
 
 
 def assert_shows_the_robot(rgb: np.ndarray):
