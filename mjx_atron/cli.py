@@ -43,7 +43,8 @@ def _positive(name: str, kind=float, maximum=None):
             v = kind(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{name} must be a number, not {text!r}") from None
-        if not (v > 0 and math.isfinite(v)) or (maximum is not None and v > maximum):
+        too_big = maximum is not None and v > maximum
+        if too_big or not (v > 0 and math.isfinite(v)):
             limit = f" and at most {maximum}" if maximum is not None else ""
             raise argparse.ArgumentTypeError(f"{name} must be > 0{limit}, not {text}")
         return v

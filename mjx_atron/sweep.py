@@ -113,7 +113,11 @@ def _fail(source, message):
 
 def _number(source, where, value, lo=None, hi=None, lo_open=False, integer=False):
     ok_type = isinstance(value, int) if integer else isinstance(value, int | float)
-    if isinstance(value, bool) or not ok_type or not math.isfinite(value):
+    try:
+        finite = ok_type and math.isfinite(value)
+    except OverflowError:  # an integer too large for a float
+        finite = False
+    if isinstance(value, bool) or not finite:
         kind = "an integer" if integer else "a number"
         _fail(source, f"{where} must be {kind}, not {value!r}")
     if lo is not None and (value <= lo if lo_open else value < lo):

@@ -53,6 +53,7 @@ def test_show_writes_a_picture_and_the_mjcf(tmp_path):
         (["--robot", "two-wheeler", "--alpha", "abc"], ["alpha", "number"]),
         (["--robot", "two-wheeler", "--epsilon", "-0.1"], ["epsilon"]),
         (["--robot", "two-wheeler", "--trials", "0"], ["trials"]),
+        (["--robot", "two-wheeler", "--trials", "9" * 400], ["trials", "at most"]),
         (["--robot", "two-wheeler", "--minutes", "0.05"], ["minutes"]),
         (["--robot", "two-wheeler", "--strategy", "greedy"], ["strategy"]),
         (["--robot", "two-wheeler", "--physics", "ode"], ["physics"]),

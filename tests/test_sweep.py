@@ -46,6 +46,8 @@ def with_(**changes):
         (with_(grid_disabled=["nope"]), ["nope"]),
         (with_(grid_strategies=["normal", "normal"]), ["twice"]),
         (with_(grid_speed=3), ["unknown key", "speed"]),
+        (with_(minutes=10**400), ["minutes"]),
+        (with_(grid_trials=10**400), ["trials"]),
     ],
 )
 def test_bad_sweeps_are_one_line_errors(data, words):
@@ -108,3 +110,79 @@ def test_sweep_runs_every_cell_and_load_run_reads_it(tmp_path):
     assert (out / "sweep.toml").read_text() == "# source\n"
     with pytest.raises(mjx_atron.results.RunFolderError):
         mjx_atron.load_run(out, robot="walker")
+
+
+# -- fuzzing: any input is either a valid sweep or one clear SweepError ---------------------------
+
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+scalars = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(-(10**30), 10**30),
+    st.floats(allow_nan=True),
+    st.text(max_size=12),
+    st.sampled_from(
+        ["two-wheeler", "random", "accelerated", "realistic", "ussr2008", "y1", "snake-4", "3d"]
+    ),
+)
+values = st.recursive(
+    scalars,
+    lambda inner: (
+        st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=8), inner, max_size=4)
+    ),
+    max_leaves=12,
+)
+grid_keys = st.sampled_from(
+    sorted(
+        [
+            "robots",
+            "physics",
+            "strategies",
+            "alpha",
+            "epsilon",
+            "trials",
+            "q_init",
+            "disabled",
+            "other",
+        ]
+    )
+)
+grids = st.dictionaries(grid_keys, values, max_size=8)
+top = st.fixed_dictionaries(
+    {},
+    optional={
+        "name": st.one_of(st.text(max_size=6), values),
+        "minutes": st.one_of(st.floats(0.1, 5), values),
+        "seed": values,
+        "period_s": values,
+        "settle_s": values,
+        "reward": values,
+        "chunk_periods": values,
+        "description": values,
+        "grid": st.one_of(st.lists(grids, max_size=3), values),
+    },
+)
+
+
+@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(top)
+def test_fuzzed_sweeps_give_a_sweep_or_a_one_line_error(data):
+    try:
+        sweep = parse_sweep(data, "fuzz.toml")
+    except SweepError as e:
+        assert "\n" not in str(e) and str(e).startswith("fuzz.toml: ")
+        return
+    assert sweep.cells and sweep.n_periods >= 1
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.dictionaries(grid_keys, values, max_size=8))
+def test_fuzzed_grids_on_a_valid_file(grid):
+    data = with_()
+    data["grid"][0].update(grid)
+    try:
+        parse_sweep(data, "fuzz.toml")
+    except SweepError as e:
+        assert "\n" not in str(e)
