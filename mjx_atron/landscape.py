@@ -47,14 +47,18 @@ class Landscape:
     def order(self) -> np.ndarray:
         return np.argsort(-self.mean_velocity, kind="stable")
 
-    def write_csv(self, path: Path) -> None:
-        with open(path, "w") as f:
-            f.write("controller,mean_velocity,std_velocity,optimal\n")
-            for i in self.order():
-                f.write(
-                    f"{self.controllers[i]},{self.mean_velocity[i]:.6g},"
-                    f"{self.std_velocity[i]:.6g},{int(self.optimal[i])}\n"
-                )
+
+def write_landscape_csv(land, path: Path) -> None:
+    """landscape.csv, fastest first, of any landscape-like object (controllers, velocities,
+    optimal flags, order()).
+    """
+    with open(path, "w") as f:
+        f.write("controller,mean_velocity,std_velocity,optimal\n")
+        for i in land.order():
+            f.write(
+                f"{land.controllers[i]},{land.mean_velocity[i]:.6g},"
+                f"{land.std_velocity[i]:.6g},{int(land.optimal[i])}\n"
+            )
 
 
 def letters(codes: np.ndarray) -> list[str]:
@@ -148,7 +152,7 @@ def compute_landscape(
     tolerance: float = 0.10,
     batch: int = 0,
     seed: int = 0,
-    progress=None,
+    config: TrialConfig | None = None,
 ) -> Landscape:
     """Evaluate every controller (or a sample) and mark the optimal set."""
     if periods < 2:
@@ -162,7 +166,7 @@ def compute_landscape(
     yaw = rng.uniform(0, 2 * math.pi, len(all_codes)).astype(np.float32)
     if batch <= 0:
         batch = min(len(all_codes), 64 if jax.default_backend() == "cpu" else 8192)
-    ev = Evaluator(morph, physics, periods)
+    ev = Evaluator(morph, physics, periods, config)
     v = ev.velocities(all_codes, yaw, batch)[:, 1:].reshape(n, repeats * (periods - 1))
     mean, std = v.mean(axis=1), v.std(axis=1)
     best = mean.max()
@@ -249,7 +253,7 @@ def write_landscape(land: Landscape, morph: Morphology, out: Path) -> None:
     """landscape.csv (fastest first), landscape.png and landscape.json into folder `out`."""
     import json
 
-    land.write_csv(out / "landscape.csv")
+    write_landscape_csv(land, out / "landscape.csv")
     active_names = [m.name for m in morph.modules if not m.disabled]
     plot_landscape(land, out / "landscape.png", active_names)
     order = land.order()

@@ -398,14 +398,10 @@ def landscape_paths(sweep_dir: Path, robot: str, physics: str) -> tuple[Path, Pa
 
 
 def write_landscape_cache(land: GroundTruth, csv_path: Path, json_path: Path, extra: dict):
+    from mjx_atron.landscape import write_landscape_csv
+
     csv_path.parent.mkdir(parents=True, exist_ok=True)
-    with open(csv_path, "w") as f:
-        f.write("controller,mean_velocity,std_velocity,optimal\n")
-        for i in land.order():
-            f.write(
-                f"{land.controllers[i]},{land.mean_velocity[i]:.6g},"
-                f"{land.std_velocity[i]:.6g},{int(land.optimal[i])}\n"
-            )
+    write_landscape_csv(land, csv_path)
     meta = {
         "robot": land.robot,
         "physics": land.physics,
@@ -463,33 +459,18 @@ def _compute_landscape(morph, physics, config: dict, limit, extra, periods, repe
         settle_s=float(config.get("settle_s", 2.0)),
         reward=str(config.get("reward", "3d")),
     )
-    if trial_config == TrialConfig():
-        land = ls.compute_landscape(
-            morph,
-            physics,
-            periods=periods,
-            repeats=repeats,
-            limit=limit,
-            extra=extra,
-            tolerance=TOLERANCE,
-        )
-        mean, std, opt = land.mean_velocity, land.std_velocity, land.optimal
-        controllers, enumerated, wall = land.controllers, land.enumerated, land.wall_s
-    else:  # compute_landscape uses the default TrialConfig: the same steps with the run's config
-        import jax
-
-        start = time.perf_counter()
-        k = int(morph.active.sum())
-        codes, enumerated = ls.controller_space(k, limit, extra, 0)
-        rng = np.random.default_rng(1)
-        all_codes = np.repeat(codes, repeats, axis=0)
-        yaw = rng.uniform(0, 2 * math.pi, len(all_codes)).astype(np.float32)
-        batch = min(len(all_codes), 64 if jax.default_backend() == "cpu" else 8192)
-        ev = ls.Evaluator(morph, physics, periods, trial_config)
-        v = ev.velocities(all_codes, yaw, batch)[:, 1:].reshape(len(codes), -1)
-        mean, std = v.mean(axis=1), v.std(axis=1)
-        opt = mean >= mean.max() * (1 - TOLERANCE)
-        controllers, wall = ls.letters(codes), time.perf_counter() - start
+    land = ls.compute_landscape(
+        morph,
+        physics,
+        periods=periods,
+        repeats=repeats,
+        limit=limit,
+        extra=extra,
+        tolerance=TOLERANCE,
+        config=trial_config,
+    )
+    mean, std, opt = land.mean_velocity, land.std_velocity, land.optimal
+    controllers, enumerated, wall = land.controllers, land.enumerated, land.wall_s
     return GroundTruth(
         robot=morph.name,
         physics=physics,
