@@ -8,7 +8,15 @@ import os
 import sys
 from pathlib import Path
 
-from mjx_atron.cli_study import add_study_commands, cmd_landscape, cmd_report, cmd_sweep
+from mjx_atron.cli_study import (
+    add_output_options,
+    add_study_commands,
+    cmd_bench,
+    cmd_landscape,
+    cmd_report,
+    cmd_sweep,
+    prepare_output,
+)
 
 EXIT_USAGE = 2
 
@@ -116,6 +124,7 @@ def build_parser() -> Parser:
         help="periods per compiled chunk (progress and saving granularity)",
     )
     run.add_argument("--out", type=Path, required=True, help="new folder for the results")
+    add_output_options(run, _positive)
     run.add_argument("--quiet", action="store_true", help="no progress bar")
 
     sub.add_parser("robots", help="list the shipped robots")
@@ -232,8 +241,7 @@ def cmd_run(args) -> int:
     from mjx_atron.run import RunRequest, execute_run
 
     morph = _morphology(args)
-    if args.out.exists():
-        raise UsageError(f"output folder {args.out} already exists; choose a new --out")
+    prepare_output(args, UsageError)
     request = RunRequest(
         morph=morph,
         trials=args.trials,
@@ -248,6 +256,8 @@ def cmd_run(args) -> int:
         q_init=args.q_init,
         chunk_periods=args.chunk,
         out=args.out,
+        resume=args.resume,
+        lanes=args.lanes,
     )
     request.validate()
     execute_run(request, progress=not args.quiet)
@@ -348,7 +358,23 @@ COMMANDS = {
     "sweep": lambda args: cmd_sweep(args, UsageError),
     "landscape": lambda args: cmd_landscape(args, UsageError, _morphology),
     "report": lambda args: cmd_report(args, UsageError),
+    "bench": lambda args: cmd_bench(args, UsageError),
 }
+
+
+def enable_compilation_cache() -> None:
+    """Jax's persistent compilation cache: a robot's program compiles once per machine.
+
+    MJX_ATRON_CACHE_DIR names the folder (default ~/.cache/mjx-atron/jax); "off" disables it.
+    """
+    import jax
+
+    where = os.environ.get("MJX_ATRON_CACHE_DIR", str(Path.home() / ".cache/mjx-atron/jax"))
+    if where == "off":
+        return
+    jax.config.update("jax_compilation_cache_dir", where)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
+    jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
 
 
 def main(argv=None) -> int:
@@ -358,6 +384,7 @@ def main(argv=None) -> int:
     from mjx_atron.sweep import SweepError
 
     os.environ.setdefault("MUJOCO_GL", "egl")
+    enable_compilation_cache()
     try:
         args = build_parser().parse_args(argv)
         return COMMANDS[args.command](args)

@@ -10,6 +10,7 @@ def add_study_commands(sub, positive, float_in) -> None:
     sweep = sub.add_parser("sweep", help="run a sweep file (a grid of robots and parameters)")
     sweep.add_argument("file", type=Path, help="a sweep .toml (see sweeps/)")
     sweep.add_argument("--out", type=Path, required=True, help="new folder for the results")
+    add_output_options(sweep, positive)
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
     sweep.add_argument(
         "--dry-run", action="store_true", help="check the file and print the cells; run nothing"
@@ -50,18 +51,76 @@ def add_study_commands(sub, positive, float_in) -> None:
     land.add_argument("--seed", type=positive("seed", int, 2**31), default=1)
     land.add_argument("--out", type=Path, help="new folder (default landscape-ROBOT-PHYSICS)")
 
+    bench = sub.add_parser("bench", help="throughput: MJX on this device against native MuJoCo")
+    bench.add_argument("--robots", default="two-wheeler,quadrupedal,walker,millipede-12")
+    bench.add_argument("--batches", default="1,64,1024,4096", help="MJX batch sizes")
+    bench.add_argument("--periods", type=positive("periods", int, 1000), default=1)
+    bench.add_argument(
+        "--native-batch",
+        type=int,
+        default=256,
+        help="trials for native MuJoCo on all host cores (0: skip)",
+    )
+    bench.add_argument(
+        "--cpu-batch", type=int, default=0, help="also MJX on the CPU at this batch (0: skip)"
+    )
+    bench.add_argument("--physics", choices=("realistic", "ussr2008"), default="realistic")
+    bench.add_argument(
+        "--timeout", type=positive("timeout", float, 1e5), default=900.0,
+        help="seconds per robot before it is skipped (default 900)",
+    )  # fmt: skip
+    bench.add_argument("--out", type=Path, help="JSON file to write (a table goes to stdout)")
+
     rep = sub.add_parser("report", help="convergence report of a sweep folder")
     rep.add_argument("folder", type=Path, help="a sweep folder")
     rep.add_argument("--out", type=Path, help="new folder for the report (default FOLDER/report)")
+
+
+def add_output_options(p, positive) -> None:
+    """--resume, --force and --lanes, shared by `run` and `sweep`."""
+    what = p.add_mutually_exclusive_group()
+    what.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue an interrupted run in --out from its last complete chunk",
+    )
+    what.add_argument(
+        "--force", action="store_true", help="delete an existing --out folder of ours first"
+    )
+    p.add_argument(
+        "--lanes",
+        type=positive("lanes", int, 1 << 20),
+        default=0,
+        help="trials per compiled block (default: 8 on a CPU, sized to the trials on a GPU)",
+    )
+
+
+def prepare_output(args, usage_error) -> None:
+    """Refuse an existing --out unless --resume (checked later) or --force (delete it first,
+    only if it is a run or sweep folder of ours).
+    """
+    import shutil
+
+    out = args.out
+    if not out.exists() or args.resume:
+        return
+    if not args.force:
+        raise usage_error(
+            f"output folder {out} already exists; choose a new --out, or --resume / --force"
+        )
+    ours = (out / "run.json").is_file() or (out / "sweep.json").is_file()
+    if not out.is_dir() or not (ours or not any(out.iterdir())):
+        raise usage_error(f"--force: {out} is not a run or sweep folder; not deleting it")
+    shutil.rmtree(out)
 
 
 def cmd_sweep(args, usage_error) -> int:
     from mjx_atron.sweep import execute_sweep, load_sweep
 
     sweep = load_sweep(args.file)
-    if args.out.exists():
-        raise usage_error(f"output folder {args.out} already exists; choose a new --out")
     if args.dry_run:
+        if args.out.exists():
+            raise usage_error(f"output folder {args.out} already exists; choose a new --out")
         for c in sweep.cells:
             print(
                 f"cell {c.index:>3}: {c.robot} {c.physics} {c.strategy} alpha {c.alpha:g} "
@@ -72,7 +131,15 @@ def cmd_sweep(args, usage_error) -> int:
             f"trial-hours in {len(sweep.groups())} batched programs"
         )
         return 0
-    execute_sweep(sweep, args.out, args.file.read_text(), progress=not args.quiet)
+    prepare_output(args, usage_error)
+    execute_sweep(
+        sweep,
+        args.out,
+        args.file.read_text(),
+        progress=not args.quiet,
+        resume=args.resume,
+        lanes=args.lanes,
+    )
     return 0
 
 
@@ -145,6 +212,41 @@ def cmd_landscape(args, usage_error, morphology_of) -> int:
     return 0
 
 
+def cmd_bench(args, usage_error) -> int:
+    from mjx_atron import bench
+    from mjx_atron.morphology import get_robot
+
+    robots = [r.strip() for r in args.robots.split(",") if r.strip()]
+    for r in robots:
+        get_robot(r)  # unknown names: a one-line error before anything runs
+    try:
+        batches = [int(b) for b in args.batches.split(",")]
+    except ValueError:
+        raise usage_error(
+            f"--batches must be integers, e.g. 1,64,1024, not {args.batches!r}"
+        ) from None
+    if not batches or min(batches) < 1:
+        raise usage_error(f"--batches must be positive, not {args.batches!r}")
+    if args.out is not None and args.out.exists():
+        raise usage_error(f"{args.out} already exists; choose a new --out")
+    print(bench.HEADER, flush=True)
+    result = bench.run_bench(
+        robots,
+        batches,
+        args.physics,
+        args.periods,
+        args.native_batch,
+        cpu_batch=args.cpu_batch,
+        timeout_s=args.timeout,
+        log=lambda line: print(line, flush=True),
+    )
+    print(bench.format_table(result).split("\n", 2 + len(result["rows"]))[-1])
+    if args.out is not None:
+        bench.write(result, args.out)
+        print(f"wrote {args.out}")
+    return 0
+
+
 def cmd_report(args, usage_error) -> int:
     from mjx_atron.report import write_report
 
@@ -153,4 +255,12 @@ def cmd_report(args, usage_error) -> int:
     return 0
 
 
-__all__ = ["add_study_commands", "cmd_landscape", "cmd_report", "cmd_sweep"]
+__all__ = [
+    "add_output_options",
+    "cmd_bench",
+    "add_study_commands",
+    "cmd_landscape",
+    "cmd_report",
+    "cmd_sweep",
+    "prepare_output",
+]

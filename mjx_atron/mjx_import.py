@@ -2,6 +2,7 @@
 
 mujoco-mjx 3.17 prints "Failed to import warp" to stdout when the optional warp backend is
 absent; that would land in our command's output, so the first import runs with stdout captured.
+It also puts in MJX's constraint solver with fixed-trip loops (`mjx_atron.solver_loop`).
 """
 
 import contextlib
@@ -9,5 +10,9 @@ import io
 
 with contextlib.redirect_stdout(io.StringIO()):
     from mujoco import mjx
+
+from mjx_atron import solver_loop  # noqa: E402
+
+solver_loop.install()
 
 __all__ = ["mjx"]

@@ -11,9 +11,12 @@
     DIR/diverged.npy  bool (trials, periods): the trial's physics had gone bad (non-finite or
                       exploded) by this period; it is frozen there and its rewards are NaN
 
-Periods include the initial phase. Every file is written aside and renamed into place, after
-every chunk of periods, so a folder read at any moment is consistent; run.json's
-`periods_done` says how many periods the arrays hold and `status` is "complete" at the end.
+Periods include the initial phase. While a run is going (run.json `layout` "chunks"), its
+results are in chunks/ (one folder per block of trials and chunk of periods), with the state of
+every block after its last chunk in checkpoints/ and manifest.json naming both; every file is
+written aside and renamed into place, so `--resume` continues from the last complete chunk
+after any crash. At the end the chunks are joined into the .npy files above (`layout`
+"arrays", `status` "complete"). `load_run` reads either layout.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ import csv
 import json
 import os
 import platform
+import shutil
 import subprocess
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 FORMAT = "mjx-atron-run/1"
+MANIFEST = "manifest.json"
 ARRAYS = {
     "reward": np.float32,
     "action": np.int8,
@@ -120,9 +125,13 @@ def environment() -> dict:
     }
 
 
-def create_run_folder(path: Path) -> Path:
-    """Make a new, empty run folder; refuse to touch one that exists."""
+def create_run_folder(path: Path, allow_empty: bool = False) -> Path:
+    """Make a new, empty run folder; refuse to touch one that exists (an empty one is taken
+    with allow_empty: a run killed before it wrote anything).
+    """
     path = Path(path)
+    if allow_empty and path.is_dir() and not any(path.iterdir()):
+        return path
     if path.exists():
         raise RunFolderError(f"output folder {path} already exists; choose a new --out")
     try:
@@ -133,46 +142,124 @@ def create_run_folder(path: Path) -> Path:
 
 
 class RunWriter:
-    """Writes a run folder chunk by chunk."""
+    """Writes a run folder chunk by chunk, each chunk atomically, with a manifest to resume from.
 
-    def __init__(self, path: Path, meta: dict, trials: list[dict], modules: list[dict], shape):
+    Trials run in blocks of `lanes` (the compiled batch width). Each (block, chunk of periods)
+    lands in chunks/bBBBB-pPPPPPP/ (written aside as a hidden folder, then renamed), then the
+    block's state after it in checkpoints/ (a new file), then manifest.json is replaced to
+    list both; only then is the block's previous checkpoint deleted. Whatever moment the
+    process dies, manifest.json names complete chunks and a checkpoint that matches them.
+    `finish` joins the chunks into the top-level .npy files and deletes the chunk folders.
+    """
+
+    def __init__(self, path: Path, meta: dict, trials: list[dict], modules: list[dict], shape,
+                 lanes: int | None = None, resume: bool = False):  # fmt: skip
         self.path = Path(path)
-        self.meta = dict(meta, format=FORMAT, status="running", periods_done=0)
-        n_trials, n_periods, n_modules = shape
-        self.arrays = {
-            "reward": np.zeros((n_trials, n_periods), np.float32),
-            "action": np.zeros((n_trials, n_periods, n_modules), np.int8),
-            "q": np.zeros((n_trials, n_periods, n_modules, 3), np.float32),
-            "com": np.zeros((n_trials, n_periods, 3), np.float32),
-            "diverged": np.zeros((n_trials, n_periods), bool),
-        }
-        write_csv(self.path / "trials.csv", TRIAL_FIELDS, trials)
-        write_csv(
-            self.path / "modules.csv", ["index", "name", "x", "y", "z", "axis", "disabled"], modules
-        )
+        n_trials, self.n_periods, self.n_modules = shape
+        self.n_trials = n_trials
+        self.lanes = lanes or n_trials
+        self.n_blocks = -(-n_trials // self.lanes)
+        self.meta = dict(meta, format=FORMAT, status="running", layout="chunks")
+        self.meta["lanes"] = self.lanes
+        if resume and (self.path / "trials.csv").is_file():
+            m = self.path / MANIFEST
+            self.manifest = json.loads(m.read_text()) if m.is_file() else {"blocks": {}}
+            self._sweep_stale()
+        else:
+            self.manifest = {"blocks": {}}
+            write_csv(self.path / "trials.csv", TRIAL_FIELDS, trials)
+            write_csv(
+                self.path / "modules.csv",
+                ["index", "name", "x", "y", "z", "axis", "disabled"],
+                modules,
+            )
         write_json(self.path / "run.json", self.meta)
+        (self.path / "chunks").mkdir(exist_ok=True)
+        (self.path / "checkpoints").mkdir(exist_ok=True)
+
+    def _sweep_stale(self) -> None:
+        """Delete what a killed process left half-written (anything the manifest does not name)."""
+        named = {c for b in self.manifest["blocks"].values() for c in b["chunks"]}
+        for d in (self.path / "chunks").glob("*") if (self.path / "chunks").is_dir() else []:
+            if d.name not in named:
+                shutil.rmtree(d, ignore_errors=True)
+        kept = {b["checkpoint"] for b in self.manifest["blocks"].values()}
+        for f in (
+            (self.path / "checkpoints").glob("*") if (self.path / "checkpoints").is_dir() else []
+        ):
+            if f.name not in kept:
+                f.unlink(missing_ok=True)
+
+    def block_trials(self, block: int) -> tuple[int, int]:
+        return block * self.lanes, min(self.n_trials, (block + 1) * self.lanes)
+
+    def periods_done(self, block: int) -> int:
+        return self.manifest["blocks"].get(str(block), {}).get("periods_done", 0)
+
+    def checkpoint_path(self, block: int) -> Path | None:
+        info = self.manifest["blocks"].get(str(block))
+        return self.path / "checkpoints" / info["checkpoint"] if info else None
+
+    def add_chunk(self, block: int, start: int, record, checkpoint: dict[str, np.ndarray]):
+        """Store periods [start, start + k) of the block's real trials and its state after."""
+        t0, t1 = self.block_trials(block)
+        k = min(np.shape(record.reward)[1], self.n_periods - start)
+        name = f"b{block:04d}-p{start:06d}"
+        tmp = self.path / "chunks" / f".{name}.tmp"
+        shutil.rmtree(tmp, ignore_errors=True)
+        tmp.mkdir()
+        for field, dtype in ARRAYS.items():
+            a = np.asarray(getattr(record, field))[: t1 - t0, :k].astype(dtype)
+            write_npy(tmp / f"{field}.npy", a)
+        shutil.rmtree(self.path / "chunks" / name, ignore_errors=True)  # a stale one, unlisted
+        os.replace(tmp, self.path / "chunks" / name)
+        ckpt = f"b{block:04d}-p{start + k:06d}.npz"
+        _atomic_write_bytes(self.path / "checkpoints" / ckpt, lambda f: np.savez(f, **checkpoint))
+        old = self.manifest["blocks"].get(str(block))
+        info = {"periods_done": start + k, "checkpoint": ckpt,
+                "chunks": (old["chunks"] if old else []) + [name]}  # fmt: skip
+        self.manifest["blocks"][str(block)] = info
+        write_json(self.path / MANIFEST, self.manifest)
+        if old and old["checkpoint"] != ckpt:
+            (self.path / "checkpoints" / old["checkpoint"]).unlink(missing_ok=True)
 
     def add(self, start: int, record) -> None:
-        """Store periods [start, start + k) of every trial, then write them out."""
-        n_periods = self.arrays["reward"].shape[1]
-        k = min(np.shape(record.reward)[1], n_periods - start)
-        if k <= 0:
-            return
-        for name in ARRAYS:
-            self.arrays[name][:, start : start + k] = np.asarray(getattr(record, name))[:, :k]
-        self.meta["periods_done"] = start + k
-        self.flush()
+        """All trials as one block, no checkpoint (for writers that do not resume)."""
+        self.add_chunk(0, start, record, {})
 
-    def flush(self) -> None:
-        done = self.meta["periods_done"]
-        for name, array in self.arrays.items():
-            write_npy(self.path / f"{name}.npy", array[:, :done])
-        write_json(self.path / "run.json", self.meta)
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The chunks written so far, joined: (trials, periods every trial has, ...)."""
+        return assemble_chunks(self.path, self.manifest, self.n_trials, self.lanes)
 
     def finish(self, **extra) -> None:
+        """Join the chunks into the top-level .npy files; then drop chunks and checkpoints."""
+        arrays = self.arrays()
+        for name, array in arrays.items():
+            write_npy(self.path / f"{name}.npy", array)
         self.meta.update(extra)
-        self.meta["status"] = "complete"
+        self.meta.update(status="complete", layout="arrays", periods_done=arrays["reward"].shape[1])
         write_json(self.path / "run.json", self.meta)
+        shutil.rmtree(self.path / "chunks", ignore_errors=True)
+        shutil.rmtree(self.path / "checkpoints", ignore_errors=True)
+        (self.path / MANIFEST).unlink(missing_ok=True)
+
+
+def assemble_chunks(path: Path, manifest: dict, n_trials: int, lanes: int) -> dict:
+    """Join the manifest's chunks: every trial's periods up to the least-advanced block."""
+    n_blocks = -(-n_trials // lanes)
+    blocks = manifest["blocks"]
+    done = min((blocks.get(str(b), {}).get("periods_done", 0) for b in range(n_blocks)), default=0)
+    parts: dict[str, list] = {name: [] for name in ARRAYS}
+    for b in range(n_blocks):
+        chunks = blocks.get(str(b), {}).get("chunks", [])
+        for name in ARRAYS:
+            pieces = [np.load(path / "chunks" / c / f"{name}.npy") for c in chunks]
+            n = min(lanes, n_trials - b * lanes)
+            joined = np.concatenate(pieces, axis=1) if pieces else None
+            if joined is None:
+                joined = np.zeros((n, 0), ARRAYS[name])
+            parts[name].append(joined[:, :done])
+    return {name: np.concatenate(p) for name, p in parts.items()}
 
 
 @dataclass
@@ -308,15 +395,21 @@ def load_run(path, robot=None, physics=None):
         raise RunFolderError(f"{path}: unknown run format {meta.get('format')!r}")
     if robot is not None and robot != meta["config"]["robot"]:
         raise RunFolderError(f"{path} holds robot {meta['config']['robot']!r}, not {robot!r}")
-    arrays = {name: np.load(path / f"{name}.npy") for name in ARRAYS if name != "diverged"}
-    diverged = path / "diverged.npy"
-    arrays["diverged"] = (
-        np.load(diverged) if diverged.is_file() else np.zeros(arrays["reward"].shape, bool)
-    )
+    trials = [_trial_row(r) for r in _read_csv(path / "trials.csv")]
+    if meta.get("layout") == "chunks":  # running, or stopped before the end: the chunks so far
+        manifest_path = path / MANIFEST
+        manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else None
+        arrays = assemble_chunks(path, manifest or {"blocks": {}}, len(trials), meta["lanes"])
+    else:
+        arrays = {name: np.load(path / f"{name}.npy") for name in ARRAYS if name != "diverged"}
+        diverged = path / "diverged.npy"
+        arrays["diverged"] = (
+            np.load(diverged) if diverged.is_file() else np.zeros(arrays["reward"].shape, bool)
+        )
     return Run(
         path=path,
         meta=meta,
-        trials=[_trial_row(r) for r in _read_csv(path / "trials.csv")],
+        trials=trials,
         modules=_read_csv(path / "modules.csv"),
         **arrays,
     )

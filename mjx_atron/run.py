@@ -32,6 +32,8 @@ class RunRequest:
     q_init: tuple[float, float, float] | None = None
     chunk_periods: int = 16
     out: Path = Path("run")
+    resume: bool = False
+    lanes: int = 0  # trials per compiled block; 0: chosen for the device (runner.choose_lanes)
 
     @property
     def n_periods(self) -> int:
@@ -63,14 +65,15 @@ def summary_window(n_periods: int, period_s: float) -> tuple[int, float]:
 class Bar:
     """A one-line progress bar on stderr (tqdm when it is there)."""
 
-    def __init__(self, total: int, enabled: bool, desc: str):
+    def __init__(self, total: int, enabled: bool, desc: str, unit: str = "period"):
         self.enabled = enabled
         self.bar = None
+        self.unit = unit
         if enabled:
             try:
                 from tqdm import tqdm
 
-                self.bar = tqdm(total=total, desc=desc, unit="period", file=sys.stderr)
+                self.bar = tqdm(total=total, desc=desc, unit=unit, file=sys.stderr)
             except ImportError:
                 pass
         self.total, self.done, self.desc = total, 0, desc
@@ -81,7 +84,7 @@ class Bar:
             self.bar.update(n)
             self.bar.set_postfix_str(info)
         elif self.enabled:
-            print(f"{self.desc}: {self.done}/{self.total} periods, {info}", file=sys.stderr)
+            print(f"{self.desc}: {self.done}/{self.total} {self.unit}s, {info}", file=sys.stderr)
 
     def note(self, message: str) -> None:
         """A line above the bar."""
@@ -134,19 +137,29 @@ def execute_group(
     chunk_periods: int,
     meta: dict,
     bar: Bar,
+    resume: bool = False,
+    lanes: int = 0,
 ) -> GroupResult:
-    """Run every trial of one robot and physics as one batched program into run folder `out`.
+    """Run every trial of one robot and physics as one batched program into run folder `out`,
+    or continue it from its last complete chunk with resume=True.
 
     specs: TrialSpec per trial (their parameters may differ: one compiled program serves all).
     """
+    import jax
+
     from mjx_atron.model import build_robot
-    from mjx_atron.results import RunWriter, create_run_folder, environment
-    from mjx_atron.runner import BatchRunner, plan_chunks, stack_params, trial_keys
+    from mjx_atron.results import RunFolderError, create_run_folder, environment
+    from mjx_atron.runner import (
+        choose_lanes,
+        plan_chunks,
+        stack_params,
+        trial_keys,
+    )
     from mjx_atron.trial import Trial, strategy_params
 
     robot = build_robot(morph, physics)
     trial = Trial(robot, config)
-    n_chunks, chunk = plan_chunks(n_periods, chunk_periods)
+    _, chunk = plan_chunks(n_periods, chunk_periods)
     params = stack_params(
         [
             strategy_params(s.strategy, s.alpha, s.epsilon, morph.n_modules, morph.active, s.q_init)
@@ -154,7 +167,6 @@ def execute_group(
         ]
     )
     keys = trial_keys(specs)
-    create_run_folder(out)
     meta = dict(meta)
     meta["config"] = dict(
         meta.get("config", {}),
@@ -169,34 +181,61 @@ def execute_group(
         chunk_periods=chunk,
         n_trials=len(specs),
     )
+    trial_rows = [s.as_dict() for s in specs]
+    recorded = resume_check(out, meta) if resume else None
+    if recorded is None:
+        create_run_folder(out, allow_empty=resume)
+        lanes = choose_lanes(len(specs), jax.device_count(), jax.default_backend(), lanes)
+    else:
+        lanes = recorded["lanes"]  # the recorded block width: same programs, same numbers
     meta["environment"] = environment()
+    try:
+        return _write_group(
+            out, morph, config, trial, specs, keys, params, n_periods, chunk, lanes, meta,
+            trial_rows, recorded is not None, bar,
+        )  # fmt: skip
+    except OSError as e:
+        where = e.filename or out
+        raise RunFolderError(
+            f"cannot write {where}: {e.strerror or e}; the chunks written before are kept in "
+            f"{out}: continue with --resume"
+        ) from None
+
+
+def _write_group(out, morph, config, trial, specs, keys, params, n_periods, chunk, lanes, meta,
+                 trial_rows, resume, bar) -> GroupResult:  # fmt: skip
+    from mjx_atron.results import RunWriter
+    from mjx_atron.runner import BatchRunner, run_blocks
+
     writer = RunWriter(
         out,
         meta,
-        [s.as_dict() for s in specs],
+        trial_rows,
         module_rows(morph),
         (len(specs), n_periods, morph.n_modules),
+        lanes=lanes,
+        resume=resume,
     )
-    runner = BatchRunner(trial, chunk)
+    already = sum(
+        writer.periods_done(b) * (writer.block_trials(b)[1] - writer.block_trials(b)[0])
+        for b in range(writer.n_blocks)
+    )
+    if already:
+        bar.update(already, f"{morph.name}: resumed")
+    runner = BatchRunner(trial, chunk, lanes)
     start = time.perf_counter()
 
-    def on_chunk(c, record, prog):
-        writer.add(c * chunk, record)
-        done = min(n_periods, prog.periods_done)
-        recent = writer.arrays["reward"][:, max(0, done - chunk) : done]
-        bar.update(
-            min(chunk, n_periods - c * chunk),
-            f"{morph.name}: {BatchRunner.steps_per_s(prog):,.0f} steps/s, "
-            f"v={recent.mean() / config.period_s:.4f} m/s",
-        )
+    def on_chunk(n_real, periods, prog):
+        bar.update(n_real * periods, f"{morph.name}: {BatchRunner.steps_per_s(prog):,.0f} steps/s")
 
-    prog = runner.run(keys, params, n_chunks, on_chunk)
+    prog = run_blocks(runner, keys, params, n_periods, writer, on_chunk)
     wall = time.perf_counter() - start
+    arrays = writer.arrays()
     first, window_min = summary_window(n_periods, config.period_s)
     with np.errstate(invalid="ignore"), warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN rows: diverged trials
-        velocity = np.nanmean(writer.arrays["reward"][:, first:], axis=1) / config.period_s
-    diverged = np.flatnonzero(writer.arrays["diverged"].any(axis=1))
+        velocity = np.nanmean(arrays["reward"][:, first:], axis=1) / config.period_s
+    diverged = np.flatnonzero(arrays["diverged"].any(axis=1))
     if len(diverged):
         bar.note(
             f"{morph.name}: {len(diverged)} of {len(specs)} trials diverged (physics went "
@@ -220,9 +259,39 @@ def execute_group(
             "physics_steps": prog.physics_steps,
             "steps_per_s": result.steps_per_s,
             "simulated_s_per_trial": n_periods * config.period_s + config.settle_s,
+            "resumed_from_trial_periods": already,
         },
     )
     return result
+
+
+def resume_check(out: Path, meta: dict) -> dict | None:
+    """The recorded run.json of a run to continue (None: nothing there yet, start afresh);
+    raises RunFolderError when the folder holds something else than this request.
+    """
+    import json
+
+    from mjx_atron.results import RunFolderError
+
+    path = Path(out) / "run.json"
+    if not path.is_file():
+        if Path(out).exists() and any(Path(out).iterdir()):
+            raise RunFolderError(f"{out} is not a run folder (no run.json); cannot --resume it")
+        return None
+    recorded = json.loads(path.read_text())
+    if recorded.get("status") == "complete":
+        raise RunFolderError(f"{out} is already complete; nothing to resume")
+    if recorded.get("layout") != "chunks":
+        raise RunFolderError(f"{out} was written without chunk checkpoints; cannot resume it")
+    for key, value in meta["config"].items():
+        if key == "command":
+            continue
+        if json.loads(json.dumps(recorded["config"].get(key))) != json.loads(json.dumps(value)):
+            raise RunFolderError(
+                f"{out} was started with {key}={recorded['config'].get(key)!r}, not {value!r}; "
+                f"resume with the same settings"
+            )
+    return recorded
 
 
 def describe_velocity(v: np.ndarray) -> str:
@@ -275,7 +344,10 @@ def execute_run(request: RunRequest, progress: bool = True):
             f"{request.physics} physics) ...",
             file=sys.stderr,
         )
-    bar = Bar(request.n_periods, progress, f"{morph.name} x{request.trials}")
+    bar = Bar(
+        request.n_periods * request.trials, progress, f"{morph.name} x{request.trials}",
+        "trial-period",
+    )  # fmt: skip
     try:
         res = execute_group(
             Path(request.out),
@@ -287,6 +359,8 @@ def execute_run(request: RunRequest, progress: bool = True):
             request.chunk_periods,
             meta,
             bar,
+            resume=request.resume,
+            lanes=request.lanes,
         )
     finally:
         bar.close()

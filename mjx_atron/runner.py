@@ -77,6 +77,45 @@ def plan_chunks(n_periods: int, chunk_periods: int) -> tuple[int, int]:
     return n_chunks, math.ceil(n_periods / n_chunks)
 
 
+CPU_LANES = 8  # trials per compiled block on a CPU: results were measured position-invariant
+MAX_GPU_LANES = 4096  # the H100's steps/s flatten out here (benchmarks/NOTES.md)
+
+
+def choose_lanes(n_trials: int, n_devices: int, platform: str, requested: int = 0) -> int:
+    """Trials per compiled block (per device). Fixed on a CPU, so that a trial's result does not
+    depend on how many trials share its run; on a GPU as wide as the trials need, up to
+    MAX_GPU_LANES (a memory cap applies in `BatchRunner.memory_lanes`).
+    """
+    if requested:
+        return requested
+    if platform == "cpu":
+        return CPU_LANES
+    per_device = -(-n_trials // max(1, n_devices))
+    return min(MAX_GPU_LANES, -(-per_device // 64) * 64)
+
+
+def state_to_arrays(state) -> dict[str, np.ndarray]:
+    """A (batched) TrialState as named host arrays for a checkpoint file (keys as key data)."""
+    out = {}
+    for i, x in enumerate(jax.tree.leaves(state)):
+        if jnp.issubdtype(x.dtype, jax.dtypes.prng_key):
+            x = jax.random.key_data(x)
+        out[f"leaf{i:04d}"] = np.asarray(x)
+    return out
+
+
+def state_from_arrays(template, arrays: list[dict[str, np.ndarray]]):
+    """Join the checkpoints of several blocks (in order) into one state shaped like template."""
+    leaves, treedef = jax.tree.flatten(template)
+    joined = []
+    for i, t in enumerate(leaves):
+        a = np.concatenate([blk[f"leaf{i:04d}"] for blk in arrays])
+        if jnp.issubdtype(t.dtype, jax.dtypes.prng_key):
+            a = jax.random.wrap_key_data(a)
+        joined.append(a)
+    return jax.tree.unflatten(treedef, joined)
+
+
 @dataclass
 class Progress:
     periods_done: int = 0
@@ -87,17 +126,47 @@ class Progress:
 
 
 class BatchRunner:
-    """Compiles init and one chunk of periods for a batch of trials, and drives them."""
+    """Compiles init and one chunk of periods for blocks of `lanes` trials and drives them, one
+    block per device at a time (blocks dispatched to all devices at once, run concurrently).
 
-    def __init__(self, trial: Trial, chunk_periods: int):
+    Every device runs the same one-device [lanes] program, so a trial's numbers do not depend on
+    the number of devices. (A jax.sharding SPMD program over the devices was not bit-identical to
+    the one-device program on CPU, and shard_map crashed XLA's CPU compiler: docs/design.md.)
+    """
+
+    def __init__(self, trial: Trial, chunk_periods: int, lanes: int = 0, devices=None):
         self.trial = trial
         self.chunk_periods = chunk_periods
+        self.lanes = lanes
+        self.devices = list(devices or jax.devices())
 
         def chunk(state, params):
             return jax.lax.scan(lambda s, _: trial.step(s, params), state, None, chunk_periods)
 
         self._init = jax.jit(jax.vmap(trial.init))
         self._chunk = jax.jit(jax.vmap(chunk), donate_argnums=0)
+        self._compiled: dict[int, tuple] = {}
+        self.compile_s = 0.0
+
+    def put(self, tree, device: int):
+        return jax.device_put(tree, self.devices[device])
+
+    def programs(self, keys, params, device: int = 0):
+        """(init, chunk, state shape) compiled for one block on `device` (ahead of time, timed).
+        keys and params must already be on that device.
+        """
+        if device not in self._compiled:
+            t = time.perf_counter()
+            init = self._init.lower(keys, params).compile()
+            state = jax.eval_shape(self._init, keys, params)
+            sharding = jax.sharding.SingleDeviceSharding(self.devices[device])
+            state = jax.tree.map(
+                lambda x: jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=sharding), state
+            )
+            chunk = self._chunk.lower(state, params).compile()
+            self._compiled[device] = (init, chunk, state)
+            self.compile_s += time.perf_counter() - t
+        return self._compiled[device]
 
     def run(
         self,
@@ -106,16 +175,13 @@ class BatchRunner:
         n_chunks: int,
         on_chunk: Callable[[int, PeriodRecord, Progress], None],
     ) -> Progress:
-        """Run n_chunks chunks; on_chunk(index, host record (trials, periods, ...), progress)."""
+        """Run n_chunks chunks of one batch (benchmarks; the run folder uses run_blocks)."""
         progress = Progress()
         n_trials = keys.shape[0]
         t0 = time.perf_counter()
-        init = self._init.lower(keys, params).compile()
-        progress.compile_s += time.perf_counter() - t0
+        init, chunk, _ = self.programs(keys, params, 0)
+        progress.compile_s = self.compile_s
         state = init(keys, params)
-        t = time.perf_counter()
-        chunk = self._chunk.lower(state, params).compile()
-        progress.compile_s += time.perf_counter() - t
         steps_per_chunk = n_trials * self.chunk_periods * self.trial.period_steps
         for c in range(n_chunks):
             t = time.perf_counter()
@@ -133,3 +199,75 @@ class BatchRunner:
         """Physics steps per second of the compiled chunks (compilation excluded)."""
         run_s = sum(progress.chunk_times)
         return progress.physics_steps / run_s if run_s > 0 else float("nan")
+
+
+def pad_lanes(keys: jax.Array, params, n_lanes: int):
+    """Fill a block up to n_lanes with copies of its last trial (their results are dropped)."""
+    n = keys.shape[0]
+    if n == n_lanes:
+        return keys, params
+    idx = np.minimum(np.arange(n_lanes), n - 1)
+    return keys[idx], jax.tree.map(lambda x: x[idx], params)
+
+
+def run_blocks(
+    runner: BatchRunner,
+    keys: jax.Array,
+    params,
+    n_periods: int,
+    writer,
+    on_chunk: Callable[[int, int, Progress], None],
+) -> Progress:
+    """Run every trial in blocks of runner.lanes, rounds of one block per device, continuing
+    each block from the writer's checkpoint (resume). on_chunk(real trials, periods, progress).
+    """
+    lanes = runner.lanes
+    n_trials = keys.shape[0]
+    n_blocks = -(-n_trials // lanes)
+    n_chunks, chunk = math.ceil(n_periods / runner.chunk_periods), runner.chunk_periods
+    progress = Progress()
+    t0 = time.perf_counter()
+    pending = [b for b in range(n_blocks) if writer.periods_done(b) < n_periods]
+    rounds: list[list[int]] = []
+    for b in pending:  # blocks that stopped at the same period run together
+        last = rounds[-1] if rounds else None
+        same = last and writer.periods_done(last[0]) == writer.periods_done(b)
+        if same and len(last) < len(runner.devices):
+            last.append(b)
+        else:
+            rounds.append([b])
+    for blocks in rounds:
+        keys_on, params_on, states, programs = [], [], [], []
+        start = writer.periods_done(blocks[0])
+        for dev, b in enumerate(blocks):
+            k, p = pad_lanes(
+                keys[b * lanes : (b + 1) * lanes],
+                jax.tree.map(lambda x, b=b: x[b * lanes : (b + 1) * lanes], params),
+                lanes,
+            )
+            k, p = runner.put(k, dev), runner.put(p, dev)
+            init, chunk_fn, template = runner.programs(k, p, dev)
+            if start:
+                saved = dict(np.load(writer.checkpoint_path(b)))
+                states.append(runner.put(state_from_arrays(template, [saved]), dev))
+            else:
+                states.append(init(k, p))
+            keys_on.append(k)
+            params_on.append(p)
+            programs.append(chunk_fn)
+        progress.compile_s = runner.compile_s
+        n_real = sum(t1 - t0_ for t0_, t1 in (writer.block_trials(b) for b in blocks))
+        for c in range(start // chunk, n_chunks):
+            t = time.perf_counter()
+            out = [f(s, p) for f, s, p in zip(programs, states, params_on, strict=True)]  # async
+            states = [o[0] for o in out]
+            host = jax.device_get([(o[1], state_to_arrays(o[0])) for o in out])
+            progress.chunk_times.append(time.perf_counter() - t)
+            for b, (record, saved) in zip(blocks, host, strict=True):
+                writer.add_chunk(b, c * chunk, record, saved)
+            done = min(chunk, n_periods - c * chunk)
+            progress.periods_done += done
+            progress.physics_steps += n_real * chunk * runner.trial.period_steps  # real trials
+            progress.wall_s = time.perf_counter() - t0
+            on_chunk(n_real, done, progress)
+    return progress

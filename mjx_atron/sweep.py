@@ -29,12 +29,16 @@ cell is one (robot, physics, strategy, ALPHA, EPSILON, initial Q); its trials ar
 
 from __future__ import annotations
 
+import json
 import math
 import sys
 import time
 import tomllib
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
+
+import numpy as np
 
 from mjx_atron.morphology import Morphology, MorphologyError, get_robot, load_morphology
 
@@ -280,6 +284,22 @@ def load_sweep(path) -> Sweep:
     return parse_sweep(data, str(path), path.parent)
 
 
+def group_result_from_folder(folder: Path, sweep: Sweep):
+    """The GroupResult of a group a resumed sweep finds complete (read back, not rerun)."""
+    from mjx_atron.results import load_run
+    from mjx_atron.run import GroupResult, summary_window
+
+    run = load_run(folder)
+    first, window_min = summary_window(sweep.n_periods, sweep.period_s)
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        velocity = np.nanmean(run.reward[:, first:], axis=1) / sweep.period_s
+    t = run.meta.get("timing", {})
+    return GroupResult(folder, t.get("wall_s", 0.0), t.get("compile_s", 0.0),
+                       t.get("steps_per_s", float("nan")), t.get("physics_steps", 0), velocity,
+                       window_min, len(run.diverged_trials))  # fmt: skip
+
+
 def cell_rows(sweep: Sweep) -> list[dict]:
     return [
         {
@@ -297,18 +317,44 @@ def cell_rows(sweep: Sweep) -> list[dict]:
     ]
 
 
-def execute_sweep(sweep: Sweep, out: Path, source_text: str, progress: bool = True) -> Path:
-    """Run every group of the sweep into `out`; returns the sweep folder."""
-    from mjx_atron.results import create_run_folder, environment, write_csv, write_json
+def execute_sweep(
+    sweep: Sweep,
+    out: Path,
+    source_text: str,
+    progress: bool = True,
+    resume: bool = False,
+    lanes: int = 0,
+) -> Path:
+    """Run every group of the sweep into `out` (or continue an interrupted sweep there with
+    resume=True: complete groups are kept, the others continue from their last chunk).
+    """
+    from mjx_atron.results import (
+        RunFolderError,
+        create_run_folder,
+        environment,
+        write_csv,
+        write_json,
+    )
     from mjx_atron.run import Bar, describe_velocity, execute_group
     from mjx_atron.runner import TrialSpec
     from mjx_atron.trial import TrialConfig
 
-    out = create_run_folder(out)
-    (out / "sweep.toml").write_text(source_text)
-    write_csv(out / "cells.csv", list(cell_rows(sweep)[0]), cell_rows(sweep))
+    out = Path(out)
     groups = sweep.groups()
-    manifest = {
+    recorded = None
+    if resume and (out / "sweep.json").is_file():
+        recorded = json.loads((out / "sweep.json").read_text())
+        if (out / "sweep.toml").read_text() != source_text:
+            raise RunFolderError(f"{out} was started from a different sweep file; cannot resume")
+        if recorded.get("status") == "complete":
+            raise RunFolderError(f"{out} is already complete; nothing to resume")
+    elif resume and out.exists() and any(out.iterdir()):
+        raise RunFolderError(f"{out} is not a sweep folder (no sweep.json); cannot --resume it")
+    else:
+        out = create_run_folder(out, allow_empty=resume)
+        (out / "sweep.toml").write_text(source_text)
+        write_csv(out / "cells.csv", list(cell_rows(sweep)[0]), cell_rows(sweep))
+    manifest = recorded or {
         "format": FORMAT,
         "name": sweep.name,
         "status": "running",
@@ -327,7 +373,7 @@ def execute_sweep(sweep: Sweep, out: Path, source_text: str, progress: bool = Tr
     }
     write_json(out / "sweep.json", manifest)
     config = TrialConfig(period_s=sweep.period_s, settle_s=sweep.settle_s, reward=sweep.reward)
-    bar = Bar(sweep.n_periods * len(groups), progress, f"{sweep.name}")
+    bar = Bar(sweep.n_periods * sweep.n_trials, progress, f"{sweep.name}", "trial-period")
     start = time.perf_counter()
     lines = []
     try:
@@ -341,18 +387,25 @@ def execute_sweep(sweep: Sweep, out: Path, source_text: str, progress: bool = Tr
                 for i in range(c.trials)
             ]
             meta = {"config": {"sweep": sweep.name, "minutes": sweep.minutes, "seed": sweep.seed}}
-            bar.note(f"{g}: {len(cs)} cells, {len(specs)} trials in one batch; compiling ...")
-            res = execute_group(
-                out / "groups" / g,
-                sweep.morphologies[robot],
-                physics,
-                config,
-                specs,
-                sweep.n_periods,
-                sweep.chunk_periods,
-                meta,
-                bar,
-            )
+            folder = out / "groups" / g
+            if manifest["groups"][g]["status"] == "complete":
+                bar.update(len(specs) * sweep.n_periods, f"{g}: complete, kept")
+                res = group_result_from_folder(folder, sweep)
+            else:
+                bar.note(f"{g}: {len(cs)} cells, {len(specs)} trials in one batch; compiling ...")
+                res = execute_group(
+                    folder,
+                    sweep.morphologies[robot],
+                    physics,
+                    config,
+                    specs,
+                    sweep.n_periods,
+                    sweep.chunk_periods,
+                    meta,
+                    bar,
+                    resume=resume and (folder / "run.json").is_file(),
+                    lanes=lanes,
+                )
             manifest["groups"][g].update(
                 status="complete",
                 wall_s=res.wall_s,

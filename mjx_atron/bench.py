@@ -1,0 +1,237 @@
+"""Throughput benchmarks: the batched engine against native MuJoCo on all host cores."""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import subprocess
+import time
+
+import jax
+import mujoco
+import numpy as np
+
+from mjx_atron.model import MOTOR_SPEED, build_robot
+from mjx_atron.morphology import get_robot
+from mjx_atron.runner import BatchRunner, stack_params, trial_key
+from mjx_atron.trial import Trial, TrialConfig, strategy_params
+
+TRIAL_HOURS = 3600.0  # simulated seconds in a trial-hour
+
+
+def device_name() -> str:
+    d = jax.devices()[0]
+    return f"{d.platform}:{getattr(d, 'device_kind', d.platform)} x{jax.device_count()}"
+
+
+def mjx_throughput(robot: str, physics: str, batch: int, periods: int = 1, calls: int = 2):
+    """Steps/s of the runner's compiled chunk (the last of `calls` calls), compile apart."""
+    morph = get_robot(robot)
+    trial = Trial(build_robot(morph, physics), TrialConfig())
+    params = stack_params([strategy_params("accelerated", 0.1, 0.2, morph.n_modules)] * batch)
+    keys = jax.vmap(lambda i: trial_key(0, i))(np.arange(batch))
+    progress = BatchRunner(trial, periods).run(keys, params, calls, lambda c, r, p: None)
+    run_s = progress.chunk_times[-1]
+    steps = batch * periods * trial.period_steps
+    sim_s = steps * trial.dt
+    return {
+        "engine": f"mjx-{jax.default_backend()}",
+        "robot": robot,
+        "modules": morph.n_modules,
+        "physics": physics,
+        "timestep": trial.dt,
+        "iterations": trial.robot.mj_model.opt.iterations,
+        "batch": batch,
+        "steps": steps,
+        "run_s": run_s,
+        "compile_s": progress.compile_s,
+        "steps_per_s": steps / run_s,
+        "periods_per_s": batch * periods / run_s,
+        "trial_hours_per_hour": sim_s / TRIAL_HOURS / (run_s / 3600.0),
+    }
+
+
+def native_throughput(robot: str, physics: str, batch: int, steps: int, threads: int = 0):
+    """Native MuJoCo (C) stepping `batch` trials of the same model on `threads` host threads
+    (all cores when 0) with `mujoco.rollout`: open-loop motor speeds that turn every module,
+    no learner (which favours native MuJoCo a little).
+    """
+    from mujoco import rollout
+
+    threads = threads or os.cpu_count() or 1
+    morph = get_robot(robot)
+    built = build_robot(morph, physics)
+    m = built.mj_model
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state0 = np.empty(mujoco.mj_stateSize(m, spec))
+    mujoco.mj_getState(m, d, state0, spec)
+    rng = np.random.default_rng(0)
+    signs = rng.choice([-1.0, 0.0, 1.0], size=(batch, 1, m.nu))
+    control = np.broadcast_to(signs * MOTOR_SPEED, (batch, steps, m.nu)).copy()
+    initial = np.tile(state0, (batch, 1))
+    datas = [mujoco.MjData(m) for _ in range(threads)]
+    with rollout.Rollout(nthread=threads) as r:
+        r.rollout(m, datas, initial[:1], control[:1, :10])  # warm the pool
+        t = time.perf_counter()
+        r.rollout(m, datas, initial, control)
+        run_s = time.perf_counter() - t
+    total = batch * steps
+    return {
+        "engine": f"native-{threads}threads",
+        "robot": robot,
+        "modules": morph.n_modules,
+        "physics": physics,
+        "timestep": m.opt.timestep,
+        "iterations": m.opt.iterations,
+        "batch": batch,
+        "steps": total,
+        "run_s": run_s,
+        "compile_s": 0.0,
+        "steps_per_s": total / run_s,
+        "periods_per_s": total / run_s / round(7.0 / m.opt.timestep),
+        "trial_hours_per_hour": total * m.opt.timestep / TRIAL_HOURS / (run_s / 3600.0),
+    }
+
+
+def git_commit() -> str:
+    try:
+        out = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"],
+            capture_output=True,
+            text=True,
+            cwd=os.path.dirname(__file__),
+            check=True,
+        )
+        return out.stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def environment() -> dict:
+    return {
+        "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
+        "device": device_name(),
+        "host_cpus": os.cpu_count(),
+        "host": platform.processor() or platform.machine(),
+        "commit": git_commit(),
+        "jax": jax.__version__,
+        "mujoco": mujoco.__version__,
+    }
+
+
+def run_bench(
+    robots: list[str],
+    batches: list[int],
+    physics: str = "realistic",
+    periods: int = 1,
+    native_batch: int = 0,
+    native_steps: int = 1400,
+    cpu_batch: int = 0,
+    timeout_s: float = 900.0,
+    log=print,
+) -> dict:
+    """Per robot: native MuJoCo on all host cores, MJX on the CPU (a subprocess), then MJX on
+    the default device at every batch. Each robot's MJX rows run in a subprocess with a time
+    limit, so one robot that compiles or runs too long is reported as skipped, not a hang.
+    """
+    rows, skipped = [], []
+    t0 = time.perf_counter()
+    for robot in robots:
+        if native_batch:
+            row = native_throughput(robot, physics, native_batch, native_steps)
+            rows.append(row)
+            log(format_row(row))
+        jobs = [("cpu", cpu_batch)] if cpu_batch else []
+        jobs += [("default", b) for b in batches]
+        for where, batch in jobs:
+            row = _measure_in_subprocess(robot, physics, batch, periods, where, timeout_s)
+            if row is None:
+                skipped.append({"robot": robot, "batch": batch, "where": where,
+                                "reason": f"over {timeout_s:g} s"})  # fmt: skip
+                log(f"{robot} batch {batch} on {where}: skipped (over {timeout_s:g} s)")
+                break  # bigger batches of this robot would take longer still
+            rows.append(row)
+            log(format_row(row))
+    return {
+        "environment": environment(),
+        "rows": rows,
+        "skipped": skipped,
+        "ratios": ratios(rows),
+        "wall_s": time.perf_counter() - t0,
+    }
+
+
+def _measure_in_subprocess(robot, physics, batch, periods, where, timeout_s):
+    import sys
+
+    env = dict(os.environ)
+    if where == "cpu":
+        env["JAX_PLATFORMS"] = "cpu"
+    code = (
+        "import json; from mjx_atron import bench; "
+        f"r = bench.mjx_throughput({robot!r}, {physics!r}, {batch}, {periods}); "
+        "print('ROW' + json.dumps(r))"
+    )
+    try:
+        out = subprocess.run(
+            [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=timeout_s
+        )
+    except subprocess.TimeoutExpired:
+        return None
+    lines = [x for x in out.stdout.splitlines() if x.startswith("ROW")]
+    if not lines:
+        raise RuntimeError(f"bench {robot} batch {batch} failed: {out.stderr[-1500:]}")
+    return json.loads(lines[0][3:])
+
+
+def ratios(rows: list[dict]) -> dict:
+    """Best MJX steps/s over native steps/s, per robot (where both were measured)."""
+    out = {}
+    for robot in dict.fromkeys(r["robot"] for r in rows):
+        here = f"mjx-{jax.default_backend()}"
+        mjx_rows = [r for r in rows if r["robot"] == robot and r["engine"] == here]
+        nat = [r for r in rows if r["robot"] == robot and r["engine"].startswith("native")]
+        if mjx_rows and nat:
+            best = max(mjx_rows, key=lambda r: r["steps_per_s"])
+            out[robot] = {
+                "mjx_steps_per_s": best["steps_per_s"],
+                "mjx_batch": best["batch"],
+                "native_steps_per_s": nat[0]["steps_per_s"],
+                "ratio": best["steps_per_s"] / nat[0]["steps_per_s"],
+            }
+    return out
+
+
+HEADER = (
+    f"{'engine':<18} {'robot':<12} {'batch':>6} {'steps/s':>12} {'periods/s':>10} "
+    f"{'trial-h/h':>10} {'run s':>8} {'compile s':>9}"
+)
+
+
+def format_row(r: dict) -> str:
+    return (
+        f"{r['engine']:<18} {r['robot']:<12} {r['batch']:>6} {r['steps_per_s']:>12,.0f} "
+        f"{r['periods_per_s']:>10,.1f} {r['trial_hours_per_hour']:>10,.0f} {r['run_s']:>8.2f} "
+        f"{r['compile_s']:>9.1f}"
+    )
+
+
+def format_table(result: dict) -> str:
+    env = result["environment"]
+    lines = [f"# {env['date']}  {env['device']}  commit {env['commit']}", HEADER]
+    lines += [format_row(r) for r in result["rows"]]
+    lines.append(f"wall time {result.get('wall_s', 0):.0f} s")
+    for robot, r in result["ratios"].items():
+        lines.append(
+            f"{robot}: MJX {r['mjx_steps_per_s']:,.0f} steps/s (batch {r['mjx_batch']}) / "
+            f"native {r['native_steps_per_s']:,.0f} = {r['ratio']:.2f}x"
+        )
+    return "\n".join(lines)
+
+
+def write(result: dict, path: str) -> None:
+    with open(path, "w") as f:
+        json.dump(result, f, indent=1)

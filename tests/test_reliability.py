@@ -1,0 +1,190 @@
+"""Runs that survive SIGKILL, numbers that do not depend on batch, chunk or device count, and
+output folders that are never lost: real subprocesses and real files.
+"""
+
+import json
+import os
+import resource
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+from cli_helpers import ROOT, assert_usage_error, cli
+
+from mjx_atron.results import ARRAYS, load_run
+from mjx_atron.run import Bar, execute_group
+from mjx_atron.runner import TrialSpec
+from mjx_atron.trial import TrialConfig
+
+# Four blocks of 8 lanes (26 trials), 1 s periods, 6 chunks of 3 periods per block.
+RUN = ["run", "--robot", "two-wheeler", "--trials", "26", "--minutes", "0.3", "--period", "1",
+       "--chunk", "3", "--quiet"]  # fmt: skip
+
+
+def assert_same_run(a, b):
+    ra, rb = load_run(a), load_run(b)
+    for name in ARRAYS:
+        np.testing.assert_array_equal(getattr(ra, name), getattr(rb, name), err_msg=name)
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """An uninterrupted run, and how long it took."""
+    out = tmp_path_factory.mktemp("ref") / "run"
+    t = time.perf_counter()
+    r = cli(*RUN, "--out", out)
+    assert r.returncode == 0, r.stderr
+    return out, time.perf_counter() - t
+
+
+def start(out, *extra):
+    env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONWARNINGS="ignore")
+    return subprocess.Popen(
+        [sys.executable, "-m", "mjx_atron", *RUN, "--out", str(out), *extra],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def block_periods_done(out) -> int:
+    try:
+        blocks = json.loads((out / "manifest.json").read_text())["blocks"]
+    except (OSError, ValueError):
+        return 0
+    return sum(v["periods_done"] for v in blocks.values())
+
+
+def test_sigkill_at_random_moments_then_resume_gives_the_same_results(reference, tmp_path):
+    ref, _ = reference
+    out = tmp_path / "run"
+    rng = np.random.default_rng(7)
+    total = 4 * 18  # blocks x periods
+    # one kill during start-up, then kills at random points of progress, each a random few
+    # milliseconds after the chunk that reached it (so inside writes as well as physics)
+    targets = [None] + sorted(rng.integers(1, total, size=4).tolist())
+    seen = []
+    for i, target in enumerate(targets):
+        p = start(out, *(["--resume"] if i else []))
+        if target is None:
+            time.sleep(rng.uniform(0.5, 3.0))
+        else:
+            while block_periods_done(out) < target and p.poll() is None:
+                time.sleep(0.02)
+            time.sleep(rng.uniform(0.0, 0.2))
+        assert p.poll() is None, f"the run ended before the kill at {target}: {p.stderr.read()}"
+        p.send_signal(signal.SIGKILL)
+        p.wait()
+        seen.append(block_periods_done(out))
+    t = time.perf_counter()
+    r = cli(*RUN, "--out", out, "--resume")
+    print(f"kill targets {targets}, block-periods done at each kill {seen}, "
+          f"final resume {time.perf_counter() - t:.1f} s")  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert seen[-1] < total and len(set(seen)) >= 3, seen  # kills landed at several points
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["status"] == "complete" and not (out / "chunks").exists()
+    assert_same_run(ref, out)
+
+
+def test_resume_refuses_other_settings_and_complete_runs(reference, tmp_path):
+    ref, _ = reference
+    assert_usage_error(cli(*RUN, "--out", ref, "--resume"), "already complete")
+    out = tmp_path / "run"
+    p = start(out)
+    deadline = time.time() + 300
+    while not (out / "manifest.json").is_file() and time.time() < deadline:
+        time.sleep(0.2)
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+    other = [a if a != "0.3" else "0.4" for a in RUN]
+    assert_usage_error(cli(*other, "--out", out, "--resume"), "minutes=0.3", "same settings")
+    assert (out / "manifest.json").is_file()  # nothing was touched
+
+
+def test_existing_folder_is_kept_unless_force(reference, tmp_path):
+    ref, _ = reference
+    before = (ref / "reward.npy").read_bytes()
+    assert_usage_error(cli(*RUN, "--out", ref), "already exists", "--resume")
+    assert (ref / "reward.npy").read_bytes() == before
+    stranger = tmp_path / "mine"
+    stranger.mkdir()
+    (stranger / "notes.txt").write_text("precious")
+    assert_usage_error(cli(*RUN, "--out", stranger, "--force"), "not a run or sweep folder")
+    assert (stranger / "notes.txt").read_text() == "precious"
+
+
+def test_force_replaces_a_run_folder(reference, tmp_path):
+    ref, _ = reference
+    out = tmp_path / "run"
+    r = cli(*RUN[:4], "2", *RUN[5:], "--out", out)  # a smaller run there first
+    assert r.returncode == 0, r.stderr
+    r = cli(*RUN, "--out", out, "--force")
+    assert r.returncode == 0, r.stderr
+    assert_same_run(ref, out)
+
+
+def _limit_file_size():
+    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # a too-big write fails with EFBIG instead
+    resource.setrlimit(resource.RLIMIT_FSIZE, (20_000, 20_000))  # run.json fits, a checkpoint not
+
+
+def test_full_disk_is_a_one_line_error_and_keeps_what_was_written(reference, tmp_path):
+    ref, _ = reference
+    out = tmp_path / "run"
+    env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONWARNINGS="ignore")
+    r = subprocess.run(
+        [sys.executable, "-m", "mjx_atron", *RUN, "--out", str(out)],
+        env=env, capture_output=True, text=True, preexec_fn=_limit_file_size, timeout=600,
+    )  # fmt: skip
+    assert_usage_error(r, "cannot write", str(out), "--resume")
+    assert json.loads((out / "run.json").read_text())["status"] == "running"
+    r = cli(*RUN, "--out", out, "--resume")  # room again: it finishes, as if never stopped
+    assert r.returncode == 0, r.stderr
+    assert_same_run(ref, out)
+
+
+def test_unwritable_output_is_a_one_line_error(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    assert_usage_error(cli(*RUN, "--out", blocker / "run"), "cannot create", str(blocker))
+
+
+def _group(tmp_path, name, specs, chunk):
+    from mjx_atron.morphology import get_robot
+
+    out = tmp_path / name
+    execute_group(out, get_robot("two-wheeler"), "realistic", TrialConfig(period_s=1.0),
+                  specs, 6, chunk, {}, Bar(0, False, ""))  # fmt: skip
+    return load_run(out)
+
+
+def spec(cell_strategy, index):
+    return TrialSpec(index, "two-wheeler", cell_strategy, 0.1, 0.2, 3)
+
+
+def test_a_trial_does_not_depend_on_its_batch_neighbours_or_the_chunk_size(tmp_path):
+    alone = _group(tmp_path, "alone", [spec("accelerated", 4)], 2)
+    mixed_specs = [spec("normal", i) for i in range(3)] + [spec("accelerated", i) for i in range(9)]
+    mixed = _group(tmp_path, "mixed", mixed_specs, 2)  # trial 4 at block 0 lane 7 here
+    rechunked = _group(tmp_path, "rechunked", [spec("accelerated", 4)], 3)
+    for name in ARRAYS:
+        a = getattr(alone, name)[0]
+        np.testing.assert_array_equal(a, getattr(mixed, name)[7], err_msg=name)
+        np.testing.assert_array_equal(a, getattr(rechunked, name)[0], err_msg=name)
+    # the neighbours are real, different trials
+    assert not np.array_equal(mixed.action[7], mixed.action[8])
+
+
+def test_results_do_not_depend_on_the_number_of_devices(reference, tmp_path):
+    ref, _ = reference
+    out = tmp_path / "run"
+    r = cli(*RUN, "--out", out, XLA_FLAGS="--xla_force_host_platform_device_count=4")
+    assert r.returncode == 0, r.stderr
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["environment"]["device_count"] == 4  # a round of 4 blocks, one per device
+    assert_same_run(ref, out)
