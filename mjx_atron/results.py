@@ -190,6 +190,14 @@ class RunWriter:
             if f.name not in kept:
                 f.unlink(missing_ok=True)
 
+    def set_lanes(self, lanes: int) -> None:
+        """Change the block width before any chunk is written (memory sizing)."""
+        assert not self.manifest["blocks"], "lanes are fixed once chunks are written"
+        self.lanes = lanes
+        self.n_blocks = -(-self.n_trials // lanes)
+        self.meta["lanes"] = lanes
+        write_json(self.path / "run.json", self.meta)
+
     def block_trials(self, block: int) -> tuple[int, int]:
         return block * self.lanes, min(self.n_trials, (block + 1) * self.lanes)
 

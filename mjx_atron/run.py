@@ -223,6 +223,12 @@ def _write_group(out, morph, config, trial, specs, keys, params, n_periods, chun
     if already:
         bar.update(already, f"{morph.name}: resumed")
     runner = BatchRunner(trial, chunk, lanes)
+    if not resume and jax_backend() != "cpu":  # a block too wide for the device's memory
+        fit = runner.memory_lanes(keys, params)
+        if fit < lanes:
+            bar.note(f"{morph.name}: {lanes} lanes do not fit the device's memory; using {fit}")
+            runner = BatchRunner(trial, chunk, fit)
+            writer.set_lanes(fit)
     start = time.perf_counter()
 
     def on_chunk(n_real, periods, prog):
@@ -263,6 +269,12 @@ def _write_group(out, morph, config, trial, specs, keys, params, n_periods, chun
         },
     )
     return result
+
+
+def jax_backend() -> str:
+    import jax
+
+    return jax.default_backend()
 
 
 def resume_check(out: Path, meta: dict) -> dict | None:

@@ -94,6 +94,17 @@ def choose_lanes(n_trials: int, n_devices: int, platform: str, requested: int = 
     return min(MAX_GPU_LANES, -(-per_device // 64) * 64)
 
 
+MEMORY_FRACTION = 0.7  # of a device's memory for one block's program (XLA needs room too)
+
+
+def program_bytes(compiled) -> int:
+    """Device memory a compiled program needs: arguments, outputs and temporaries."""
+    m = compiled.memory_analysis()
+    if m is None:
+        return 0
+    return m.argument_size_in_bytes + m.output_size_in_bytes + m.temp_size_in_bytes
+
+
 def state_to_arrays(state) -> dict[str, np.ndarray]:
     """A (batched) TrialState as named host arrays for a checkpoint file (keys as key data)."""
     out = {}
@@ -167,6 +178,22 @@ class BatchRunner:
             self._compiled[device] = (init, chunk, state)
             self.compile_s += time.perf_counter() - t
         return self._compiled[device]
+
+    def memory_lanes(self, keys, params, limit_bytes: int | None = None) -> int:
+        """The widest block (at most self.lanes) whose compiled program fits MEMORY_FRACTION of
+        the device's memory, from the memory analysis of the program compiled at self.lanes
+        (memory is close to linear in the lanes). Devices without memory stats (CPU): lanes.
+        """
+        stats = self.devices[0].memory_stats() or {}
+        limit = limit_bytes or stats.get("bytes_limit")
+        if not limit:
+            return self.lanes
+        k, p = pad_lanes(keys[: self.lanes], jax.tree.map(lambda x: x[: self.lanes], params),
+                         self.lanes)  # fmt: skip
+        init, chunk, _ = self.programs(self.put(k, 0), self.put(p, 0), 0)
+        need = max(program_bytes(init), program_bytes(chunk))
+        fit = int(MEMORY_FRACTION * limit // (need / self.lanes))
+        return self.lanes if fit >= self.lanes else max(1, fit // 8 * 8 or fit)
 
     def run(
         self,

@@ -188,3 +188,56 @@ def test_results_do_not_depend_on_the_number_of_devices(reference, tmp_path):
     meta = json.loads((out / "run.json").read_text())
     assert meta["environment"]["device_count"] == 4  # a round of 4 blocks, one per device
     assert_same_run(ref, out)
+
+
+SWEEP = """
+name = "tiny"
+minutes = 0.1
+period_s = 1.0
+chunk_periods = 2
+seed = 5
+
+[[grid]]
+robots = ["two-wheeler", "snake-4"]
+strategies = ["accelerated"]
+trials = 2
+"""
+
+
+def test_a_killed_sweep_resumes_keeping_its_complete_groups(tmp_path):
+    sweep = tmp_path / "tiny.toml"
+    sweep.write_text(SWEEP)
+    ref = tmp_path / "ref"
+    r = cli("sweep", sweep, "--out", ref, "--quiet")
+    assert r.returncode == 0, r.stderr
+    out = tmp_path / "out"
+    env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONWARNINGS="ignore")
+    p = subprocess.Popen(
+        [sys.executable, "-m", "mjx_atron", "sweep", str(sweep), "--out", str(out), "--quiet"],
+        env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+
+    def first_group_done():
+        try:
+            groups = json.loads((out / "sweep.json").read_text())["groups"]
+        except (OSError, ValueError):
+            return False
+        return any(g["status"] == "complete" for g in groups.values())
+
+    deadline = time.time() + 600
+    while not first_group_done() and p.poll() is None and time.time() < deadline:
+        time.sleep(0.05)
+    assert p.poll() is None, "the sweep ended before it could be killed"
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+    kept = next(g for g, v in json.loads((out / "sweep.json").read_text())["groups"].items()
+                if v["status"] == "complete")  # fmt: skip
+    before = (out / "groups" / kept / "reward.npy").stat().st_mtime_ns
+    sweep.write_text(SWEEP.replace("seed = 5", "seed = 6"))
+    assert_usage_error(cli("sweep", sweep, "--out", out, "--resume"), "different sweep file")
+    sweep.write_text(SWEEP)
+    r = cli("sweep", sweep, "--out", out, "--resume", "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert (out / "groups" / kept / "reward.npy").stat().st_mtime_ns == before  # not rerun
+    for group in json.loads((ref / "sweep.json").read_text())["groups"]:
+        assert_same_run(ref / "groups" / group, out / "groups" / group)

@@ -1,0 +1,57 @@
+"""`mjx-atron bench` on CPU at small sizes, and memory-based block sizing."""
+
+import json
+import os
+
+import jax
+import numpy as np
+from cli_helpers import assert_usage_error, cli
+
+from mjx_atron.model import build_robot
+from mjx_atron.morphology import get_robot
+from mjx_atron.runner import BatchRunner, program_bytes, stack_params, trial_key
+from mjx_atron.trial import Trial, TrialConfig, strategy_params
+
+
+def test_bench_measures_mjx_and_native_mujoco_and_writes_json(tmp_path):
+    out = tmp_path / "bench.json"
+    r = cli("bench", "--robots", "two-wheeler", "--batches", "2", "--native-batch", "8",
+            "--out", out)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    result = json.loads(out.read_text())
+    engines = [row["engine"] for row in result["rows"]]
+    assert engines == [f"native-{os.cpu_count()}threads", "mjx-cpu"]
+    for row in result["rows"]:
+        assert row["robot"] == "two-wheeler" and row["timestep"] == 0.005
+        assert row["steps_per_s"] > 0 and row["run_s"] > 0
+        np.testing.assert_allclose(row["steps_per_s"], row["steps"] / row["run_s"])
+        sim_h = row["steps"] * row["timestep"] / 3600
+        np.testing.assert_allclose(row["trial_hours_per_hour"], sim_h / (row["run_s"] / 3600))
+    mjx_row = next(row for row in result["rows"] if row["engine"] == "mjx-cpu")
+    assert mjx_row["compile_s"] > 0 and mjx_row["batch"] == 2
+    ratio = result["ratios"]["two-wheeler"]
+    assert ratio["ratio"] == mjx_row["steps_per_s"] / ratio["native_steps_per_s"]
+    assert result["environment"]["device"].startswith("cpu") and "commit" in result["environment"]
+    assert "two-wheeler: MJX" in r.stdout and "native-" in r.stdout
+
+
+def test_bench_rejects_bad_input():
+    assert_usage_error(cli("bench", "--batches", "1,x"), "--batches")
+    assert_usage_error(cli("bench", "--robots", "tripod"), "tripod")
+
+
+def test_memory_sizing_narrows_a_block_that_does_not_fit():
+    morph = get_robot("two-wheeler")
+    trial = Trial(build_robot(morph, "realistic"), TrialConfig(period_s=1.0))
+    params = stack_params([strategy_params("accelerated", 0.1, 0.2, morph.n_modules)] * 3)
+    keys = jax.vmap(lambda i: trial_key(0, i))(np.arange(3))
+    runner = BatchRunner(trial, 2, 16)
+    assert runner.memory_lanes(keys, params) == 16  # a CPU reports no memory limit
+    assert runner.memory_lanes(keys, params, limit_bytes=1 << 40) == 16  # compiles at 16 lanes
+    init, chunk, _ = runner._compiled[0]
+    need = max(program_bytes(init), program_bytes(chunk))
+    assert need > 0
+    # memory for 12 lanes of this program: the widest multiple of 8 that fits is 8
+    assert runner.memory_lanes(keys, params, limit_bytes=int(need / 16 * 12.5 / 0.7)) == 8
+    # memory for 5 lanes: 5
+    assert runner.memory_lanes(keys, params, limit_bytes=int(need / 16 * 5.5 / 0.7)) == 5
