@@ -163,6 +163,12 @@ def _add_clip_arguments(p, fps: int) -> None:
     )
     p.add_argument("--trial", type=int, default=None, help="trial index in --run (default 0)")
     p.add_argument(
+        "--exact",
+        action="store_true",
+        help="with --run: re-run the trial's own MJX physics (bit-identical motion; slower) "
+        "instead of re-simulating its actions in C MuJoCo",
+    )
+    p.add_argument(
         "--minutes",
         type=_positive("minutes", float, 100_000),
         default=None,
@@ -273,7 +279,9 @@ def _clip(args):
         if args.period is not None:
             raise UsageError(f"{args.command}: --period comes from the run folder; leave it out")
         trial = 0 if args.trial is None else args.trial
-        return run_clip(args.run, trial, args.minutes, morph, args.physics)
+        return run_clip(args.run, trial, args.minutes, morph, args.physics, exact=args.exact)
+    if args.exact:
+        raise UsageError(f"{args.command}: --exact replays a --run trial; not for --controller")
     if morph is None:
         raise UsageError(f"{args.command}: --controller needs --robot NAME or --morphology FILE")
     if args.trial is not None:

@@ -75,6 +75,7 @@ class Clip:
     source: str = ""  # one line: where the actions came from
     trial: int | None = None
     run_path: Path | None = None
+    trajectory: object = None  # replay.Trajectory: the run's own MJX physics (--exact)
 
     @property
     def n_periods(self) -> int:
@@ -159,10 +160,12 @@ def run_clip(
     minutes: float | None = None,
     morph: Morphology | None = None,
     physics: str | None = None,
+    exact: bool = False,
 ) -> Clip:
     """One trial of a run folder: its robot, physics, period, and recorded actions and rewards.
 
     `morph` and `physics`, when given, must be the run's. `minutes` keeps the first periods only.
+    exact: replay the run's own MJX physics (replay.exact_trajectory) instead of C MuJoCo.
     """
     from mjx_atron.results import Run, RunFolderError, load_run
 
@@ -213,7 +216,7 @@ def run_clip(
         raise ClipError(f"{run_dir}: action.npy does not fit {run_morph.name}")
     from mjx_atron.trial import TrialConfig
 
-    return Clip(
+    clip = Clip(
         morph=run_morph,
         physics=run_physics,
         config=TrialConfig(period_s=period_s, settle_s=settle_s, reward=reward),
@@ -227,6 +230,13 @@ def run_clip(
         trial=trial,
         run_path=run_dir,
     )
+    if exact:
+        from mjx_atron.replay import exact_trajectory
+
+        clip.trajectory = exact_trajectory(clip, run)
+        how = "bit-identical to" if clip.trajectory.matches_run else "NOT identical to (device?)"
+        clip.source += f", its MJX physics re-run exactly ({how} the recorded rewards)"
+    return clip
 
 
 # -- playback ---------------------------------------------------------------------------------
@@ -289,7 +299,12 @@ def playback(clip: Clip, fps: float, include_settle: bool = True) -> Iterator[Fr
     n_settle, n_period = config.settle_steps(robot), config.period_steps(robot)
     n_total = n_settle + clip.n_periods * n_period
     steps = frame_steps(0 if include_settle else n_settle, n_total, fps, dt)
-    sim = NativeSim(robot, config)
+    if clip.trajectory is not None:
+        from mjx_atron.replay import TrajectorySim
+
+        sim = TrajectorySim(clip.trajectory)
+    else:
+        sim = NativeSim(robot, config)
     scratch = mujoco.MjData(model)
     hold = np.zeros(robot.n_modules, np.int32)
     state = {"next": 0}
@@ -335,6 +350,8 @@ def playback(clip: Clip, fps: float, include_settle: bool = True) -> Iterator[Fr
         yield from frames_upto(base, trace[:-1])
         sim_com = sim.data.subtree_com[0].copy()
         sim_reward = distance(com, sim_com)
+        if clip.trajectory is not None:  # the replayed MJX reward itself, not recomputed
+            sim_reward = float(clip.trajectory.reward[k])
         com = sim_com
         rec = clip.recorded
         yield PeriodEnd(

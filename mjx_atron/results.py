@@ -122,6 +122,7 @@ def environment() -> dict:
         "platform": device.platform,
         "device": device.device_kind,
         "device_count": jax.device_count(),
+        "xla_flags": os.environ.get("XLA_FLAGS", ""),
     }
 
 

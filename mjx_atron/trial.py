@@ -148,21 +148,25 @@ class Trial:
 
     # -- the trial ---------------------------------------------------------------------------
 
-    def init(self, key: jax.Array, params: learner.LearnerParams) -> TrialState:
-        """The robot as assembled, settled for settle_s with every module holding home."""
+    def init(self, key: jax.Array, params: learner.LearnerParams, trace_every: int = 0):
+        """The robot as assembled, settled for settle_s with every module holding home.
+        With trace_every > 0 returns (state, qpos trace of the settling, see run_physics).
+        """
         k_learn, k_order = jax.random.split(key)
         d = mjx.make_data(self.mx)
         d = d.replace(qpos=jnp.asarray(self.robot.mj_model.qpos0, d.qpos.dtype))
         d = mjx.forward(self.mx, d)
         hold = jnp.zeros(self.n_modules, jnp.int32)
-        d = self.run_physics(d, hold, self.settle_steps)
-        return TrialState(
+        out = self.run_physics(d, hold, self.settle_steps, trace_every)
+        d = out[0] if trace_every else out
+        state = TrialState(
             data=d,
             learner=learner.init(k_order, params),
             key=k_learn,
             com=self.com(d),
             diverged_at=jnp.array(-1, jnp.int32),
         )
+        return (state, out[1]) if trace_every else state
 
     def sane(self, d: mjx.Data) -> jax.Array:
         """False where the physics went non-finite or exploded."""

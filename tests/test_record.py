@@ -242,6 +242,21 @@ def test_replay_of_a_run_trial_publishes_the_recorded_numbers(tmp_path):
     assert abs(rewards[0]["sim_reward"] - rewards[0]["reward"]) < 1e-4
     assert metadata["mjx_atron"]["trial"] == "1"
     assert len(by_topic(messages, "/tf")) == (2 + 7 * 2) * 10 + 1
+    native_sim = np.float32([r["sim_reward"] for r in rewards])
+    assert not np.array_equal(native_sim, run.reward[1])  # C MuJoCo drifts from the float32 run
+    # --exact re-runs the trial's own MJX physics (same XLA flags as the run): bit-identical
+    exact = tmp_path / "exact.mcap"
+    r = cli("record", "--run", run_dir, "--trial", 1, "--fps", 10, "--exact", "--out", exact,
+            "--quiet", XLA_FLAGS="--xla_backend_optimization_level=0")  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert "bit-identical" in r.stdout
+    _, exact_messages, _ = read(exact)
+    exact_rewards = [json.loads(d) for _, d in by_topic(exact_messages, "/reward")]
+    np.testing.assert_array_equal(
+        np.float32([r["sim_reward"] for r in exact_rewards]), run.reward[1]
+    )
+    np.testing.assert_array_equal(np.float32([r["sim_com"] for r in exact_rewards]), run.com[1])
+    assert len(by_topic(exact_messages, "/tf")) == len(by_topic(messages, "/tf"))
     # --minutes keeps the first periods only
     short = tmp_path / "short.mcap"
     r = cli("record", "--run", run_dir, "--minutes", "0.1", "--out", short, "--quiet")
