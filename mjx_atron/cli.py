@@ -370,6 +370,9 @@ COMMANDS = {
 }
 
 
+DRAWING_COMMANDS = ("show", "render")
+
+
 def enable_compilation_cache() -> None:
     """Jax's persistent compilation cache: a robot's program compiles once per machine.
 
@@ -391,16 +394,21 @@ def main(argv=None) -> int:
     from mjx_atron.results import RunFolderError
     from mjx_atron.sweep import SweepError
 
-    os.environ.setdefault("MUJOCO_GL", "egl")
     enable_compilation_cache()
     try:
         args = build_parser().parse_args(argv)
+        if args.command in DRAWING_COMMANDS:
+            # offscreen OpenGL, chosen before mujoco is imported; other commands leave it alone,
+            # so they run on hosts without EGL (mujoco imports its EGL bindings when asked to)
+            os.environ.setdefault("MUJOCO_GL", "egl")
         return COMMANDS[args.command](args)
     except (UsageError, MorphologyError, RunFolderError, SweepError, ReportError) as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
-        print("interrupted; what was written so far is kept", file=sys.stderr)
+        print(
+            "interrupted; what was written so far is kept (continue with --resume)", file=sys.stderr
+        )
         return 130
 
 
