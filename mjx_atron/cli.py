@@ -388,12 +388,27 @@ def enable_compilation_cache() -> None:
     jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
 
 
+def use_every_cpu_core() -> None:
+    """One jax CPU device per core (before jax starts), unless XLA_FLAGS already says how many.
+
+    Blocks are dealt out to devices and each runs the same one-device program, so results are
+    bit-identical whatever the device count (tests/test_reliability.py); on the 2-core CPU four
+    devices ran a 26-trial two-wheeler run at 28.6k physics steps/s against 13.3k with one (each
+    device costs its own compile once; the persistent cache keeps them). GPU runs are unaffected.
+    """
+    flags = os.environ.get("XLA_FLAGS", "")
+    if "xla_force_host_platform_device_count" not in flags:
+        n = os.cpu_count() or 1
+        os.environ["XLA_FLAGS"] = f"{flags} --xla_force_host_platform_device_count={n}".strip()
+
+
 def main(argv=None) -> int:
     from mjx_atron.morphology import MorphologyError
     from mjx_atron.report import ReportError
     from mjx_atron.results import RunFolderError
     from mjx_atron.sweep import SweepError
 
+    use_every_cpu_core()
     enable_compilation_cache()
     try:
         args = build_parser().parse_args(argv)

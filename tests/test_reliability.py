@@ -32,10 +32,12 @@ def assert_same_run(a, b):
 
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
-    """An uninterrupted run, and how long it took."""
+    """An uninterrupted run on one device (the CLI's default is one CPU device per core), and how
+    long it took.
+    """
     out = tmp_path_factory.mktemp("ref") / "run"
     t = time.perf_counter()
-    r = cli(*RUN, "--out", out)
+    r = cli(*RUN, "--out", out, XLA_FLAGS="--xla_force_host_platform_device_count=1")
     assert r.returncode == 0, r.stderr
     return out, time.perf_counter() - t
 
@@ -85,7 +87,8 @@ def test_sigkill_at_random_moments_then_resume_gives_the_same_results(reference,
     print(f"kill targets {targets}, block-periods done at each kill {seen}, "
           f"final resume {time.perf_counter() - t:.1f} s")  # fmt: skip
     assert r.returncode == 0, r.stderr
-    assert seen[-1] < total and len(set(seen)) >= 3, seen  # kills landed at several points
+    # kills landed at several points, some mid-physics (a kill at `total` hit the final joining)
+    assert len(set(seen)) >= 3 and any(0 < n < total for n in seen), seen
     meta = json.loads((out / "run.json").read_text())
     assert meta["status"] == "complete" and not (out / "chunks").exists()
     assert_same_run(ref, out)
@@ -187,6 +190,7 @@ def test_results_do_not_depend_on_the_number_of_devices(reference, tmp_path):
     assert r.returncode == 0, r.stderr
     meta = json.loads((out / "run.json").read_text())
     assert meta["environment"]["device_count"] == 4  # a round of 4 blocks, one per device
+    assert json.loads((ref / "run.json").read_text())["environment"]["device_count"] == 1
     assert_same_run(ref, out)
 
 
