@@ -388,17 +388,22 @@ def enable_compilation_cache() -> None:
     jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
 
 
+MAX_CPU_DEVICES = 4
+
+
 def use_every_cpu_core() -> None:
     """One jax CPU device per core (before jax starts), unless XLA_FLAGS already says how many.
 
     Blocks are dealt out to devices and each runs the same one-device program, so results are
     bit-identical whatever the device count (tests/test_reliability.py); on the 2-core CPU four
     devices ran a 26-trial two-wheeler run at 28.6k physics steps/s against 13.3k with one (each
-    device costs its own compile once; the persistent cache keeps them). GPU runs are unaffected.
+    device costs its own compile once; the persistent cache keeps them). At most MAX_CPU_DEVICES:
+    on a many-core host dozens of first-time compiles would cost more than they save (only the
+    2-core machine was measured). GPU runs are unaffected.
     """
     flags = os.environ.get("XLA_FLAGS", "")
     if "xla_force_host_platform_device_count" not in flags:
-        n = os.cpu_count() or 1
+        n = min(MAX_CPU_DEVICES, os.cpu_count() or 1)
         os.environ["XLA_FLAGS"] = f"{flags} --xla_force_host_platform_device_count={n}".strip()
 
 
