@@ -96,30 +96,19 @@ def native_throughput(robot: str, physics: str, batch: int, steps: int, threads:
     }
 
 
-def git_commit() -> str:
-    try:
-        out = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"],
-            capture_output=True,
-            text=True,
-            cwd=os.path.dirname(__file__),
-            check=True,
-        )
-        return out.stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-
-
 def environment() -> dict:
-    return {
-        "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
-        "device": device_name(),
-        "host_cpus": os.cpu_count(),
-        "host": platform.processor() or platform.machine(),
-        "commit": git_commit(),
-        "jax": jax.__version__,
-        "mujoco": mujoco.__version__,
-    }
+    """The run folder's environment record (versions, commit, device) plus the bench's own."""
+    from mjx_atron.results import environment as run_environment
+
+    env = run_environment()
+    return dict(
+        env,
+        date=time.strftime("%Y-%m-%d %H:%M:%S %Z"),
+        device=device_name(),
+        host_cpus=os.cpu_count(),
+        host=platform.processor() or platform.machine(),
+        commit=env["git_commit"][:7],
+    )
 
 
 def run_bench(

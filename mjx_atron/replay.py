@@ -14,8 +14,8 @@ from types import SimpleNamespace
 import jax
 import numpy as np
 
-from mjx_atron.runner import TrialSpec, pad_lanes, stack_params, trial_keys
-from mjx_atron.trial import Trial, strategy_params
+from mjx_atron.runner import TrialSpec, pad_lanes, spec_params, trial_keys
+from mjx_atron.trial import Trial
 
 REPLAY_CHUNK = 8  # periods per compiled replay chunk (memory: chunk x period steps x nq x lanes)
 
@@ -51,12 +51,7 @@ def exact_trajectory(clip, run) -> Trajectory:
     block, lane = divmod(clip.trial, lanes)
     rows = run.trials[block * lanes : (block + 1) * lanes]
     specs = [trial_spec(r) for r in rows]
-    params = stack_params(
-        [
-            strategy_params(s.strategy, s.alpha, s.epsilon, morph.n_modules, morph.active, s.q_init)
-            for s in specs
-        ]
-    )
+    params = spec_params(specs, morph)
     keys, params = pad_lanes(trial_keys(specs), params, lanes)
 
     def chunk(state, params):

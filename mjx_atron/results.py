@@ -21,6 +21,7 @@ after any crash. At the end the chunks are joined into the .npy files above (`la
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import os
@@ -124,6 +125,18 @@ def environment() -> dict:
         "device_count": jax.device_count(),
         "xla_flags": os.environ.get("XLA_FLAGS", ""),
     }
+
+
+@contextlib.contextmanager
+def write_errors(out: Path):
+    """A failed write in the block (full disk, unwritable folder) as a one-line RunFolderError."""
+    try:
+        yield
+    except OSError as e:
+        raise RunFolderError(
+            f"cannot write {e.filename or out}: {e.strerror or e}; the chunks written before are "
+            f"kept in {out}: continue with --resume"
+        ) from None
 
 
 def create_run_folder(path: Path, allow_empty: bool = False) -> Path:
@@ -240,9 +253,11 @@ class RunWriter:
         """The chunks written so far, joined: (trials, periods every trial has, ...)."""
         return assemble_chunks(self.path, self.manifest, self.n_trials, self.lanes)
 
-    def finish(self, **extra) -> None:
-        """Join the chunks into the top-level .npy files; then drop chunks and checkpoints."""
-        arrays = self.arrays()
+    def finish(self, arrays: dict[str, np.ndarray] | None = None, **extra) -> None:
+        """Join the chunks into the top-level .npy files (`arrays`: this run's `self.arrays()`,
+        if the caller has it already); then drop chunks and checkpoints.
+        """
+        arrays = self.arrays() if arrays is None else arrays
         for name, array in arrays.items():
             write_npy(self.path / f"{name}.npy", array)
         self.meta.update(extra)

@@ -52,6 +52,16 @@ class RunRequest:
             raise UsageError(f"epsilon must be in [0, 1], not {self.epsilon}")
 
 
+def summary_velocity(reward: np.ndarray, period_s: float) -> tuple[np.ndarray, float]:
+    """(mean velocity of every trial over the summary window, the window in minutes); NaN for
+    a trial that diverged before the window.
+    """
+    first, window_min = summary_window(reward.shape[1], period_s)
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN rows: diverged trials
+        return np.nanmean(reward[:, first:], axis=1) / period_s, window_min
+
+
 def summary_window(n_periods: int, period_s: float) -> tuple[int, float]:
     """(first period of the summary window, its length in minutes): the last 10 minutes, or the
     second half of a run shorter than 20 minutes.
@@ -148,24 +158,21 @@ def execute_group(
     import jax
 
     from mjx_atron.model import build_robot
-    from mjx_atron.results import RunFolderError, create_run_folder, environment
+    from mjx_atron.results import RunWriter, create_run_folder, environment, write_errors
     from mjx_atron.runner import (
+        BatchRunner,
         choose_lanes,
         plan_chunks,
-        stack_params,
+        run_blocks,
+        spec_params,
         trial_keys,
     )
-    from mjx_atron.trial import Trial, strategy_params
+    from mjx_atron.trial import Trial
 
     robot = build_robot(morph, physics)
     trial = Trial(robot, config)
     _, chunk = plan_chunks(n_periods, chunk_periods)
-    params = stack_params(
-        [
-            strategy_params(s.strategy, s.alpha, s.epsilon, morph.n_modules, morph.active, s.q_init)
-            for s in specs
-        ]
-    )
+    params = spec_params(specs, morph)
     keys = trial_keys(specs)
     meta = dict(meta)
     meta["config"] = dict(
@@ -189,86 +196,70 @@ def execute_group(
     else:
         lanes = recorded["lanes"]  # the recorded block width: same programs, same numbers
     meta["environment"] = environment()
-    try:
-        return _write_group(
-            out, morph, config, trial, specs, keys, params, n_periods, chunk, lanes, meta,
-            trial_rows, recorded is not None, bar,
-        )  # fmt: skip
-    except OSError as e:
-        where = e.filename or out
-        raise RunFolderError(
-            f"cannot write {where}: {e.strerror or e}; the chunks written before are kept in "
-            f"{out}: continue with --resume"
-        ) from None
-
-
-def _write_group(out, morph, config, trial, specs, keys, params, n_periods, chunk, lanes, meta,
-                 trial_rows, resume, bar) -> GroupResult:  # fmt: skip
-    from mjx_atron.results import RunWriter
-    from mjx_atron.runner import BatchRunner, run_blocks
-
-    writer = RunWriter(
-        out,
-        meta,
-        trial_rows,
-        module_rows(morph),
-        (len(specs), n_periods, morph.n_modules),
-        lanes=lanes,
-        resume=resume,
-    )
-    already = sum(
-        writer.periods_done(b) * (writer.block_trials(b)[1] - writer.block_trials(b)[0])
-        for b in range(writer.n_blocks)
-    )
-    if already:
-        bar.update(already, f"{morph.name}: resumed")
-    runner = BatchRunner(trial, chunk, lanes)
-    if not resume and jax_backend() != "cpu":  # a block too wide for the device's memory
-        fit = runner.memory_lanes(keys, params)
-        if fit < lanes:
-            bar.note(f"{morph.name}: {lanes} lanes do not fit the device's memory; using {fit}")
-            runner = BatchRunner(trial, chunk, fit)
-            writer.set_lanes(fit)
-    start = time.perf_counter()
-
-    def on_chunk(n_real, periods, prog):
-        bar.update(n_real * periods, f"{morph.name}: {BatchRunner.steps_per_s(prog):,.0f} steps/s")
-
-    prog = run_blocks(runner, keys, params, n_periods, writer, on_chunk)
-    wall = time.perf_counter() - start
-    arrays = writer.arrays()
-    first, window_min = summary_window(n_periods, config.period_s)
-    with np.errstate(invalid="ignore"), warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN rows: diverged trials
-        velocity = np.nanmean(arrays["reward"][:, first:], axis=1) / config.period_s
-    diverged = np.flatnonzero(arrays["diverged"].any(axis=1))
-    if len(diverged):
-        bar.note(
-            f"{morph.name}: {len(diverged)} of {len(specs)} trials diverged (physics went "
-            f"non-finite or exploded) and were frozen: trials {diverged[:10].tolist()}"
+    resume = recorded is not None
+    with write_errors(out):  # a failed write: one line, and what was written stays resumable
+        writer = RunWriter(
+            out,
+            meta,
+            trial_rows,
+            module_rows(morph),
+            (len(specs), n_periods, morph.n_modules),
+            lanes=lanes,
+            resume=resume,
         )
-    result = GroupResult(
-        out,
-        wall,
-        prog.compile_s,
-        BatchRunner.steps_per_s(prog),
-        prog.physics_steps,
-        velocity,
-        window_min,
-        len(diverged),
-    )
-    writer.finish(
-        diverged_trials=diverged.tolist(),
-        timing={
-            "wall_s": wall,
-            "compile_s": prog.compile_s,
-            "physics_steps": prog.physics_steps,
-            "steps_per_s": result.steps_per_s,
-            "simulated_s_per_trial": n_periods * config.period_s + config.settle_s,
-            "resumed_from_trial_periods": already,
-        },
-    )
-    return result
+        already = sum(
+            writer.periods_done(b) * (writer.block_trials(b)[1] - writer.block_trials(b)[0])
+            for b in range(writer.n_blocks)
+        )
+        if already:
+            bar.update(already, f"{morph.name}: resumed")
+        runner = BatchRunner(trial, chunk, lanes)
+        if not resume and jax_backend() != "cpu":  # a block too wide for the device's memory
+            fit = runner.memory_lanes(keys, params)
+            if fit < lanes:
+                bar.note(f"{morph.name}: {lanes} lanes do not fit the device's memory; using {fit}")
+                runner = BatchRunner(trial, chunk, fit)
+                writer.set_lanes(fit)
+        start = time.perf_counter()
+
+        def on_chunk(n_real, periods, prog):
+            bar.update(
+                n_real * periods, f"{morph.name}: {BatchRunner.steps_per_s(prog):,.0f} steps/s"
+            )
+
+        prog = run_blocks(runner, keys, params, n_periods, writer, on_chunk)
+        wall = time.perf_counter() - start
+        arrays = writer.arrays()
+        velocity, window_min = summary_velocity(arrays["reward"], config.period_s)
+        diverged = np.flatnonzero(arrays["diverged"].any(axis=1))
+        if len(diverged):
+            bar.note(
+                f"{morph.name}: {len(diverged)} of {len(specs)} trials diverged (physics went "
+                f"non-finite or exploded) and were frozen: trials {diverged[:10].tolist()}"
+            )
+        result = GroupResult(
+            out,
+            wall,
+            prog.compile_s,
+            BatchRunner.steps_per_s(prog),
+            prog.physics_steps,
+            velocity,
+            window_min,
+            len(diverged),
+        )
+        writer.finish(
+            arrays,
+            diverged_trials=diverged.tolist(),
+            timing={
+                "wall_s": wall,
+                "compile_s": prog.compile_s,
+                "physics_steps": prog.physics_steps,
+                "steps_per_s": result.steps_per_s,
+                "simulated_s_per_trial": n_periods * config.period_s + config.settle_s,
+                "resumed_from_trial_periods": already,
+            },
+        )
+        return result
 
 
 def jax_backend() -> str:

@@ -71,6 +71,18 @@ def stack_params(params: list[learner.LearnerParams]) -> learner.LearnerParams:
     return jax.tree.map(lambda *xs: jnp.asarray(np.stack(xs)), *params)
 
 
+def spec_params(specs: list[TrialSpec], morph) -> learner.LearnerParams:
+    """The stacked learner parameters of the trials (their strategies, ALPHA, EPSILON, Q)."""
+    from mjx_atron.trial import strategy_params
+
+    return stack_params(
+        [
+            strategy_params(s.strategy, s.alpha, s.epsilon, morph.n_modules, morph.active, s.q_init)
+            for s in specs
+        ]
+    )
+
+
 def plan_chunks(n_periods: int, chunk_periods: int) -> tuple[int, int]:
     """(number of chunks, periods per chunk): equal chunks, at most chunk_periods, covering n."""
     n_chunks = max(1, math.ceil(n_periods / max(1, chunk_periods)))

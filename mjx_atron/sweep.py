@@ -34,11 +34,8 @@ import math
 import sys
 import time
 import tomllib
-import warnings
 from dataclasses import dataclass
 from pathlib import Path
-
-import numpy as np
 
 from mjx_atron.morphology import Morphology, MorphologyError, get_robot, load_morphology
 
@@ -287,13 +284,10 @@ def load_sweep(path) -> Sweep:
 def group_result_from_folder(folder: Path, sweep: Sweep):
     """The GroupResult of a group a resumed sweep finds complete (read back, not rerun)."""
     from mjx_atron.results import load_run
-    from mjx_atron.run import GroupResult, summary_window
+    from mjx_atron.run import GroupResult, summary_velocity
 
     run = load_run(folder)
-    first, window_min = summary_window(sweep.n_periods, sweep.period_s)
-    with np.errstate(invalid="ignore"), warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        velocity = np.nanmean(run.reward[:, first:], axis=1) / sweep.period_s
+    velocity, window_min = summary_velocity(run.reward, sweep.period_s)
     t = run.meta.get("timing", {})
     return GroupResult(folder, t.get("wall_s", 0.0), t.get("compile_s", 0.0),
                        t.get("steps_per_s", float("nan")), t.get("physics_steps", 0), velocity,
