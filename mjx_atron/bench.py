@@ -9,9 +9,11 @@ import subprocess
 import time
 
 import jax
+import jax.numpy as jnp
 import mujoco
 import numpy as np
 
+from mjx_atron.mjx_import import mjx
 from mjx_atron.model import MOTOR_SPEED, build_robot
 from mjx_atron.morphology import get_robot
 from mjx_atron.runner import BatchRunner, stack_params, trial_key
@@ -25,8 +27,13 @@ def device_name() -> str:
     return f"{d.platform}:{getattr(d, 'device_kind', d.platform)} x{jax.device_count()}"
 
 
-def mjx_throughput(robot: str, physics: str, batch: int, periods: int = 1, calls: int = 2):
-    """Steps/s of the runner's compiled chunk (the last of `calls` calls), compile apart."""
+def mjx_throughput(
+    robot: str, physics: str, batch: int, periods: int = 1, calls: int = 2, overhead: bool = False
+):
+    """Steps/s of the runner's compiled chunk (the last of `calls` calls), compile apart.
+    With overhead=True also the bare physics (see physics_only_seconds) of the same steps, and
+    the share of the chunk's wall time spent outside it.
+    """
     morph = get_robot(robot)
     trial = Trial(build_robot(morph, physics), TrialConfig())
     params = stack_params([strategy_params("accelerated", 0.1, 0.2, morph.n_modules)] * batch)
@@ -35,7 +42,11 @@ def mjx_throughput(robot: str, physics: str, batch: int, periods: int = 1, calls
     run_s = progress.chunk_times[-1]
     steps = batch * periods * trial.period_steps
     sim_s = steps * trial.dt
-    return {
+    extra = {}
+    if overhead:
+        physics_s = physics_only_seconds(trial, batch, periods * trial.period_steps, calls)
+        extra = {"physics_only_s": physics_s, "overhead_share": 1.0 - physics_s / run_s}
+    return extra | {
         "engine": f"mjx-{jax.default_backend()}",
         "robot": robot,
         "modules": morph.n_modules,
@@ -50,6 +61,35 @@ def mjx_throughput(robot: str, physics: str, batch: int, periods: int = 1, calls
         "periods_per_s": batch * periods / run_s,
         "trial_hours_per_hour": sim_s / TRIAL_HOURS / (run_s / 3600.0),
     }
+
+
+def physics_only_seconds(trial: Trial, batch: int, n_steps: int, calls: int = 2) -> float:
+    """Wall time of n_steps bare physics steps of `batch` settled trials (the last of `calls`
+    calls): mjx.step with fixed motor commands (and the 2008 damping where the preset has it),
+    no controller, reward, learner or host transfer. What a chunk costs beyond this is the
+    overhead of everything around physics.
+    """
+    params = stack_params([strategy_params("accelerated", 0.1, 0.2, trial.n_modules)] * batch)
+    keys = jax.vmap(lambda i: trial_key(0, i))(np.arange(batch))
+    data = jax.jit(jax.vmap(trial.init))(keys, params).data
+    ctrl = jnp.asarray(np.random.default_rng(0).choice([-1.0, 0.0, 1.0], (batch, trial.mx.nu)))
+    data = data.replace(ctrl=ctrl * MOTOR_SPEED)
+
+    def one(d):
+        def body(d, _):
+            if trial._damp:
+                d = d.replace(qfrc_applied=trial.linear_damping(d))
+            return mjx.step(trial.mx, d), None
+
+        return jax.lax.scan(body, d, None, n_steps)[0]
+
+    run = jax.jit(jax.vmap(one), donate_argnums=0)
+    times = []
+    for _ in range(calls):
+        t = time.perf_counter()
+        data = jax.block_until_ready(run(data))
+        times.append(time.perf_counter() - t)
+    return times[-1]
 
 
 def native_throughput(robot: str, physics: str, batch: int, steps: int, threads: int = 0):
@@ -121,9 +161,11 @@ def run_bench(
     cpu_batch: int = 0,
     timeout_s: float = 900.0,
     log=print,
+    overhead_batch: int = 0,
 ) -> dict:
     """Per robot: native MuJoCo on all host cores, MJX on the CPU (a subprocess), then MJX on
-    the default device at every batch. Each robot's MJX rows run in a subprocess with a time
+    the default device at every batch (at overhead_batch also the bare physics, for the share of
+    time spent around it). Each robot's MJX rows run in a subprocess with a time
     limit, so one robot that compiles or runs too long is reported as skipped, not a hang.
     """
     rows, skipped = [], []
@@ -136,7 +178,8 @@ def run_bench(
         jobs = [("cpu", cpu_batch)] if cpu_batch else []
         jobs += [("default", b) for b in batches]
         for where, batch in jobs:
-            row = _measure_in_subprocess(robot, physics, batch, periods, where, timeout_s)
+            overhead = where == "default" and batch == overhead_batch
+            row = _measure_in_subprocess(robot, physics, batch, periods, where, timeout_s, overhead)
             if row is None:
                 skipped.append({"robot": robot, "batch": batch, "where": where,
                                 "reason": f"over {timeout_s:g} s"})  # fmt: skip
@@ -153,7 +196,7 @@ def run_bench(
     }
 
 
-def _measure_in_subprocess(robot, physics, batch, periods, where, timeout_s):
+def _measure_in_subprocess(robot, physics, batch, periods, where, timeout_s, overhead=False):
     import sys
 
     env = dict(os.environ)
@@ -161,7 +204,8 @@ def _measure_in_subprocess(robot, physics, batch, periods, where, timeout_s):
         env["JAX_PLATFORMS"] = "cpu"
     code = (
         "import json; from mjx_atron import bench; "
-        f"r = bench.mjx_throughput({robot!r}, {physics!r}, {batch}, {periods}); "
+        f"r = bench.mjx_throughput({robot!r}, {physics!r}, {batch}, {periods}, "
+        f"overhead={overhead}); "
         "print('ROW' + json.dumps(r))"
     )
     try:
@@ -218,6 +262,12 @@ def format_table(result: dict) -> str:
             f"{robot}: MJX {r['mjx_steps_per_s']:,.0f} steps/s (batch {r['mjx_batch']}) / "
             f"native {r['native_steps_per_s']:,.0f} = {r['ratio']:.2f}x"
         )
+    for r in result["rows"]:
+        if "overhead_share" in r:
+            lines.append(
+                f"{r['robot']} batch {r['batch']}: {100 * r['overhead_share']:.1f}% of a chunk's "
+                f"time is outside bare physics ({r['physics_only_s']:.2f} of {r['run_s']:.2f} s)"
+            )
     return "\n".join(lines)
 
 

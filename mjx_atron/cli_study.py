@@ -66,6 +66,10 @@ def add_study_commands(sub, positive, float_in) -> None:
     )
     bench.add_argument("--physics", choices=("realistic", "ussr2008"), default="realistic")
     bench.add_argument(
+        "--overhead-at", type=int, default=0, metavar="BATCH",
+        help="at this MJX batch also time the bare physics: the share spent around it (0: skip)",
+    )  # fmt: skip
+    bench.add_argument(
         "--timeout", type=positive("timeout", float, 1e5), default=900.0,
         help="seconds per robot before it is skipped (default 900)",
     )  # fmt: skip
@@ -239,6 +243,7 @@ def cmd_bench(args, usage_error) -> int:
         cpu_batch=args.cpu_batch,
         timeout_s=args.timeout,
         log=lambda line: print(line, flush=True),
+        overhead_batch=args.overhead_at,
     )
     print(bench.format_table(result).split("\n", 2 + len(result["rows"]))[-1])
     if args.out is not None:

@@ -16,7 +16,7 @@ from mjx_atron.trial import Trial, TrialConfig, strategy_params
 def test_bench_measures_mjx_and_native_mujoco_and_writes_json(tmp_path):
     out = tmp_path / "bench.json"
     r = cli("bench", "--robots", "two-wheeler", "--batches", "2", "--native-batch", "8",
-            "--out", out)  # fmt: skip
+            "--overhead-at", "2", "--out", out)  # fmt: skip
     assert r.returncode == 0, r.stderr
     result = json.loads(out.read_text())
     engines = [row["engine"] for row in result["rows"]]
@@ -29,6 +29,10 @@ def test_bench_measures_mjx_and_native_mujoco_and_writes_json(tmp_path):
         np.testing.assert_allclose(row["trial_hours_per_hour"], sim_h / (row["run_s"] / 3600))
     mjx_row = next(row for row in result["rows"] if row["engine"] == "mjx-cpu")
     assert mjx_row["compile_s"] > 0 and mjx_row["batch"] == 2
+    # the bare physics of the same steps is cheaper than the whole chunk, but not free
+    assert 0.0 < mjx_row["physics_only_s"] < mjx_row["run_s"]
+    assert 0.0 < mjx_row["overhead_share"] < 1.0
+    assert "outside bare physics" in r.stdout
     ratio = result["ratios"]["two-wheeler"]
     assert ratio["ratio"] == mjx_row["steps_per_s"] / ratio["native_steps_per_s"]
     assert result["environment"]["device"].startswith("cpu") and "commit" in result["environment"]
