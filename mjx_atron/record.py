@@ -519,7 +519,8 @@ def robot_scene(robot):
     return SceneUpdate(entities=entities)
 
 
-def _floor_scene(com, ns: int):
+def _line_scene(entity_id: str, ns: int, points, strip: bool, thickness: float, rgba):
+    """A SceneUpdate of one world-frame line entity (a strip, or a list of segments)."""
     from foxglove.messages import (
         Color,
         LinePrimitive,
@@ -532,52 +533,38 @@ def _floor_scene(com, ns: int):
         Vector3,
     )
 
+    r, g, b, a = rgba
+    line = LinePrimitive(
+        type=LinePrimitiveLineType.LineStrip if strip else LinePrimitiveLineType.LineList,
+        pose=Pose(position=Vector3(), orientation=Quaternion(w=1.0)),
+        thickness=thickness,
+        scale_invariant=True,
+        points=[Point3(x=float(x), y=float(y), z=float(z)) for x, y, z in points],
+        color=Color(r=r, g=g, b=b, a=a),
+    )
+    entity = SceneEntity(timestamp=_timestamp(ns), frame_id="world", id=entity_id, lines=[line])
+    return SceneUpdate(entities=[entity])
+
+
+def _floor_scene(com, ns: int):
+    """A floor grid of FLOOR_CELL squares, FLOOR_HALF either side of the centre of mass."""
     cx, cy = (round(float(c) / FLOOR_CELL) * FLOOR_CELL for c in com[:2])
     n = int(round(FLOOR_HALF / FLOOR_CELL))
     points = []
     for k in range(-n, n + 1):
         x, y = cx + k * FLOOR_CELL, cy + k * FLOOR_CELL
         points += [
-            Point3(x=x, y=cy - FLOOR_HALF, z=0.0),
-            Point3(x=x, y=cy + FLOOR_HALF, z=0.0),
-            Point3(x=cx - FLOOR_HALF, y=y, z=0.0),
-            Point3(x=cx + FLOOR_HALF, y=y, z=0.0),
+            (x, cy - FLOOR_HALF, 0.0),
+            (x, cy + FLOOR_HALF, 0.0),
+            (cx - FLOOR_HALF, y, 0.0),
+            (cx + FLOOR_HALF, y, 0.0),
         ]
-    line = LinePrimitive(
-        type=LinePrimitiveLineType.LineList,
-        pose=Pose(position=Vector3(), orientation=Quaternion(w=1.0)),
-        thickness=1.0,
-        scale_invariant=True,
-        points=points,
-        color=Color(r=0.55, g=0.58, b=0.62, a=0.8),
-    )
-    entity = SceneEntity(timestamp=_timestamp(ns), frame_id="world", id="floor", lines=[line])
-    return SceneUpdate(entities=[entity])
+    return _line_scene("floor", ns, points, False, 1.0, (0.55, 0.58, 0.62, 0.8))
 
 
 def _path_scene(points, ns: int):
-    from foxglove.messages import (
-        Color,
-        LinePrimitive,
-        LinePrimitiveLineType,
-        Point3,
-        Pose,
-        Quaternion,
-        SceneEntity,
-        SceneUpdate,
-        Vector3,
-    )
-
-    line = LinePrimitive(
-        type=LinePrimitiveLineType.LineStrip,
-        pose=Pose(position=Vector3(), orientation=Quaternion(w=1.0)),
-        thickness=3.0,
-        scale_invariant=True,
-        points=[Point3(x=float(x), y=float(y), z=float(z)) for x, y, z in points],
-        color=Color(r=1.0, g=0.75, b=0.1, a=1.0),
-    )
-    entity = SceneEntity(timestamp=_timestamp(ns), frame_id="world", id="com_path", lines=[line])
-    return SceneUpdate(entities=[entity])
+    """The centre of mass's path so far, as a line strip."""
+    return _line_scene("com_path", ns, points, True, 3.0, (1.0, 0.75, 0.1, 1.0))
 
 
 def _frame_transforms(robot, names, frame: Frame):
