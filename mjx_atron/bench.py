@@ -67,7 +67,9 @@ def physics_only_seconds(trial: Trial, batch: int, n_steps: int, calls: int = 2)
     """Wall time of n_steps bare physics steps of `batch` settled trials (the last of `calls`
     calls): mjx.step with fixed motor commands (and the 2008 damping where the preset has it),
     no controller, reward, learner or host transfer. What a chunk costs beyond this is the
-    overhead of everything around physics.
+    overhead of everything around physics. Exact where the solver runs a fixed number of
+    iterations (GPU, solver_loop); on a CPU MJX's solver exits early, and these steps take other
+    contacts than the learner's gaits, so the difference there is noise.
     """
     params = stack_params([strategy_params("accelerated", 0.1, 0.2, trial.n_modules)] * batch)
     keys = jax.vmap(lambda i: trial_key(0, i))(np.arange(batch))
