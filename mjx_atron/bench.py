@@ -164,19 +164,35 @@ def run_bench(
     timeout_s: float = 900.0,
     log=print,
     overhead_batch: int = 0,
+    on_row=None,
 ) -> dict:
     """Per robot: native MuJoCo on all host cores, MJX on the CPU (a subprocess), then MJX on
     the default device at every batch (at overhead_batch also the bare physics, for the share of
-    time spent around it). Each robot's MJX rows run in a subprocess with a time
+    time spent around it). on_row(result so far) after every row (to save partial results).
+    Each robot's MJX rows run in a subprocess with a time
     limit, so one robot that compiles or runs too long is reported as skipped, not a hang.
     """
     rows, skipped = [], []
     t0 = time.perf_counter()
+
+    def result():
+        return {
+            "environment": environment(),
+            "rows": rows,
+            "skipped": skipped,
+            "ratios": ratios(rows),
+            "wall_s": time.perf_counter() - t0,
+        }
+
+    def add(row):
+        rows.append(row)
+        log(format_row(row))
+        if on_row is not None:
+            on_row(result())
+
     for robot in robots:
         if native_batch:
-            row = native_throughput(robot, physics, native_batch, native_steps)
-            rows.append(row)
-            log(format_row(row))
+            add(native_throughput(robot, physics, native_batch, native_steps))
         jobs = [("cpu", cpu_batch)] if cpu_batch else []
         jobs += [("default", b) for b in batches]
         for where, batch in jobs:
@@ -187,15 +203,8 @@ def run_bench(
                                 "reason": f"over {timeout_s:g} s"})  # fmt: skip
                 log(f"{robot} batch {batch} on {where}: skipped (over {timeout_s:g} s)")
                 break  # bigger batches of this robot would take longer still
-            rows.append(row)
-            log(format_row(row))
-    return {
-        "environment": environment(),
-        "rows": rows,
-        "skipped": skipped,
-        "ratios": ratios(rows),
-        "wall_s": time.perf_counter() - t0,
-    }
+            add(row)
+    return result()
 
 
 def _measure_in_subprocess(robot, physics, batch, periods, where, timeout_s, overhead=False):

@@ -244,6 +244,7 @@ def cmd_bench(args, usage_error) -> int:
         timeout_s=args.timeout,
         log=lambda line: print(line, flush=True),
         overhead_batch=args.overhead_at,
+        on_row=None if args.out is None else lambda partial: bench.write(partial, args.out),
     )
     print(bench.format_table(result).split("\n", 2 + len(result["rows"]))[-1])
     if args.out is not None:
