@@ -39,6 +39,11 @@ def child(args):
     keys = jax.vmap(lambda i: trial_key(args.seed, i))(jax.numpy.arange(args.batch))
     runner = BatchRunner(trial, 1)
     init, chunk, _ = runner.programs(keys, params, 0)
+    if args.hlo:  # the optimized program, to count the kernels a step launches (offline)
+        import gzip
+
+        with gzip.open(args.hlo, "wt") as f:
+            f.write(chunk.as_text())
     state = init(keys, params)
     state, rec = chunk(state, params)
     jax.block_until_ready(rec)
@@ -64,6 +69,8 @@ def processes(args, n: int, tmp: Path) -> dict:
         cmd = [sys.executable, __file__, "--child", "--robot", args.robot, "--physics",
                args.physics, "--batch", str(args.batch), "--calls", str(args.calls),
                "--seed", str(i), "--ready", str(ready), "--go", str(go)]  # fmt: skip
+        if n == 1:
+            cmd += ["--hlo", str(tmp.parent / f"chunk-{args.robot}-{args.batch}.hlo.gz")]
         env = dict(os.environ, **CHILD_ENV)
         procs.append((ready, subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, text=True)))
     while not all(r.exists() for r, _ in procs):
@@ -137,6 +144,7 @@ def main():
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--ready")
     ap.add_argument("--go")
+    ap.add_argument("--hlo")
     args = ap.parse_args()
     if args.child:
         return child(args)
