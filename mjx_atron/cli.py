@@ -15,6 +15,7 @@ from mjx_atron.cli_study import (
     cmd_landscape,
     cmd_report,
     cmd_sweep,
+    join_cluster,
     prepare_output,
 )
 
@@ -247,6 +248,7 @@ def cmd_run(args) -> int:
     from mjx_atron.run import RunRequest, execute_run
 
     morph = _morphology(args)
+    join_cluster(args, UsageError)
     prepare_output(args, UsageError)
     request = RunRequest(
         morph=morph,

@@ -97,16 +97,56 @@ def add_output_options(p, positive) -> None:
         default=0,
         help="trials per compiled block (default: 8 on a CPU, sized to the trials on a GPU)",
     )
+    many = p.add_argument_group(
+        "several processes or hosts (jax.distributed; the same command on each, --out on a file "
+        "system they all see)"
+    )
+    many.add_argument("--coordinator", metavar="HOST:PORT", help="address of process 0")
+    many.add_argument(
+        "--processes", type=positive("processes", int, 1 << 16), default=1,
+        help="number of processes in all (default 1)",
+    )  # fmt: skip
+    many.add_argument(
+        "--process-id", type=int, default=0, metavar="I", help="this process, 0 .. processes-1"
+    )
+
+
+def join_cluster(args, usage_error) -> None:
+    """Join the jax.distributed cluster that --coordinator/--processes/--process-id name (before
+    jax is used), and wait for every process, so none writes before all have checked --out.
+    """
+    from mjx_atron import distributed
+
+    if args.processes == 1 and args.coordinator is None:
+        if args.process_id != 0:
+            raise usage_error("--process-id needs --processes N and --coordinator HOST:PORT")
+        return
+    if args.coordinator is None or ":" not in args.coordinator:
+        raise usage_error("--processes N needs --coordinator HOST:PORT (the address of process 0)")
+    if not 0 <= args.process_id < args.processes:
+        raise usage_error(f"--process-id must be 0 .. {args.processes - 1}, not {args.process_id}")
+    try:
+        distributed.initialize(
+            distributed.Cluster(args.coordinator, args.processes, args.process_id)
+        )
+    except Exception as e:  # jax reports an unreachable coordinator as a RuntimeError/XlaError
+        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise usage_error(f"cannot join the cluster at {args.coordinator}: {first}") from None
+    distributed.barrier("joined")
 
 
 def prepare_output(args, usage_error) -> None:
     """Refuse an existing --out unless --resume (checked later) or --force (delete it first,
-    only if it is a run or sweep folder of ours).
+    only if it is a run or sweep folder of ours). In a cluster every process checks, then
+    process 0 alone deletes, and all wait for it.
     """
     import shutil
 
+    from mjx_atron import distributed
+
     out = args.out
     if not out.exists() or args.resume:
+        distributed.barrier("output checked")
         return
     if not args.force:
         raise usage_error(
@@ -115,7 +155,10 @@ def prepare_output(args, usage_error) -> None:
     ours = (out / "run.json").is_file() or (out / "sweep.json").is_file()
     if not out.is_dir() or not (ours or not any(out.iterdir())):
         raise usage_error(f"--force: {out} is not a run or sweep folder; not deleting it")
-    shutil.rmtree(out)
+    distributed.barrier("output checked")
+    if distributed.is_leader():
+        shutil.rmtree(out)
+    distributed.barrier("output cleared")
 
 
 def cmd_sweep(args, usage_error) -> int:
@@ -135,6 +178,7 @@ def cmd_sweep(args, usage_error) -> int:
             f"trial-hours in {len(sweep.groups())} batched programs"
         )
         return 0
+    join_cluster(args, usage_error)
     prepare_output(args, usage_error)
     execute_sweep(
         sweep,
@@ -263,6 +307,7 @@ def cmd_report(args, usage_error) -> int:
 
 __all__ = [
     "add_output_options",
+    "join_cluster",
     "cmd_bench",
     "add_study_commands",
     "cmd_landscape",

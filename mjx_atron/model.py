@@ -331,8 +331,12 @@ class Robot:
 
 
 def put_mjx(mj_model: mujoco.MjModel):
-    """The MJX model (jax implementation) of a compiled robot."""
+    """The MJX model (jax implementation) of a compiled robot, on this process's first device
+    (MJX's default is global device 0, which in a jax.distributed cluster is process 0's).
+    """
     import warnings
+
+    import jax
 
     from mjx_atron.mjx_import import mjx
 
@@ -340,7 +344,7 @@ def put_mjx(mj_model: mujoco.MjModel):
         # The dome's flat base is one 24-gon face; only plane-convex collisions are used, which
         # read vertices, not faces.
         warnings.filterwarnings("ignore", message=".*coplanar face with more than 20")
-        return mjx.put_model(mj_model)
+        return mjx.put_model(mj_model, device=jax.local_devices()[0])
 
 
 def build_robot(morph: Morphology, physics: str = "realistic", collision: str = "dome") -> Robot:

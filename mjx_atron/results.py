@@ -419,6 +419,11 @@ def load_run(path, robot=None, physics=None):
         raise RunFolderError(f"{path}: unknown run format {meta.get('format')!r}")
     if robot is not None and robot != meta["config"]["robot"]:
         raise RunFolderError(f"{path} holds robot {meta['config']['robot']!r}, not {robot!r}")
+    if meta.get("layout") == "parts":
+        raise RunFolderError(
+            f"{path} is a run over {meta.get('processes')} processes that has not finished (its "
+            "parts are in parts/); finish it with --resume"
+        )
     trials = [_trial_row(r) for r in _read_csv(path / "trials.csv")]
     if meta.get("layout") == "chunks":  # running, or stopped before the end: the chunks so far
         manifest_path = path / MANIFEST

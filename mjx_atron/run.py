@@ -149,9 +149,11 @@ def execute_group(
     bar: Bar,
     resume: bool = False,
     lanes: int = 0,
+    size_to_memory: bool = True,
 ) -> GroupResult:
     """Run every trial of one robot and physics as one batched program into run folder `out`,
-    or continue it from its last complete chunk with resume=True.
+    or continue it from its last complete chunk with resume=True. size_to_memory=False keeps
+    `lanes` as given (a part of a multi-process run, whose lanes were agreed beforehand).
 
     specs: TrialSpec per trial (their parameters may differ: one compiled program serves all).
     """
@@ -214,7 +216,8 @@ def execute_group(
         if already:
             bar.update(already, f"{morph.name}: resumed")
         runner = BatchRunner(trial, chunk, lanes)
-        if not resume and jax_backend() != "cpu":  # a block too wide for the device's memory
+        too_wide = size_to_memory and not resume and jax_backend() != "cpu"
+        if too_wide:  # the block may be too wide for the device's memory
             fit = runner.memory_lanes(keys, params)
             if fit < lanes:
                 bar.note(f"{morph.name}: {lanes} lanes do not fit the device's memory; using {fit}")
@@ -262,6 +265,27 @@ def execute_group(
         return result
 
 
+def run_group(*args, **kwargs) -> GroupResult:
+    """execute_group in this process, or over every process of a jax.distributed cluster."""
+    from mjx_atron import distributed
+
+    if distributed.process_count() > 1:
+        return distributed.execute_group_parts(*args, **kwargs)
+    return execute_group(*args, **kwargs)
+
+
+def group_result(folder: Path, period_s: float) -> GroupResult:
+    """The GroupResult of a complete group folder, read back."""
+    from mjx_atron.results import load_run
+
+    run = load_run(folder)
+    velocity, window_min = summary_velocity(run.reward, period_s)
+    t = run.meta.get("timing", {})
+    return GroupResult(folder, t.get("wall_s", 0.0), t.get("compile_s", 0.0),
+                       t.get("steps_per_s", float("nan")), t.get("physics_steps", 0), velocity,
+                       window_min, len(run.diverged_trials))  # fmt: skip
+
+
 def jax_backend() -> str:
     import jax
 
@@ -284,6 +308,11 @@ def resume_check(out: Path, meta: dict) -> dict | None:
     recorded = json.loads(path.read_text())
     if recorded.get("status") == "complete":
         raise RunFolderError(f"{out} is already complete; nothing to resume")
+    if recorded.get("layout") == "parts":
+        raise RunFolderError(
+            f"{out} was started with {recorded.get('processes')} processes, not 1; resume it "
+            "with the same --processes"
+        )
     if recorded.get("layout") != "chunks":
         raise RunFolderError(f"{out} was written without chunk checkpoints; cannot resume it")
     for key, value in meta["config"].items():
@@ -306,7 +335,10 @@ def describe_velocity(v: np.ndarray) -> str:
 
 
 def execute_run(request: RunRequest, progress: bool = True):
-    """Run the request and write its run folder; returns the loaded Run."""
+    """Run the request and write its run folder; returns the loaded Run. In a cluster, process
+    0 alone shows progress (of its own part) and prints the summary.
+    """
+    from mjx_atron import distributed
     from mjx_atron.results import load_run
     from mjx_atron.runner import TrialSpec
     from mjx_atron.trial import TrialConfig
@@ -341,6 +373,8 @@ def execute_run(request: RunRequest, progress: bool = True):
             "command": " ".join(sys.argv),
         }
     }
+    leader = distributed.is_leader()
+    progress = progress and leader
     if progress:
         print(
             f"compiling {morph.name} ({morph.n_modules} modules, {request.trials} trials, "
@@ -352,7 +386,7 @@ def execute_run(request: RunRequest, progress: bool = True):
         "trial-period",
     )  # fmt: skip
     try:
-        res = execute_group(
+        res = run_group(
             Path(request.out),
             morph,
             request.physics,
@@ -367,6 +401,8 @@ def execute_run(request: RunRequest, progress: bool = True):
         )
     finally:
         bar.close()
+    if not leader:
+        return load_run(res.out)
     print(
         f"{morph.name}, {request.strategy}, {request.trials} trials x {request.minutes:g} min: "
         f"mean velocity over the last {res.window_min:g} min {describe_velocity(res.velocity)}\n"

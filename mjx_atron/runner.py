@@ -161,7 +161,7 @@ class BatchRunner:
         self.trial = trial
         self.chunk_periods = chunk_periods
         self.lanes = lanes
-        self.devices = list(devices or jax.devices())
+        self.devices = list(devices or jax.local_devices())
 
         def chunk(state, params):
             return jax.lax.scan(lambda s, _: trial.step(s, params), state, None, chunk_periods)

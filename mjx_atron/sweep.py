@@ -281,19 +281,6 @@ def load_sweep(path) -> Sweep:
     return parse_sweep(data, str(path), path.parent)
 
 
-def group_result_from_folder(folder: Path, sweep: Sweep):
-    """The GroupResult of a group a resumed sweep finds complete (read back, not rerun)."""
-    from mjx_atron.results import load_run
-    from mjx_atron.run import GroupResult, summary_velocity
-
-    run = load_run(folder)
-    velocity, window_min = summary_velocity(run.reward, sweep.period_s)
-    t = run.meta.get("timing", {})
-    return GroupResult(folder, t.get("wall_s", 0.0), t.get("compile_s", 0.0),
-                       t.get("steps_per_s", float("nan")), t.get("physics_steps", 0), velocity,
-                       window_min, len(run.diverged_trials))  # fmt: skip
-
-
 def cell_rows(sweep: Sweep) -> list[dict]:
     return [
         {
@@ -322,6 +309,7 @@ def execute_sweep(
     """Run every group of the sweep into `out` (or continue an interrupted sweep there with
     resume=True: complete groups are kept, the others continue from their last chunk).
     """
+    from mjx_atron import distributed
     from mjx_atron.results import (
         RunFolderError,
         create_run_folder,
@@ -329,12 +317,14 @@ def execute_sweep(
         write_csv,
         write_json,
     )
-    from mjx_atron.run import Bar, describe_velocity, execute_group
+    from mjx_atron.run import Bar, describe_velocity, group_result, run_group
     from mjx_atron.runner import TrialSpec
     from mjx_atron.trial import TrialConfig
 
     out = Path(out)
     groups = sweep.groups()
+    lead = distributed.is_leader()  # in a cluster process 0 alone writes the sweep's own files
+    progress = progress and lead
     recorded = None
     if resume and (out / "sweep.json").is_file():
         recorded = json.loads((out / "sweep.json").read_text())
@@ -344,7 +334,7 @@ def execute_sweep(
             raise RunFolderError(f"{out} is already complete; nothing to resume")
     elif resume and out.exists() and any(out.iterdir()):
         raise RunFolderError(f"{out} is not a sweep folder (no sweep.json); cannot --resume it")
-    else:
+    elif lead:
         out = create_run_folder(out, allow_empty=resume)
         (out / "sweep.toml").write_text(source_text)
         write_csv(out / "cells.csv", list(cell_rows(sweep)[0]), cell_rows(sweep))
@@ -365,7 +355,9 @@ def execute_sweep(
         "environment": environment(),
         "command": " ".join(sys.argv),
     }
-    write_json(out / "sweep.json", manifest)
+    if lead:
+        write_json(out / "sweep.json", manifest)
+    distributed.barrier("sweep started")
     config = TrialConfig(period_s=sweep.period_s, settle_s=sweep.settle_s, reward=sweep.reward)
     bar = Bar(sweep.n_periods * sweep.n_trials, progress, f"{sweep.name}", "trial-period")
     start = time.perf_counter()
@@ -384,10 +376,10 @@ def execute_sweep(
             folder = out / "groups" / g
             if manifest["groups"][g]["status"] == "complete":
                 bar.update(len(specs) * sweep.n_periods, f"{g}: complete, kept")
-                res = group_result_from_folder(folder, sweep)
+                res = group_result(folder, sweep.period_s)
             else:
                 bar.note(f"{g}: {len(cs)} cells, {len(specs)} trials in one batch; compiling ...")
-                res = execute_group(
+                res = run_group(
                     folder,
                     sweep.morphologies[robot],
                     physics,
@@ -406,7 +398,8 @@ def execute_sweep(
                 compile_s=res.compile_s,
                 steps_per_s=res.steps_per_s,
             )
-            write_json(out / "sweep.json", manifest)
+            if lead:
+                write_json(out / "sweep.json", manifest)
             offset = 0
             for c in cs:
                 v = res.velocity[offset : offset + c.trials]
@@ -419,6 +412,8 @@ def execute_sweep(
         bar.close()
     wall = time.perf_counter() - start
     manifest.update(status="complete", wall_s=wall)
+    if not lead:
+        return out
     write_json(out / "sweep.json", manifest)
     print(
         f"sweep {sweep.name}: {sweep.n_trials} trials x {sweep.minutes:g} min "

@@ -1,0 +1,215 @@
+"""Runs over several processes or hosts (jax.distributed): blocks dealt out, parts merged.
+
+Every process runs the same command with its own --process-id. The trials of a group are cut
+into the blocks of `lanes` that a one-process run would use; block b goes to process
+b % processes, which runs its blocks as an ordinary run folder, GROUP/parts/pNNN (resumable
+like any run). When all parts are complete, process 0 joins them in trial order into GROUP
+itself and deletes parts/. Each block is the same one-device program on the same trials in
+the same lanes as in a one-process run, so the numbers are identical whatever the number of
+processes (tests/test_distributed.py). The run folder must be on a file system that every
+host sees (one machine, or NFS and the like).
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+BARRIER_TIMEOUT_S = 7 * 24 * 3600  # a part may run for days; a dead process is jax's to report
+_counter = {"n": 0}
+
+
+@dataclass(frozen=True)
+class Cluster:
+    coordinator: str  # host:port of process 0
+    processes: int
+    process_id: int
+
+
+def initialize(cluster: Cluster, timeout_s: int = 300) -> None:
+    """Join the jax.distributed cluster (before anything else touches jax)."""
+    import jax
+
+    jax.distributed.initialize(
+        cluster.coordinator,
+        num_processes=cluster.processes,
+        process_id=cluster.process_id,
+        initialization_timeout=timeout_s,
+    )
+    # constants (the MJX model, index arrays) go to this process's own first device, not to
+    # global device 0, which belongs to process 0
+    jax.config.update("jax_default_device", jax.local_devices()[0])
+
+
+def process_count() -> int:
+    import jax
+
+    return jax.process_count()
+
+
+def is_leader() -> bool:
+    import jax
+
+    return jax.process_index() == 0
+
+
+def _client():
+    from jax._src import distributed  # the coordination service's key-value store and barriers
+
+    return distributed.global_state.client
+
+
+def barrier(what: str) -> None:
+    """Wait until every process gets here (a no-op in a one-process run)."""
+    if process_count() == 1:
+        return
+    _counter["n"] += 1  # every process passes the same barriers in the same order
+    _client().wait_at_barrier(f"mjx-atron/{_counter['n']}/{what}", BARRIER_TIMEOUT_S * 1000)
+
+
+def agree_min(what: str, value: int) -> int:
+    """The smallest of every process's value."""
+    import jax
+
+    if process_count() == 1:
+        return value
+    _counter["n"] += 1
+    key = f"mjx-atron/{_counter['n']}/{what}"
+    _client().key_value_set(f"{key}/{jax.process_index()}", str(int(value)))
+    get = _client().blocking_key_value_get
+    return min(int(get(f"{key}/{i}", BARRIER_TIMEOUT_S * 1000)) for i in range(process_count()))
+
+
+def blocks_of(process: int, n_trials: int, lanes: int, processes: int) -> list[int]:
+    """The blocks (of `lanes` trials, in trial order) that `process` runs."""
+    return [b for b in range(-(-n_trials // lanes)) if b % processes == process]
+
+
+def part_trials(process: int, n_trials: int, lanes: int, processes: int) -> list[int]:
+    """The trial indices of one process's part, in its order."""
+    out = []
+    for b in blocks_of(process, n_trials, lanes, processes):
+        out += range(b * lanes, min(n_trials, (b + 1) * lanes))
+    return out
+
+
+def _part(out: Path, process: int) -> Path:
+    return out / "parts" / f"p{process:03d}"
+
+
+def execute_group_parts(out, morph, physics, config, specs, n_periods, chunk_periods, meta, bar,
+                        resume=False, lanes=0):  # fmt: skip
+    """execute_group over every process of the cluster (see the module docstring)."""
+    import jax
+
+    from mjx_atron.results import RunFolderError, create_run_folder, write_json
+    from mjx_atron.run import execute_group, group_result, jax_backend
+    from mjx_atron.runner import choose_lanes
+
+    out = Path(out)
+    me, n_proc = jax.process_index(), process_count()
+    recorded = None
+    if resume and (out / "run.json").is_file():
+        recorded = json.loads((out / "run.json").read_text())
+        if recorded.get("status") == "complete":
+            raise RunFolderError(f"{out} is already complete; nothing to resume")
+        if recorded.get("layout") != "parts" or recorded.get("processes") != n_proc:
+            raise RunFolderError(
+                f"{out} was started with {recorded.get('processes', 1)} processes, not {n_proc}; "
+                "resume it with the same number"
+            )
+        lanes = recorded["lanes"]
+    else:
+        lanes = choose_lanes(len(specs), jax.device_count(), jax_backend(), lanes)
+        if jax_backend() != "cpu":
+            lanes = agree_min("lanes", _memory_lanes(morph, physics, config, specs,
+                                                     chunk_periods, n_periods, lanes))  # fmt: skip
+        if me == 0:
+            create_run_folder(out, allow_empty=resume)
+            head = {"format": _format(), "status": "running", "layout": "parts",
+                    "processes": n_proc, "lanes": lanes,
+                    "config": meta.get("config", {})}  # fmt: skip
+            write_json(out / "run.json", head)
+    barrier("started")
+    mine = part_trials(me, len(specs), lanes, n_proc)
+    part = _part(out, me)
+    if mine:
+        done = (part / "run.json").is_file() and (
+            json.loads((part / "run.json").read_text()).get("status") == "complete"
+        )
+        if not done:
+            execute_group(part, morph, physics, config, [specs[t] for t in mine], n_periods,
+                          chunk_periods, meta, bar, resume=(part / "run.json").is_file(),
+                          lanes=lanes, size_to_memory=False)  # fmt: skip
+    barrier("parts complete")
+    if me == 0:
+        _join(out, specs, lanes, n_proc)
+    barrier("joined")
+    return group_result(out, config.period_s)
+
+
+def _format():
+    from mjx_atron.results import FORMAT
+
+    return FORMAT
+
+
+def _memory_lanes(morph, physics, config, specs, chunk_periods, n_periods, lanes) -> int:
+    """The block width that fits this process's first device (GPU), at most lanes."""
+    import jax
+
+    from mjx_atron.model import build_robot
+    from mjx_atron.runner import BatchRunner, plan_chunks, spec_params, trial_keys
+    from mjx_atron.trial import Trial
+
+    _, chunk = plan_chunks(n_periods, chunk_periods)
+    runner = BatchRunner(Trial(build_robot(morph, physics), config), chunk, lanes,
+                         jax.local_devices())  # fmt: skip
+    return runner.memory_lanes(trial_keys(specs), spec_params(specs, morph))
+
+
+def _join(out: Path, specs, lanes: int, n_proc: int) -> None:
+    """Process 0: the complete parts as one run folder in `out` (trial order), parts deleted."""
+    from mjx_atron.results import TRIAL_FIELDS, load_run, write_csv, write_json, write_npy
+
+    parts = {}
+    for p in range(n_proc):
+        if part_trials(p, len(specs), lanes, n_proc):
+            parts[p] = load_run(_part(out, p))
+    first = parts[min(parts)]
+    order = np.empty(len(specs), int)  # global trial -> row in the concatenated parts
+    rows = np.concatenate([part_trials(p, len(specs), lanes, n_proc) for p in parts])
+    order[rows] = np.arange(len(rows))
+    arrays = {}
+    for name in ("reward", "action", "q", "com", "diverged"):
+        arrays[name] = np.concatenate([getattr(parts[p], name) for p in parts])[order]
+        write_npy(out / f"{name}.npy", arrays[name])
+    write_csv(out / "trials.csv", TRIAL_FIELDS, [s.as_dict() for s in specs])
+    shutil.copyfile(_part(out, min(parts)) / "modules.csv", out / "modules.csv")
+    timings = [parts[p].meta["timing"] for p in parts]
+    wall = max(t["wall_s"] for t in timings)
+    steps = sum(t["physics_steps"] for t in timings)
+    meta = dict(first.meta)
+    meta["config"] = dict(meta["config"], n_trials=len(specs))
+    meta.update(
+        processes=n_proc,
+        lanes=lanes,
+        diverged_trials=np.flatnonzero(arrays["diverged"].any(axis=1)).tolist(),
+        timing=dict(
+            timings[0],
+            wall_s=wall,
+            compile_s=max(t["compile_s"] for t in timings),
+            physics_steps=steps,
+            steps_per_s=steps / wall if wall > 0 else float("nan"),
+            resumed_from_trial_periods=sum(t["resumed_from_trial_periods"] for t in timings),
+            per_process=[dict(t, process=p) for p, t in zip(parts, timings, strict=True)],
+        ),
+        joined_at=time.strftime("%Y-%m-%d %H:%M:%S %Z"),
+    )
+    write_json(out / "run.json", meta)
+    shutil.rmtree(out / "parts")
