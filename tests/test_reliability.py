@@ -237,6 +237,10 @@ def test_a_killed_sweep_resumes_keeping_its_complete_groups(tmp_path):
     kept = next(g for g, v in json.loads((out / "sweep.json").read_text())["groups"].items()
                 if v["status"] == "complete")  # fmt: skip
     before = (out / "groups" / kept / "reward.npy").stat().st_mtime_ns
+    # as if the kill had come after the group finished but before sweep.json said so
+    manifest = json.loads((out / "sweep.json").read_text())
+    manifest["groups"][kept]["status"] = "pending"
+    (out / "sweep.json").write_text(json.dumps(manifest))
     sweep.write_text(SWEEP.replace("seed = 5", "seed = 6"))
     assert_usage_error(cli("sweep", sweep, "--out", out, "--resume"), "different sweep file")
     sweep.write_text(SWEEP)
