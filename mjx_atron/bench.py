@@ -36,8 +36,7 @@ def mjx_throughput(
     """
     morph = get_robot(robot)
     trial = Trial(build_robot(morph, physics), TrialConfig())
-    params = stack_params([strategy_params("accelerated", 0.1, 0.2, morph.n_modules)] * batch)
-    keys = jax.vmap(lambda i: trial_key(0, i))(np.arange(batch))
+    keys, params = _batch(trial, batch)
     progress = BatchRunner(trial, periods).run(keys, params, calls, lambda c, r, p: None)
     run_s = progress.chunk_times[-1]
     steps = batch * periods * trial.period_steps
@@ -63,6 +62,12 @@ def mjx_throughput(
     }
 
 
+def _batch(trial: Trial, batch: int):
+    """(keys, params) of `batch` benchmark trials: the paper's accelerated learner."""
+    params = stack_params([strategy_params("accelerated", 0.1, 0.2, trial.n_modules)] * batch)
+    return jax.vmap(lambda i: trial_key(0, i))(np.arange(batch)), params
+
+
 def physics_only_seconds(trial: Trial, batch: int, n_steps: int, calls: int = 2) -> float:
     """Wall time of n_steps bare physics steps of `batch` settled trials (the last of `calls`
     calls): mjx.step with fixed motor commands (and the 2008 damping where the preset has it),
@@ -71,8 +76,7 @@ def physics_only_seconds(trial: Trial, batch: int, n_steps: int, calls: int = 2)
     iterations (GPU, solver_loop); on a CPU MJX's solver exits early, and these steps take other
     contacts than the learner's gaits, so the difference there is noise.
     """
-    params = stack_params([strategy_params("accelerated", 0.1, 0.2, trial.n_modules)] * batch)
-    keys = jax.vmap(lambda i: trial_key(0, i))(np.arange(batch))
+    keys, params = _batch(trial, batch)
     data = jax.jit(jax.vmap(trial.init))(keys, params).data
     ctrl = jnp.asarray(np.random.default_rng(0).choice([-1.0, 0.0, 1.0], (batch, trial.mx.nu)))
     data = data.replace(ctrl=ctrl * MOTOR_SPEED)

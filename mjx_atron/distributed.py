@@ -107,13 +107,18 @@ def execute_group_parts(out, morph, physics, config, specs, n_periods, chunk_per
     """execute_group over every process of the cluster (see the module docstring)."""
     import jax
 
-    from mjx_atron.results import RunFolderError, create_run_folder, write_json
+    from mjx_atron.results import (
+        FORMAT,
+        RunFolderError,
+        create_run_folder,
+        run_complete,
+        write_json,
+    )
     from mjx_atron.run import execute_group, group_result, jax_backend
     from mjx_atron.runner import choose_lanes
 
     out = Path(out)
     me, n_proc = jax.process_index(), process_count()
-    recorded = None
     if resume and (out / "run.json").is_file():
         recorded = json.loads((out / "run.json").read_text())
         if recorded.get("status") == "complete":
@@ -131,32 +136,22 @@ def execute_group_parts(out, morph, physics, config, specs, n_periods, chunk_per
                                                      chunk_periods, n_periods, lanes))  # fmt: skip
         if me == 0:
             create_run_folder(out, allow_empty=resume)
-            head = {"format": _format(), "status": "running", "layout": "parts",
+            head = {"format": FORMAT, "status": "running", "layout": "parts",
                     "processes": n_proc, "lanes": lanes,
                     "config": meta.get("config", {})}  # fmt: skip
             write_json(out / "run.json", head)
     barrier("started")
     mine = part_trials(me, len(specs), lanes, n_proc)
     part = _part(out, me)
-    if mine:
-        done = (part / "run.json").is_file() and (
-            json.loads((part / "run.json").read_text()).get("status") == "complete"
-        )
-        if not done:
-            execute_group(part, morph, physics, config, [specs[t] for t in mine], n_periods,
-                          chunk_periods, meta, bar, resume=(part / "run.json").is_file(),
-                          lanes=lanes, size_to_memory=False)  # fmt: skip
+    if mine and not run_complete(part):
+        execute_group(part, morph, physics, config, [specs[t] for t in mine], n_periods,
+                      chunk_periods, meta, bar, resume=(part / "run.json").is_file(),
+                      lanes=lanes, size_to_memory=False)  # fmt: skip
     barrier("parts complete")
     if me == 0:
         _join(out, specs, lanes, n_proc)
     barrier("joined")
     return group_result(out, config.period_s)
-
-
-def _format():
-    from mjx_atron.results import FORMAT
-
-    return FORMAT
 
 
 def _memory_lanes(morph, physics, config, specs, chunk_periods, n_periods, lanes) -> int:
@@ -175,18 +170,16 @@ def _memory_lanes(morph, physics, config, specs, chunk_periods, n_periods, lanes
 
 def _join(out: Path, specs, lanes: int, n_proc: int) -> None:
     """Process 0: the complete parts as one run folder in `out` (trial order), parts deleted."""
-    from mjx_atron.results import TRIAL_FIELDS, load_run, write_csv, write_json, write_npy
+    from mjx_atron.results import ARRAYS, TRIAL_FIELDS, load_run, write_csv, write_json, write_npy
 
-    parts = {}
-    for p in range(n_proc):
-        if part_trials(p, len(specs), lanes, n_proc):
-            parts[p] = load_run(_part(out, p))
+    trials = {p: part_trials(p, len(specs), lanes, n_proc) for p in range(n_proc)}
+    parts = {p: load_run(_part(out, p)) for p, t in trials.items() if t}
     first = parts[min(parts)]
     order = np.empty(len(specs), int)  # global trial -> row in the concatenated parts
-    rows = np.concatenate([part_trials(p, len(specs), lanes, n_proc) for p in parts])
+    rows = np.concatenate([trials[p] for p in parts])
     order[rows] = np.arange(len(rows))
     arrays = {}
-    for name in ("reward", "action", "q", "com", "diverged"):
+    for name in ARRAYS:
         arrays[name] = np.concatenate([getattr(parts[p], name) for p in parts])[order]
         write_npy(out / f"{name}.npy", arrays[name])
     write_csv(out / "trials.csv", TRIAL_FIELDS, [s.as_dict() for s in specs])

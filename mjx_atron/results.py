@@ -139,6 +139,14 @@ def write_errors(out: Path):
         ) from None
 
 
+def run_complete(folder: Path) -> bool:
+    """Whether the run folder's run.json says its run finished."""
+    try:
+        return json.loads((Path(folder) / "run.json").read_text()).get("status") == "complete"
+    except (OSError, ValueError):
+        return False
+
+
 def create_run_folder(path: Path, allow_empty: bool = False) -> Path:
     """Make a new, empty run folder; refuse to touch one that exists (an empty one is taken
     with allow_empty: a run killed before it wrote anything).

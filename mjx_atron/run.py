@@ -401,13 +401,13 @@ def execute_run(request: RunRequest, progress: bool = True):
         )
     finally:
         bar.close()
-    if not leader:
-        return load_run(res.out)
-    print(
-        f"{morph.name}, {request.strategy}, {request.trials} trials x {request.minutes:g} min: "
-        f"mean velocity over the last {res.window_min:g} min {describe_velocity(res.velocity)}\n"
-        f"wall time {res.wall_s:.1f} s (compile {res.compile_s:.1f} s), "
-        f"{res.steps_per_s:,.0f} physics steps/s, {res.n_diverged} diverged trials, "
-        f"results in {res.out}"
-    )
+    if leader:
+        print(
+            f"{morph.name}, {request.strategy}, {request.trials} trials x {request.minutes:g} min: "
+            f"mean velocity over the last {res.window_min:g} min "
+            f"{describe_velocity(res.velocity)}\n"
+            f"wall time {res.wall_s:.1f} s (compile {res.compile_s:.1f} s), "
+            f"{res.steps_per_s:,.0f} physics steps/s, {res.n_diverged} diverged trials, "
+            f"results in {res.out}"
+        )
     return load_run(res.out)

@@ -281,14 +281,6 @@ def load_sweep(path) -> Sweep:
     return parse_sweep(data, str(path), path.parent)
 
 
-def _complete(folder: Path) -> bool:
-    """A group folder whose run finished (its run.json says so)."""
-    try:
-        return json.loads((folder / "run.json").read_text()).get("status") == "complete"
-    except (OSError, ValueError):
-        return False
-
-
 def cell_rows(sweep: Sweep) -> list[dict]:
     return [
         {
@@ -322,6 +314,7 @@ def execute_sweep(
         RunFolderError,
         create_run_folder,
         environment,
+        run_complete,
         write_csv,
         write_json,
     )
@@ -383,7 +376,7 @@ def execute_sweep(
             meta = {"config": {"sweep": sweep.name, "minutes": sweep.minutes, "seed": sweep.seed}}
             folder = out / "groups" / g
             # complete in sweep.json, or finished just before a kill kept sweep.json from saying so
-            if manifest["groups"][g]["status"] == "complete" or _complete(folder):
+            if manifest["groups"][g]["status"] == "complete" or run_complete(folder):
                 bar.update(len(specs) * sweep.n_periods, f"{g}: complete, kept")
                 res = group_result(folder, sweep.period_s)
             else:
