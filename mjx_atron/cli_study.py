@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+PACK_SIZE = 4  # robots per packed world: the fastest per robot on an H100 (benchmarks/NOTES.md)
+
 
 def add_study_commands(sub, positive, float_in) -> None:
     """Register the subcommands on the main parser's subparsers."""
@@ -14,6 +16,16 @@ def add_study_commands(sub, positive, float_in) -> None:
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
     sweep.add_argument(
         "--dry-run", action="store_true", help="check the file and print the cells; run nothing"
+    )
+    sweep.add_argument(
+        "--pack",
+        nargs="?",
+        const=PACK_SIZE,
+        default=0,
+        type=positive("pack", int, 64),
+        metavar="N",
+        help=f"run each physics preset's robots N at a time (default {PACK_SIZE}) in one world per "
+        "trial: faster on a GPU for a few trials of many robots (README: Packed worlds)",
     )
 
     land = sub.add_parser("landscape", help="velocity of every fixed controller of a robot")
@@ -178,6 +190,8 @@ def cmd_sweep(args, usage_error) -> int:
             f"trial-hours in {len(sweep.groups())} batched programs"
         )
         return 0
+    if args.pack and args.processes > 1:
+        raise usage_error("--pack runs in one process; leave out --processes")
     join_cluster(args, usage_error)
     prepare_output(args, usage_error)
     execute_sweep(
@@ -187,6 +201,7 @@ def cmd_sweep(args, usage_error) -> int:
         progress=not args.quiet,
         resume=args.resume,
         lanes=args.lanes,
+        pack=args.pack,
     )
     return 0
 

@@ -151,6 +151,30 @@ def spawn_height(morph: Morphology, collision: str = "dome") -> float:
 
 def build_mjcf(morph: Morphology, preset: PhysicsPreset, collision: str = "dome") -> str:
     """The MJCF text of a robot on a flat floor."""
+    bodies, actuators = robot_xml(morph, collision)
+    return mjcf_document(morph.name, preset, collision, bodies, actuators)
+
+
+def build_packed_mjcf(morphs: list[Morphology], preset: PhysicsPreset, collision: str = "dome"):
+    """The MJCF text of several robots in one world (see packed.py), robot r's names prefixed
+    with PACK_PREFIX.format(r). Hemispheres collide only with the floor, so the robots never
+    touch one another; each stands where it would stand alone. The mass matrix is dense: MJX
+    would pick its sparse path at nv >= 60, which is slower on a GPU at these sizes.
+    """
+    bodies, actuators = [], []
+    for r, morph in enumerate(morphs):
+        b, a = robot_xml(morph, collision, PACK_PREFIX.format(r))
+        bodies += b
+        actuators += a
+    name = "+".join(m.name for m in morphs)
+    return mjcf_document(name, preset, collision, bodies, actuators, jacobian="dense")
+
+
+PACK_PREFIX = "r{}/"
+
+
+def robot_xml(morph: Morphology, collision: str = "dome", prefix: str = ""):
+    """(worldbody lines, actuator lines) of one robot, every name prefixed with `prefix`."""
     if collision not in COLLISION_SHAPES:
         raise ValueError(f"unknown collision shape {collision!r}; choose from {COLLISION_SHAPES}")
     tree = morph.kinematic_tree()
@@ -173,17 +197,17 @@ def build_mjcf(morph: Morphology, preset: PhysicsPreset, collision: str = "dome"
     def body_xml(b: int, indent: str) -> list[str]:
         parent = tree.parent[b]
         rel = origin[b] - (origin[parent] if parent >= 0 else 0.0)
-        lines = [f'{indent}<body name="body{b}" pos="{_vec(rel)}">']
+        lines = [f'{indent}<body name="{prefix}body{b}" pos="{_vec(rel)}">']
         inner = indent + "  "
         if parent < 0:
-            lines.append(f'{inner}<freejoint name="root"/>')
+            lines.append(f'{inner}<freejoint name="{prefix}root"/>')
         else:
             i = tree.joint_module[b]
             module = morph.modules[i]
             # The joint angle is always the south hemisphere's turn about +axis relative to north.
             sign = 1.0 if tree.joint_child_side[b] == SOUTH else -1.0
             lines.append(
-                f'{inner}<joint name="{module.name}" type="hinge" pos="0 0 0" '
+                f'{inner}<joint name="{prefix}{module.name}" type="hinge" pos="0 0 0" '
                 f'axis="{_vec(sign * module.axis_vector)}"/>'
             )
         for i, side in members[b]:
@@ -198,15 +222,11 @@ def build_mjcf(morph: Morphology, preset: PhysicsPreset, collision: str = "dome"
                 shape = f'type="sphere" size="{CAP_RADIUS * scale:.9g}" pos="{_vec(centre)}"'
             else:
                 shape = f'mesh="{MESHES[scale]}" pos="{_vec(pos)}" quat="{_quat(rot)}"'
-            lines.append(
-                f'{inner}<geom name="{module.name}/{tag}" class="hemisphere" {shape} '
-                f'rgba="{rgba}"/>'
-            )
+            name = f"{prefix}{module.name}/{tag}"
+            lines.append(f'{inner}<geom name="{name}" class="hemisphere" {shape} rgba="{rgba}"/>')
             # A visual mark near the rim so a turning hemisphere can be seen turning.
             mark = pos + rot @ np.array([DOME_RADIUS * 0.8 * scale, 0.0, DOME_HEIGHT * 0.5])
-            lines.append(
-                f'{inner}<geom name="{module.name}/{tag}/mark" class="mark" pos="{_vec(mark)}"/>'
-            )
+            lines.append(f'{inner}<geom name="{name}/mark" class="mark" pos="{_vec(mark)}"/>')
         for c in children[b]:
             lines += body_xml(c, inner)
         lines.append(f"{indent}</body>")
@@ -214,18 +234,24 @@ def build_mjcf(morph: Morphology, preset: PhysicsPreset, collision: str = "dome"
 
     root = [b for b in range(n_bodies) if tree.parent[b] < 0]
     assert root == [0], root
-    body_lines = body_xml(0, "    ")
     actuators = [
-        f'    <velocity name="{m.name}" joint="{m.name}" kv="{MOTOR_KV}" ctrllimited="false"/>'
+        f'    <velocity name="{prefix}{m.name}" joint="{prefix}{m.name}" kv="{MOTOR_KV}" '
+        'ctrllimited="false"/>'
         for m in morph.modules
     ]
+    return body_xml(0, "    "), actuators
+
+
+def mjcf_document(name, preset, collision, body_lines, actuators, jacobian="auto") -> str:
+    """The MJCF text around the robots' bodies and actuators: options, assets, floor."""
     mesh_shape = collision if collision in DOME_RINGS else "dome"
     verts = " ".join(f"{v:.9g}" for v in dome_vertices(shape=mesh_shape).reshape(-1))
-    return f"""<mujoco model={quoteattr(morph.name)}>
+    jac = "" if jacobian == "auto" else f' jacobian="{jacobian}"'
+    return f"""<mujoco model={quoteattr(name)}>
   <compiler angle="radian" inertiafromgeom="true"/>
   <option timestep="{preset.timestep}" gravity="0 0 {-GRAVITY}" integrator="implicitfast"
           solver="Newton" iterations="{preset.iterations}" ls_iterations="{preset.ls_iterations}"
-          cone="pyramidal">
+          cone="pyramidal"{jac}>
     <flag eulerdamp="disable"/>
   </option>
   <visual>
@@ -271,6 +297,7 @@ class Robot:
     morph: Morphology
     preset: PhysicsPreset
     mjcf: str
+    prefix: str = ""  # of its names in mjcf (a robot of a packed world: packed.py)
 
     @cached_property
     def mj_model(self) -> mujoco.MjModel:
@@ -286,7 +313,7 @@ class Robot:
         m = self.mj_model
         return np.asarray(
             [
-                mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, mod.name)
+                mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, self.prefix + mod.name)
                 for mod in self.morph.modules
             ]
         )
@@ -303,7 +330,8 @@ class Robot:
     def hemisphere_geoms(self) -> np.ndarray:
         """Geom id of hemisphere h = 2 i + side; its compiled frame is at the dome's mass centre."""
         m = self.mj_model
-        names = [f"{mod.name}/{tag}" for mod in self.morph.modules for tag in ("north", "south")]
+        tags = ("north", "south")
+        names = [f"{self.prefix}{mod.name}/{t}" for mod in self.morph.modules for t in tags]
         return np.asarray([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, n) for n in names])
 
     @cached_property

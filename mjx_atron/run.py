@@ -176,20 +176,7 @@ def execute_group(
     _, chunk = plan_chunks(n_periods, chunk_periods)
     params = spec_params(specs, morph)
     keys = trial_keys(specs)
-    meta = dict(meta)
-    meta["config"] = dict(
-        meta.get("config", {}),
-        robot=morph.name,
-        morphology=morph.to_dict(),
-        physics=physics,
-        timestep=robot.preset.timestep,
-        period_s=config.period_s,
-        settle_s=config.settle_s,
-        reward=config.reward,
-        n_periods=n_periods,
-        chunk_periods=chunk,
-        n_trials=len(specs),
-    )
+    meta = group_meta(meta, morph, robot, config, n_periods, chunk, len(specs))
     trial_rows = [s.as_dict() for s in specs]
     recorded = resume_check(out, meta) if resume else None
     if recorded is None:
@@ -232,37 +219,68 @@ def execute_group(
 
         prog = run_blocks(runner, keys, params, n_periods, writer, on_chunk)
         wall = time.perf_counter() - start
-        arrays = writer.arrays()
-        velocity, window_min = summary_velocity(arrays["reward"], config.period_s)
-        diverged = np.flatnonzero(arrays["diverged"].any(axis=1))
-        if len(diverged):
-            bar.note(
-                f"{morph.name}: {len(diverged)} of {len(specs)} trials diverged (physics went "
-                f"non-finite or exploded) and were frozen: trials {diverged[:10].tolist()}"
-            )
-        result = GroupResult(
-            out,
-            wall,
-            prog.compile_s,
-            BatchRunner.steps_per_s(prog),
-            prog.physics_steps,
-            velocity,
-            window_min,
-            len(diverged),
+        return finish_group(
+            writer, morph.name, config, bar, wall, prog.compile_s,
+            BatchRunner.steps_per_s(prog), prog.physics_steps, already,
+        )  # fmt: skip
+
+
+def group_meta(meta: dict, morph, robot, config, n_periods: int, chunk: int, n_trials: int):
+    """The run.json of one robot and physics: `meta` with the group's configuration added."""
+    meta = dict(meta)
+    meta["config"] = dict(
+        meta.get("config", {}),
+        robot=morph.name,
+        morphology=morph.to_dict(),
+        physics=robot.preset.name,
+        timestep=robot.preset.timestep,
+        period_s=config.period_s,
+        settle_s=config.settle_s,
+        reward=config.reward,
+        n_periods=n_periods,
+        chunk_periods=chunk,
+        n_trials=n_trials,
+    )
+    return meta
+
+
+def finish_group(
+    writer,
+    name: str,
+    config,
+    bar: Bar,
+    wall: float,
+    compile_s: float,
+    steps_per_s: float,
+    physics_steps: int,
+    already: int,
+    **extra,
+) -> GroupResult:
+    """Join a group's chunks into its complete run folder; its GroupResult."""  # fmt: skip
+    arrays = writer.arrays()
+    velocity, window_min = summary_velocity(arrays["reward"], config.period_s)
+    diverged = np.flatnonzero(arrays["diverged"].any(axis=1))
+    if len(diverged):
+        bar.note(
+            f"{name}: {len(diverged)} of {writer.n_trials} trials diverged (physics went "
+            f"non-finite or exploded) and were frozen: trials {diverged[:10].tolist()}"
         )
-        writer.finish(
-            arrays,
-            diverged_trials=diverged.tolist(),
-            timing={
-                "wall_s": wall,
-                "compile_s": prog.compile_s,
-                "physics_steps": prog.physics_steps,
-                "steps_per_s": result.steps_per_s,
-                "simulated_s_per_trial": n_periods * config.period_s + config.settle_s,
-                "resumed_from_trial_periods": already,
-            },
-        )
-        return result
+    result = GroupResult(writer.path, wall, compile_s, steps_per_s, physics_steps, velocity,
+                         window_min, len(diverged))  # fmt: skip
+    writer.finish(
+        arrays,
+        diverged_trials=diverged.tolist(),
+        timing={
+            "wall_s": wall,
+            "compile_s": compile_s,
+            "physics_steps": physics_steps,
+            "steps_per_s": steps_per_s,
+            "simulated_s_per_trial": writer.n_periods * config.period_s + config.settle_s,
+            "resumed_from_trial_periods": already,
+        }
+        | extra,
+    )
+    return result
 
 
 def run_group(*args, **kwargs) -> GroupResult:
@@ -315,6 +333,13 @@ def resume_check(out: Path, meta: dict) -> dict | None:
         )
     if recorded.get("layout") != "chunks":
         raise RunFolderError(f"{out} was written without chunk checkpoints; cannot resume it")
+    pack, was = meta.get("pack"), recorded.get("pack")
+    if json.loads(json.dumps(pack)) != was:
+        if was:
+            members = ", ".join(was["members"])
+            raise RunFolderError(f"{out} was run packed in one world with {members} (sweep "
+                                 "--pack); resume the sweep with --pack")  # fmt: skip
+        raise RunFolderError(f"{out} was run alone, not packed; resume it without --pack")
     for key, value in meta["config"].items():
         if key == "command":
             continue

@@ -298,6 +298,34 @@ def cell_rows(sweep: Sweep) -> list[dict]:
     ]
 
 
+def group_specs(sweep: Sweep, cells) -> list:
+    """The TrialSpec of every trial of one group's cells, in the group's trial order."""
+    from mjx_atron.runner import TrialSpec
+
+    return [
+        TrialSpec(i, c.robot, c.strategy, c.alpha, c.epsilon, sweep.seed, c.q_init, c.index,
+                  c.physics)
+        for c in cells
+        for i in range(c.trials)
+    ]  # fmt: skip
+
+
+def pack_groups(sweep: Sweep, size: int) -> dict[str, list[list[str]]]:
+    """The packs of each physics preset: its groups, most trials first, `size` at a time."""
+    from mjx_atron.packed import pack_order
+
+    groups = sweep.groups()
+    by_physics: dict[str, list[str]] = {}
+    for g, cs in groups.items():
+        by_physics.setdefault(cs[0].physics, []).append(g)
+    out = {}
+    for physics, names in by_physics.items():
+        counts = [sum(c.trials for c in groups[g]) for g in names]
+        ordered = [names[i] for i in pack_order(counts)]
+        out[physics] = [ordered[i : i + size] for i in range(0, len(ordered), size)]
+    return out
+
+
 def execute_sweep(
     sweep: Sweep,
     out: Path,
@@ -305,11 +333,14 @@ def execute_sweep(
     progress: bool = True,
     resume: bool = False,
     lanes: int = 0,
+    pack: int = 0,
 ) -> Path:
     """Run every group of the sweep into `out` (or continue an interrupted sweep there with
-    resume=True: complete groups are kept, the others continue from their last chunk).
+    resume=True: complete groups are kept, the others continue from their last chunk). With
+    pack=N the groups of each physics preset run N at a time in one world per trial (packed.py).
     """
     from mjx_atron import distributed
+    from mjx_atron.packed import execute_pack
     from mjx_atron.results import (
         RunFolderError,
         create_run_folder,
@@ -319,7 +350,6 @@ def execute_sweep(
         write_json,
     )
     from mjx_atron.run import Bar, describe_velocity, group_result, run_group
-    from mjx_atron.runner import TrialSpec
     from mjx_atron.trial import TrialConfig
 
     out = Path(out)
@@ -333,6 +363,9 @@ def execute_sweep(
             raise RunFolderError(f"{out} was started from a different sweep file; cannot resume")
         if recorded.get("status") == "complete":
             raise RunFolderError(f"{out} is already complete; nothing to resume")
+        if (recorded.get("pack") or 0) != pack:
+            was = f"with --pack {recorded['pack']}" if recorded.get("pack") else "without --pack"
+            raise RunFolderError(f"{out} was started {was}; resume it the same way")
     elif resume and out.exists() and any(out.iterdir()):
         raise RunFolderError(f"{out} is not a sweep folder (no sweep.json); cannot --resume it")
     elif lead:
@@ -355,6 +388,7 @@ def execute_sweep(
         },
         "environment": environment(),
         "command": " ".join(sys.argv),
+        "pack": pack,
     }
     if lead:
         write_json(out / "sweep.json", manifest)
@@ -363,20 +397,39 @@ def execute_sweep(
     bar = Bar(sweep.n_periods * sweep.n_trials, progress, f"{sweep.name}", "trial-period")
     start = time.perf_counter()
     lines = []
+    packs = {g: members for ms in pack_groups(sweep, pack).values() for members in ms
+             for g in members} if pack else {}  # fmt: skip
+    results = {}
     try:
         for g, cs in groups.items():
             robot, physics = cs[0].robot, cs[0].physics
-            specs = [
-                TrialSpec(
-                    i, robot, c.strategy, c.alpha, c.epsilon, sweep.seed, c.q_init, c.index, physics
-                )
-                for c in cs
-                for i in range(c.trials)
-            ]
+            specs = group_specs(sweep, cs)
             meta = {"config": {"sweep": sweep.name, "minutes": sweep.minutes, "seed": sweep.seed}}
             folder = out / "groups" / g
+            members = packs.get(g, [g])
+            if g in results:
+                res = results[g]
+            elif len(members) > 1:
+                n = sum(len(group_specs(sweep, groups[m])) for m in members)
+                bar.note(f"{physics}: {len(members)} robots packed, {n} trials in one batch; "
+                         "compiling ...")  # fmt: skip
+                out_list = execute_pack(
+                    [out / "groups" / m for m in members],
+                    [sweep.morphologies[groups[m][0].robot] for m in members],
+                    physics,
+                    config,
+                    [group_specs(sweep, groups[m]) for m in members],
+                    sweep.n_periods,
+                    sweep.chunk_periods,
+                    [meta] * len(members),
+                    bar,
+                    resume=resume,
+                    lanes=lanes,
+                )
+                results.update(zip(members, out_list, strict=True))
+                res = results[g]
             # complete in sweep.json, or finished just before a kill kept sweep.json from saying so
-            if manifest["groups"][g]["status"] == "complete" or run_complete(folder):
+            elif manifest["groups"][g]["status"] == "complete" or run_complete(folder):
                 bar.update(len(specs) * sweep.n_periods, f"{g}: complete, kept")
                 res = group_result(folder, sweep.period_s)
             else:

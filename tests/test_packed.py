@@ -1,0 +1,180 @@
+"""Packed worlds: several robots in one MJX world, each its own experiment, in ordinary folders."""
+
+import dataclasses
+import json
+
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+import pytest
+
+import mjx_atron
+from mjx_atron.model import MOTOR_SPEED, Robot, build_mjcf, build_robot
+from mjx_atron.morphology import get_robot
+from mjx_atron.packed import PackedRobot, PackedTrial, pack_order
+from mjx_atron.results import ARRAYS, RunFolderError
+from mjx_atron.runner import stack_params, trial_key
+from mjx_atron.sweep import execute_sweep, pack_groups, parse_sweep
+from mjx_atron.trial import Trial, TrialConfig, strategy_params
+
+PACK = ["walker", "two-wheeler", "quadrupedal"]
+
+
+def packed(names=PACK, physics="realistic"):
+    return PackedRobot.build([build_robot(get_robot(n), physics) for n in names])
+
+
+def test_packed_model_holds_each_robot_apart_on_one_floor():
+    world = packed()
+    m = world.mj_model
+    alone = [mujoco.MjModel.from_xml_string(build_mjcf(get_robot(n), world.preset)) for n in PACK]
+    assert m.nv == sum(a.nv for a in alone) and m.nu == sum(a.nu for a in alone)
+    assert m.opt.jacobian == mujoco.mjtJacobian.mjJAC_DENSE
+    assert world.module_ranges == [(0, 12), (12, 15), (15, 23)]
+    assert len(world.root_bodies) == 3 and len(world.root_xyz_qpos) == 9
+    # hemispheres collide with the floor only: no pair of two robots' geoms can ever touch
+    floor = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+    for g in world.hemisphere_geoms:
+        assert m.geom_contype[g] & m.geom_conaffinity[floor] or (
+            m.geom_contype[floor] & m.geom_conaffinity[g]
+        )
+        for h in world.hemisphere_geoms:
+            assert not (m.geom_contype[g] & m.geom_conaffinity[h])
+    # each member's maps name its own joints and geoms, in the order its robot alone has them
+    for r, member in enumerate(world.members):
+        names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in member.joint_ids]
+        assert names == [f"r{r}/{mod.name}" for mod in member.morph.modules]
+        assert member.hemisphere_dof_mask.shape == (2 * member.n_modules, m.nv)
+
+
+def test_packed_world_moves_each_robot_as_it_moves_alone():
+    """Native MuJoCo, 2 s of fixed motor commands: every robot's centre of mass where it goes
+    alone, to the solver's tolerance (the one coupling: one solve for the whole world).
+    """
+    world = packed()
+    m = world.mj_model
+    d = mujoco.MjData(m)
+    signs = np.random.default_rng(1).choice([-1.0, 1.0], m.nu)
+    d.ctrl[:] = signs * MOTOR_SPEED
+    mujoco.mj_step(m, d, 400)
+    mujoco.mj_forward(m, d)
+    at = 0
+    for r, member in enumerate(world.members):
+        a = mujoco.MjModel.from_xml_string(build_mjcf(member.morph, world.preset))
+        da = mujoco.MjData(a)
+        da.ctrl[:] = d.ctrl[at : at + a.nu]
+        at += a.nu
+        start = mujoco.MjData(a)
+        mujoco.mj_forward(a, start)
+        mujoco.mj_step(a, da, 400)
+        mujoco.mj_forward(a, da)
+        moved = np.linalg.norm(da.subtree_com[0] - start.subtree_com[0])
+        assert moved > 0.01, member.morph.name
+        err = np.linalg.norm(d.subtree_com[world.root_bodies[r]] - da.subtree_com[0])
+        assert err < 0.02 * moved, (member.morph.name, err, moved)
+
+
+def converged(robot):
+    """The robot with 50 Newton and line-search iterations: its solver's converged answer."""
+    preset = dataclasses.replace(robot.preset, iterations=50, ls_iterations=50)
+    return Robot(robot.morph, preset, build_mjcf(robot.morph, preset))
+
+
+def test_members_of_a_pack_keep_their_own_streams_and_rewards():
+    """Each member chooses exactly what it chooses alone (its own key: the three periods of the
+    initial phase do not depend on rewards), and its first reward is within 2% of the one the
+    converged solver (50 iterations) gives it alone. Measured: at most 1.1% off in the pack;
+    alone with the preset's 6 iterations MJX's float32 solve is up to 6.7% off for these snake
+    trials. Later periods drift apart as chaos amplifies such differences.
+    """
+    config = TrialConfig(period_s=0.5, settle_s=0.2)
+    names = ["two-wheeler", "snake-4"]
+    robots = [build_robot(get_robot(n)) for n in names]
+    trial = PackedTrial(PackedRobot.build(robots), config)
+    keys = jnp.stack([jnp.stack([trial_key(7, i, n) for n in names]) for i in range(2)])
+    params = tuple(
+        stack_params([strategy_params("accelerated", 0.1, 0.2, r.n_modules)] * 2) for r in robots
+    )
+    state = jax.jit(jax.vmap(trial.init))(keys, params)
+    step = jax.jit(jax.vmap(trial.step))
+    records = []
+    for _ in range(3):
+        state, rec = step(state, params)
+        records.append(rec)
+    for r, robot in enumerate(robots):
+        alone = Trial(converged(robot), config)
+        s = jax.jit(jax.vmap(alone.init))(keys[:, r], params[r])
+        step_alone = jax.jit(jax.vmap(alone.step))
+        for p in range(3):
+            s, rec = step_alone(s, params[r])
+            np.testing.assert_array_equal(records[p][r].action, rec.action)
+            if p == 0:
+                np.testing.assert_allclose(records[p][r].reward, rec.reward, rtol=0.02)
+
+
+def test_pack_order_puts_the_member_with_most_trials_first():
+    assert pack_order([30, 40, 30, 40]) == [1, 3, 0, 2]
+
+
+SWEEP = {
+    "name": "pk",
+    "minutes": 0.1,
+    "period_s": 1.0,
+    "settle_s": 0.2,
+    "chunk_periods": 3,
+    "seed": 4,
+    "grid": [
+        {"robots": ["two-wheeler"], "strategies": ["normal", "accelerated"], "trials": 5},
+        {"robots": ["snake-4"], "strategies": ["accelerated"], "trials": 3},
+    ],
+}
+
+
+def test_packed_sweep_writes_ordinary_group_folders_and_resumes_bit_identically(tmp_path):
+    sweep = parse_sweep(SWEEP, "pk.toml")
+    assert pack_groups(sweep, 4) == {
+        "realistic": [["two-wheeler__realistic", "snake-4__realistic"]]
+    }
+    assert pack_groups(sweep, 1) == {
+        "realistic": [["two-wheeler__realistic"], ["snake-4__realistic"]]
+    }
+    ref = execute_sweep(sweep, tmp_path / "ref", "# pk\n", progress=False, pack=2)
+    results = mjx_atron.load_run(ref)
+    assert sorted(results.runs) == ["snake-4__realistic", "two-wheeler__realistic"]
+    snake = mjx_atron.load_run(ref, robot="snake-4")
+    assert snake.reward.shape == (3, 6) and np.isfinite(snake.reward).all()
+    meta = json.loads((ref / "groups" / "snake-4__realistic" / "run.json").read_text())
+    assert meta["pack"] == {"members": ["two-wheeler__realistic", "snake-4__realistic"],
+                            "index": 1}  # fmt: skip
+    assert json.loads((ref / "sweep.json").read_text())["pack"] == 2
+
+    # stop after the first chunk (the first of two), then resume: the same numbers
+    import mjx_atron.packed as packed_mod
+
+    out = tmp_path / "out"
+    real_add = packed_mod.PackWriter.add_chunk
+    calls = []
+
+    def add_then_die(self, block, start, records, checkpoint):
+        real_add(self, block, start, records, checkpoint)
+        calls.append(block)
+        if len(calls) == 1:
+            raise KeyboardInterrupt
+
+    packed_mod.PackWriter.add_chunk = add_then_die
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            execute_sweep(sweep, out, "# pk\n", progress=False, pack=2)
+    finally:
+        packed_mod.PackWriter.add_chunk = real_add
+    with pytest.raises(RunFolderError, match="--pack"):
+        execute_sweep(sweep, out, "# pk\n", progress=False, resume=True)
+    execute_sweep(sweep, out, "# pk\n", progress=False, resume=True, pack=2)
+    for group in ("two-wheeler__realistic", "snake-4__realistic"):
+        a, b = (
+            mjx_atron.load_run(ref / "groups" / group),
+            mjx_atron.load_run(out / "groups" / group),
+        )
+        for name in ARRAYS:
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
