@@ -95,6 +95,13 @@ def _log_default(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
+def _packed_with(pack: dict | None, name: str) -> str:
+    """The other groups a group shared its worlds with (sweep --pack), or "-" (alone)."""
+    if not pack:
+        return "-"
+    return ", ".join(m for m in pack.get("members", []) if m != name) or "-"
+
+
 def _f(x, digits: int = 4) -> str:
     """A number for a table: '-' for missing."""
     if x is None or (isinstance(x, float) and not math.isfinite(x)):
@@ -1980,6 +1987,7 @@ def _section_setup(doc, sweep, groups, cells, missing, man):
                 _f(timing.get("wall_s", info.get("wall_s")), 0),
                 _f(timing.get("compile_s", info.get("compile_s")), 0),
                 f"{timing['steps_per_s']:,.0f}" if "steps_per_s" in timing else "-",
+                _packed_with(g.run.meta.get("pack"), g.name),
             ]
         )
     doc.table(
@@ -1993,6 +2001,7 @@ def _section_setup(doc, sweep, groups, cells, missing, man):
             "wall s",
             "compile s",
             "physics steps/s",
+            "run in one world with",
         ],
         grows,
     )

@@ -1,6 +1,5 @@
 """Packed worlds: several robots in one MJX world, each its own experiment, in ordinary folders."""
 
-import dataclasses
 import json
 
 import jax
@@ -10,13 +9,15 @@ import numpy as np
 import pytest
 
 import mjx_atron
-from mjx_atron.model import MOTOR_SPEED, Robot, build_mjcf, build_robot
+from mjx_atron import learner
+from mjx_atron.model import MOTOR_SPEED, build_mjcf, build_robot
 from mjx_atron.morphology import get_robot
 from mjx_atron.packed import PackedRobot, PackedTrial, pack_order
+from mjx_atron.reference import NativeSim, native_rollout
 from mjx_atron.results import ARRAYS, RunFolderError
 from mjx_atron.runner import stack_params, trial_key
 from mjx_atron.sweep import execute_sweep, pack_groups, parse_sweep
-from mjx_atron.trial import Trial, TrialConfig, strategy_params
+from mjx_atron.trial import TrialConfig, strategy_params
 
 PACK = ["walker", "two-wheeler", "quadrupedal"]
 
@@ -50,7 +51,8 @@ def test_packed_model_holds_each_robot_apart_on_one_floor():
 
 def test_packed_world_moves_each_robot_as_it_moves_alone():
     """Native MuJoCo, 2 s of fixed motor commands: every robot's centre of mass where it goes
-    alone, to the solver's tolerance (the one coupling: one solve for the whole world).
+    alone: in float64 the one coupling, one solve for the whole world, changes nothing that
+    shows (measured 1e-13 m after 2 s; the tolerance leaves room for other CPUs' rounding).
     """
     world = packed()
     m = world.mj_model
@@ -72,45 +74,42 @@ def test_packed_world_moves_each_robot_as_it_moves_alone():
         moved = np.linalg.norm(da.subtree_com[0] - start.subtree_com[0])
         assert moved > 0.01, member.morph.name
         err = np.linalg.norm(d.subtree_com[world.root_bodies[r]] - da.subtree_com[0])
-        assert err < 0.02 * moved, (member.morph.name, err, moved)
-
-
-def converged(robot):
-    """The robot with 50 Newton and line-search iterations: its solver's converged answer."""
-    preset = dataclasses.replace(robot.preset, iterations=50, ls_iterations=50)
-    return Robot(robot.morph, preset, build_mjcf(robot.morph, preset))
+        assert err < 1e-6 * moved, (member.morph.name, err, moved)
 
 
 def test_members_of_a_pack_keep_their_own_streams_and_rewards():
-    """Each member chooses exactly what it chooses alone (its own key: the three periods of the
-    initial phase do not depend on rewards), and its first reward is within 2% of the one the
-    converged solver (50 iterations) gives it alone. Measured: at most 1.1% off in the pack;
-    alone with the preset's 6 iterations MJX's float32 solve is up to 6.7% off for these snake
-    trials. Later periods drift apart as chaos amplifies such differences.
+    """Each member chooses what its own key says (the three periods of the initial phase: each
+    module's random order of the actions, as alone), and the two-wheeler's rewards are the ones
+    it earns alone with those actions in C MuJoCo (float64): within 5% (measured 3.4% at most).
+    The snake is chaotic here, so only its choices are compared: one of its trials gets 0.0439
+    m in the pack and with MJX's converged solve (50 iterations) alone, 0.0412 m in C MuJoCo and
+    with MJX's 6 iterations alone; its third reward moves 20% when its start moves 1e-7 m.
     """
     config = TrialConfig(period_s=0.5, settle_s=0.2)
     names = ["two-wheeler", "snake-4"]
     robots = [build_robot(get_robot(n)) for n in names]
-    trial = PackedTrial(PackedRobot.build(robots), config)
     keys = jnp.stack([jnp.stack([trial_key(7, i, n) for n in names]) for i in range(2)])
     params = tuple(
         stack_params([strategy_params("accelerated", 0.1, 0.2, r.n_modules)] * 2) for r in robots
     )
-    state = jax.jit(jax.vmap(trial.init))(keys, params)
-    step = jax.jit(jax.vmap(trial.step))
-    records = []
-    for _ in range(3):
-        state, rec = step(state, params)
-        records.append(rec)
+    trial = PackedTrial(PackedRobot.build(robots), config)
+
+    def one(key, p):
+        return jax.lax.scan(lambda s, _: trial.step(s, p), trial.init(key, p), None, 3)[1]
+
+    records = jax.jit(jax.vmap(one))(keys, params)
     for r, robot in enumerate(robots):
-        alone = Trial(converged(robot), config)
-        s = jax.jit(jax.vmap(alone.init))(keys[:, r], params[r])
-        step_alone = jax.jit(jax.vmap(alone.step))
-        for p in range(3):
-            s, rec = step_alone(s, params[r])
-            np.testing.assert_array_equal(records[p][r].action, rec.action)
-            if p == 0:
-                np.testing.assert_allclose(records[p][r].reward, rec.reward, rtol=0.02)
+        for i in range(2):
+            _, k_order = jax.random.split(keys[i, r])
+            own = jax.tree.map(lambda x, i=i: x[i], params[r])
+            order = learner.init(k_order, own).init_order
+            np.testing.assert_array_equal(records[r].action[i], np.asarray(order).T)
+            _, com = native_rollout(robot, config, records[r].action[i])
+            start = NativeSim(robot, config).settle().data.subtree_com[0]
+            native = np.linalg.norm(np.diff(np.vstack([start, com]), axis=0), axis=1)
+            assert np.all(np.asarray(records[r].reward[i]) > 0)
+            if names[r] == "two-wheeler":
+                np.testing.assert_allclose(records[r].reward[i], native, rtol=0.05)
 
 
 def test_pack_order_puts_the_member_with_most_trials_first():
