@@ -6,7 +6,8 @@ MJX's Newton solver factors its dense nv x nv Hessian (jax.scipy.linalg.cho_fact
 potrf on a GPU) and solves with it (two cuBLAS triangular solves) in every iteration. Times a
 scan of `--reps` factor-and-solves for a batch of matrices: one robot alone (nv 14, 18), the
 paper's eight robots packed in one world (nv 99), and the same world as eight padded 18 x 18
-diagonal blocks (what a block-aware solve would do).
+diagonal blocks (what a block-aware solve would do); each with the library calls and with
+mjx_atron.small_cholesky's one-kernel factor and solve.
 """
 
 import argparse
@@ -17,8 +18,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-SHAPES = [("quadrupedal alone", 40, 14), ("walker alone", 40, 18), ("8 packed", 40, 99),
-          ("8 packed as blocks", 320, 18)]  # fmt: skip
+from mjx_atron import small_cholesky
+
+SHAPES = [("quadrupedal alone", 40, 14), ("walker alone", 40, 18), ("4 packed", 40, 51),
+          ("8 packed", 40, 99), ("8 packed as blocks", 320, 18)]  # fmt: skip
 
 
 def spd(batch: int, n: int) -> np.ndarray:
@@ -31,14 +34,18 @@ def factor_solve(h, g):
     return jax.scipy.linalg.cho_solve(c, g)
 
 
-def time_it(batch: int, n: int, reps: int) -> float:
+def small_factor_solve(h, g):
+    return small_cholesky.solve(small_cholesky.factor(h), g)
+
+
+def time_it(batch: int, n: int, reps: int, fn=factor_solve) -> float:
     h = jnp.asarray(spd(batch, n))
     g = jnp.ones((batch, n), jnp.float32)
 
     @jax.jit
     def run(h, g):
         def body(g, _):
-            return jax.vmap(factor_solve)(h, g) * 0.5 + 1.0, None
+            return jax.vmap(fn)(h, g) * 0.5 + 1.0, None
 
         return jax.lax.scan(body, g, None, reps)[0]
 
@@ -56,10 +63,14 @@ def main():
     dev = jax.devices()[0]
     rows = []
     for what, batch, n in SHAPES:
-        s = time_it(batch, n, args.reps)
-        rows.append({"what": what, "batch": batch, "n": n, "us_per_factor_solve": 1e6 * s})
-        print(f"{what:<20} batch {batch:>4} n {n:>3}: {1e6 * s:8.1f} us a factor-and-solve",
-              flush=True)  # fmt: skip
+        for how, fn in (("library", factor_solve), ("small_cholesky", small_factor_solve)):
+            if how == "small_cholesky" and n > small_cholesky.MAX_N:
+                continue
+            s = time_it(batch, n, args.reps, fn)
+            rows.append({"what": what, "how": how, "batch": batch, "n": n,
+                         "us_per_factor_solve": 1e6 * s})  # fmt: skip
+            print(f"{what:<20} {how:<15} batch {batch:>4} n {n:>3}: {1e6 * s:8.1f} us a "
+                  "factor-and-solve", flush=True)  # fmt: skip
     if args.out:
         out = {"device": f"{dev.platform}:{dev.device_kind}", "date": time.strftime("%Y-%m-%d"),
                "rows": rows}  # fmt: skip

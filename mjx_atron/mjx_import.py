@@ -2,11 +2,13 @@
 
 mujoco-mjx 3.17 prints "Failed to import warp" to stdout when the optional warp backend is
 absent; that would land in our command's output, so the first import runs with stdout captured.
-It also puts in MJX's constraint solver with fixed-trip loops (`mjx_atron.solver_loop`).
+It also puts in MJX's constraint solver with fixed-trip loops (`mjx_atron.solver_loop`), and
+with MJX_ATRON_SMALL_CHOLESKY=1 the experimental one-kernel Cholesky (`small_cholesky`).
 """
 
 import contextlib
 import io
+import os
 
 with contextlib.redirect_stdout(io.StringIO()):
     from mujoco import mjx
@@ -14,5 +16,9 @@ with contextlib.redirect_stdout(io.StringIO()):
 from mjx_atron import solver_loop  # noqa: E402
 
 solver_loop.install()
+if os.environ.get("MJX_ATRON_SMALL_CHOLESKY") == "1":
+    from mjx_atron import small_cholesky
+
+    small_cholesky.install()
 
 __all__ = ["mjx"]

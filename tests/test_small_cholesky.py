@@ -1,0 +1,38 @@
+"""The experimental one-kernel Cholesky (Pallas, interpreted on a CPU) against NumPy."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from mjx_atron import small_cholesky
+
+
+@pytest.mark.parametrize("n", [3, 18, 33])
+def test_factor_and_solve_match_numpy(n):
+    rng = np.random.default_rng(n)
+    a = rng.normal(size=(4, n, n))
+    a = (a @ a.transpose(0, 2, 1) + n * np.eye(n)).astype(np.float32)
+    b = rng.normal(size=(4, n)).astype(np.float32)
+    low = jax.vmap(small_cholesky.factor)(jnp.asarray(a))
+    x = jax.vmap(small_cholesky.solve)(low, jnp.asarray(b))
+    np.testing.assert_allclose(low, np.linalg.cholesky(a.astype(np.float64)), atol=1e-5)
+    want = np.linalg.solve(a.astype(np.float64), b[..., None].astype(np.float64))[..., 0]
+    np.testing.assert_allclose(x, want, rtol=1e-4, atol=1e-6)
+
+
+def test_install_routes_small_matrices_and_leaves_large_ones_to_the_library():
+    n_big = small_cholesky.MAX_N + 1
+    big = jnp.eye(n_big) * 4.0
+    small_cholesky.install()
+    try:
+        c_small = jax.scipy.linalg.cho_factor(jnp.eye(5) * 4.0)
+        c_big = jax.scipy.linalg.cho_factor(big)
+        x_small = jax.scipy.linalg.cho_solve(c_small, jnp.ones(5))
+        x_big = jax.scipy.linalg.cho_solve(c_big, jnp.ones(n_big))
+    finally:
+        small_cholesky.install(False)
+    assert jax.scipy.linalg.cho_factor is small_cholesky.STOCK_CHO_FACTOR
+    np.testing.assert_allclose(c_small[0], 2.0 * np.eye(5), atol=1e-6)  # the lower factor
+    np.testing.assert_allclose(x_small, np.full(5, 0.25), rtol=1e-6)
+    np.testing.assert_allclose(x_big, np.full(n_big, 0.25), rtol=1e-6)
