@@ -19,6 +19,6 @@ solver_loop.install()
 if os.environ.get("MJX_ATRON_SMALL_CHOLESKY") == "1":
     from mjx_atron import small_cholesky
 
-    small_cholesky.install()
+    small_cholesky.install(small=True)
 
 __all__ = ["mjx"]

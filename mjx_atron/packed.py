@@ -17,7 +17,9 @@ frozen (the robots share a solver, so a non-finite robot makes the whole world n
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import os
 from functools import cached_property
 from pathlib import Path
 
@@ -25,7 +27,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjx_atron import learner
+from mjx_atron import learner, small_cholesky
 from mjx_atron.model import PACK_PREFIX, Robot, build_packed_mjcf
 from mjx_atron.pytree import dataclass
 from mjx_atron.trial import DIVERGED_DISTANCE, DIVERGED_SPEED, PeriodRecord, Trial, TrialConfig
@@ -96,6 +98,15 @@ class PackedRobot:
         return np.asarray([_root_body(self.mj_model, r.prefix) for r in self.members])
 
     @cached_property
+    def block_layout(self):
+        """The world's dofs as one diagonal block per member (small_cholesky.BlockLayout)."""
+        from mjx_atron.small_cholesky import BlockLayout
+
+        m = self.mj_model
+        root_of_dof = m.body_rootid[m.dof_bodyid]
+        return BlockLayout.of(m.nv, [np.flatnonzero(root_of_dof == b) for b in self.root_bodies])
+
+    @cached_property
     def root_xyz_qpos(self) -> np.ndarray:
         """The qpos indices of every member's root position (x, y, z)."""
         m = self.mj_model
@@ -128,7 +139,17 @@ class PackedTrial:
     keys (R,) and params (a LearnerParams per member), one PeriodRecord per member.
     """
 
-    def __init__(self, robot: PackedRobot, config: TrialConfig | None = None):
+    def __init__(
+        self, robot: PackedRobot, config: TrialConfig | None = None, block_solve: bool | None = None
+    ):
+        """block_solve: factor and solve the world's matrices robot by robot (small_cholesky;
+        default: MJX_ATRON_BLOCK_SOLVE=1), else MJX's dense factorization of the whole world.
+        """
+        if block_solve is None:
+            block_solve = os.environ.get("MJX_ATRON_BLOCK_SOLVE") == "1"
+        self.block_solve = block_solve
+        if block_solve:
+            small_cholesky.install()
         self.robot = robot
         self.config = config = config or TrialConfig()
         self.physics = Trial(robot, config)  # the step, controller and damping of the world
@@ -142,6 +163,12 @@ class PackedTrial:
         self._roots = jnp.asarray(robot.root_bodies)
         self._root_xyz = jnp.asarray(robot.root_xyz_qpos)
 
+    def _solving(self):
+        """The context the world's physics is traced in (block-wise factorizations or not)."""
+        if self.block_solve:
+            return small_cholesky.block_diagonal(self.robot.block_layout)
+        return contextlib.nullcontext()
+
     def coms(self, d) -> jax.Array:
         """(R, 3) every member's centre of mass."""
         return d.subtree_com[self._roots]
@@ -150,11 +177,12 @@ class PackedTrial:
         """The world as assembled, settled with every module holding home (as Trial.init)."""
         from mjx_atron.mjx_import import mjx
 
-        d = mjx.make_data(self.mx)
-        d = d.replace(qpos=jnp.asarray(self.robot.mj_model.qpos0, d.qpos.dtype))
-        d = mjx.forward(self.mx, d)
-        hold = jnp.zeros(self.n_modules, jnp.int32)
-        d = self.physics.run_physics(d, hold, self.settle_steps)
+        with self._solving():
+            d = mjx.make_data(self.mx)
+            d = d.replace(qpos=jnp.asarray(self.robot.mj_model.qpos0, d.qpos.dtype))
+            d = mjx.forward(self.mx, d)
+            hold = jnp.zeros(self.n_modules, jnp.int32)
+            d = self.physics.run_physics(d, hold, self.settle_steps)
         coms = self.coms(d)
         members = []
         for r in range(self.n_members):
@@ -175,7 +203,8 @@ class PackedTrial:
             ls = ms.learner
             draws = learner.draw(jax.random.fold_in(ms.key, ls.period), b - a)
             chosen.append(learner.select(ls, params[r], draws))
-        d = self.physics.run_physics(state.data, jnp.concatenate(chosen), self.period_steps)
+        with self._solving():
+            d = self.physics.run_physics(state.data, jnp.concatenate(chosen), self.period_steps)
         coms = self.coms(d)
         frozen = (state.diverged_at >= 0) | ~self.sane(d)
         period = state.members[0].learner.period  # the same in every member
@@ -290,9 +319,10 @@ def execute_pack(
     trial = PackedTrial(packed, config)
     _, chunk = plan_chunks(n_periods, chunk_periods)
     names = [Path(o).name for o in outs]
+    solve = {"solve": "blocks"} if trial.block_solve else {}  # (dense: as recorded before)
     metas = [
         group_meta(m, morph, robot, config, n_periods, chunk, n)
-        | {"pack": {"members": names, "index": r}}
+        | {"pack": {"members": names, "index": r} | solve}
         for r, (m, morph, robot, n) in enumerate(zip(metas, morphs, robots, counts, strict=True))
     ]
     done = [run_complete(o) for o in outs]

@@ -177,3 +177,22 @@ def test_packed_sweep_writes_ordinary_group_folders_and_resumes_bit_identically(
         )
         for name in ARRAYS:
             np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+
+
+def test_block_solve_factors_each_robot_apart():
+    """With block_solve the world's factorizations are per robot: the traced step holds
+    Cholesky factorizations of the robots' blocks and none of the whole world's matrix.
+    """
+    world = packed(["two-wheeler", "snake-4", "quadrupedal"])
+    nv, nb = world.mj_model.nv, world.block_layout.idx.shape[1]
+    assert world.block_layout.idx.shape == (3, 14) and nv == 33
+    key = jnp.stack([trial_key(0, 0, str(r)) for r in range(3)])
+    params = tuple(strategy_params("normal", 0.1, 0.2, r.n_modules) for r in world.members)
+    config = TrialConfig(period_s=0.1, settle_s=0.05)
+    for blocks, wanted, unwanted in ((True, f"f32[3,{nb},{nb}]", f"f32[{nv},{nv}]"),
+                                     (False, f"f32[{nv},{nv}]", f"f32[3,{nb},{nb}]")):  # fmt: skip
+        trial = PackedTrial(world, config, block_solve=blocks)
+        text = str(jax.make_jaxpr(trial.init)(key, params))
+        lines = [ln for ln in text.splitlines() if "cholesky" in ln]
+        assert lines and all(wanted in ln for ln in lines), lines[:2]
+        assert not any(unwanted in ln for ln in lines)
