@@ -340,6 +340,7 @@ def execute_pack(
                     )
                 finish_group(w, morph.name, config, bar, 0.0, 0.0, float("nan"), 0, 0)
             results.append(group_result(Path(o), config.period_s))
+            bar.update(len(results[-1].velocity) * n_periods, f"{Path(o).name}: complete, kept")
         return results
     n_worlds = counts[0]
     recorded = [resume_check(Path(o), m) if resume else None for o, m in
