@@ -1360,6 +1360,10 @@ class Comparison:
                     continue
                 p = float(stats.binomtest(cnt, n, pv).pvalue)
                 lo, hi = _wilson(cnt, n)
+                if pv == 0.0 and cnt:  # the paper's share is none: one such transition refutes it
+                    test = f"paper saw none; {cnt} seen here"
+                else:
+                    test = f"binomial test vs {pv:g}: P = {_p(p)}"
                 self.rows.append(
                     _row(
                         f"Table 1, {strategy}: {k}-step share",
@@ -1367,7 +1371,7 @@ class Comparison:
                         _pct(pv),
                         f"{_pct(share)} ({cnt}/{n}; Wilson 95% {_pct(lo)}-{_pct(hi)})",
                         f"{100 * (share - pv):+.0f} points",
-                        f"binomial test vs {pv:g}: P = {_p(p)}",
+                        test,
                         self.limit(AGREES if p >= 0.05 else DIFFERS),
                         note,
                     )
