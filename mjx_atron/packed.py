@@ -1,12 +1,15 @@
 """Several robots' trials in one MJX world: one physics step for all of them, a learner each.
 
-On a GPU a small batch is bound by the kernels a physics step launches (benchmarks/NOTES.md),
-not by the work in them, so the seven robots of the paper's study, stepped one after another,
-cost seven times what they cost stepped together. A packed world holds one trial of each
-member robot. They stand on one floor but never touch (hemispheres collide only with the
-floor), each where it would stand alone; the constraint solver is the one coupling: one
-Newton solve of the whole world, with one line search and one stopping test where each robot
-alone would have its own (benchmarks/packing.py measures what that changes).
+On a GPU a step of a few dozen trials costs about what one trial's does (it is bound by the
+kernels a step launches, benchmarks/NOTES.md), so the robots of the paper's study, one after
+another, cost each robot's step in turn. A packed world holds one trial of each member robot
+and steps them in one program: on an H100, four of the paper's robots at 40 trials take 2.9 ms
+a step together against 5.3 ms one after another (the world's larger solve takes back part of
+the gain: eight robots take 6.5 against 10.3 ms). The robots stand on one floor but never
+touch (hemispheres collide only with the floor), each where it would stand alone; the
+constraint solver is the one coupling: one Newton solve of the whole world, with one line
+search and one stopping test where each robot alone would have its own (benchmarks/packing.py
+measures what that changes).
 
 Each member keeps everything that makes its trial its own: its random stream (the trial's key
 alone), learner state, reward (its own centre of mass) and period record, so a member's trial
@@ -100,11 +103,10 @@ class PackedRobot:
     @cached_property
     def block_layout(self):
         """The world's dofs as one diagonal block per member (small_cholesky.BlockLayout)."""
-        from mjx_atron.small_cholesky import BlockLayout
-
         m = self.mj_model
         root_of_dof = m.body_rootid[m.dof_bodyid]
-        return BlockLayout.of(m.nv, [np.flatnonzero(root_of_dof == b) for b in self.root_bodies])
+        blocks = [np.flatnonzero(root_of_dof == b) for b in self.root_bodies]
+        return small_cholesky.BlockLayout.of(m.nv, blocks)
 
     @cached_property
     def root_xyz_qpos(self) -> np.ndarray:
