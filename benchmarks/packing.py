@@ -34,7 +34,7 @@ PAPER_PACK = ["quadrupedal", "two-wheeler", "snake-4", "bipedal", "tripedal", "q
 
 
 def robots(names, preset, packed: bool, jacobian: str = "dense"):
-    """(MjModel, [(qpos index of root x, y, z) per robot], nu per robot)."""
+    """The packed MjModel of the robots (packed=True), else one MjModel per robot."""
     morphs = [get_robot(n) for n in names]
     if packed:
         xml = model.build_packed_mjcf(morphs, preset)

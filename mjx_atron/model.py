@@ -327,6 +327,13 @@ class Robot:
         return np.asarray(self.mj_model.jnt_dofadr[self.joint_ids], np.int32)
 
     @cached_property
+    def root_xyz_qpos(self) -> np.ndarray:
+        """The qpos indices of the root's position (x, y, z; its free joint's first three)."""
+        m = self.mj_model
+        adr = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, self.prefix + "root")]
+        return np.arange(adr, adr + 3, dtype=np.int32)
+
+    @cached_property
     def hemisphere_geoms(self) -> np.ndarray:
         """Geom id of hemisphere h = 2 i + side; its compiled frame is at the dome's mass centre."""
         m = self.mj_model

@@ -33,7 +33,7 @@ import numpy as np
 from mjx_atron import learner, small_cholesky
 from mjx_atron.model import PACK_PREFIX, Robot, build_packed_mjcf
 from mjx_atron.pytree import dataclass
-from mjx_atron.trial import DIVERGED_DISTANCE, DIVERGED_SPEED, PeriodRecord, Trial, TrialConfig
+from mjx_atron.trial import PeriodRecord, Trial, TrialConfig, freeze
 
 
 @dataclasses.dataclass(frozen=True)
@@ -110,10 +110,8 @@ class PackedRobot:
 
     @cached_property
     def root_xyz_qpos(self) -> np.ndarray:
-        """The qpos indices of every member's root position (x, y, z)."""
-        m = self.mj_model
-        adr = [m.jnt_qposadr[m.body_jntadr[b]] for b in self.root_bodies]
-        return np.concatenate([np.arange(a, a + 3) for a in adr]).astype(np.int32)
+        """The qpos indices of every member's root position (x, y, z): Trial.sane checks them."""
+        return np.concatenate([r.root_xyz_qpos for r in self.members])
 
 
 def _root_body(m, prefix: str) -> int:
@@ -163,7 +161,6 @@ class PackedTrial:
         self.dt = self.physics.dt
         self._ranges = robot.module_ranges
         self._roots = jnp.asarray(robot.root_bodies)
-        self._root_xyz = jnp.asarray(robot.root_xyz_qpos)
 
     def _solving(self):
         """The context the world's physics is traced in (block-wise factorizations or not)."""
@@ -177,26 +174,14 @@ class PackedTrial:
 
     def init(self, keys: jax.Array, params: tuple) -> PackedState:
         """The world as assembled, settled with every module holding home (as Trial.init)."""
-        from mjx_atron.mjx_import import mjx
-
         with self._solving():
-            d = mjx.make_data(self.mx)
-            d = d.replace(qpos=jnp.asarray(self.robot.mj_model.qpos0, d.qpos.dtype))
-            d = mjx.forward(self.mx, d)
-            hold = jnp.zeros(self.n_modules, jnp.int32)
-            d = self.physics.run_physics(d, hold, self.settle_steps)
+            d = self.physics.settled()
         coms = self.coms(d)
         members = []
         for r in range(self.n_members):
             k_learn, k_order = jax.random.split(keys[r])
             members.append(MemberState(learner.init(k_order, params[r]), k_learn, coms[r]))
         return PackedState(d, tuple(members), jnp.array(-1, jnp.int32))
-
-    def sane(self, d) -> jax.Array:
-        finite = jnp.isfinite(d.qpos).all() & jnp.isfinite(d.qvel).all()
-        fast = jnp.abs(d.qvel).max() > DIVERGED_SPEED
-        far = jnp.abs(d.qpos[self._root_xyz]).max() > DIVERGED_DISTANCE
-        return finite & ~fast & ~far
 
     def step(self, state: PackedState, params: tuple):
         """One learning period of every member (Trial.step's rules, per member)."""
@@ -208,11 +193,8 @@ class PackedTrial:
         with self._solving():
             d = self.physics.run_physics(state.data, jnp.concatenate(chosen), self.period_steps)
         coms = self.coms(d)
-        frozen = (state.diverged_at >= 0) | ~self.sane(d)
         period = state.members[0].learner.period  # the same in every member
-        diverged_at = jnp.where(
-            state.diverged_at >= 0, state.diverged_at, jnp.where(frozen, period, -1)
-        )
+        frozen, diverged_at = freeze(state.diverged_at, self.physics.sane(d), period)
         keep = lambda old, new: jnp.where(frozen, old, new)  # noqa: E731
         members, records = [], []
         for r, ms in enumerate(state.members):
@@ -294,7 +276,6 @@ def execute_pack(
         write_errors,
     )
     from mjx_atron.run import (
-        Bar,
         finish_group,
         group_meta,
         group_result,
@@ -312,7 +293,6 @@ def execute_pack(
         trial_keys,
     )
 
-    assert isinstance(bar, Bar)
     counts = [len(s) for s in specs]
     if pack_order(counts) != list(range(len(counts))):
         raise ValueError("a pack's members must come most trials first (pack_order)")
@@ -379,11 +359,7 @@ def execute_pack(
             for o, m, s, morph in zip(outs, metas, specs, morphs, strict=True)
         ]
         writer = PackWriter(writers)
-        already = sum(
-            w.periods_done(b) * (w.block_trials(b)[1] - w.block_trials(b)[0])
-            for w in writers
-            for b in range(w.n_blocks)
-        )
+        already = sum(w.trial_periods_done() for w in writers)
         if already:
             bar.update(already, "pack: resumed")
         runner = BatchRunner(trial, chunk, lanes)

@@ -226,6 +226,13 @@ class RunWriter:
     def periods_done(self, block: int) -> int:
         return self.manifest["blocks"].get(str(block), {}).get("periods_done", 0)
 
+    def trial_periods_done(self) -> int:
+        """Periods written so far, summed over the real trials of every block."""
+        return sum(
+            self.periods_done(b) * (self.block_trials(b)[1] - self.block_trials(b)[0])
+            for b in range(self.n_blocks)
+        )
+
     def checkpoint_path(self, block: int) -> Path | None:
         info = self.manifest["blocks"].get(str(block))
         return self.path / "checkpoints" / info["checkpoint"] if info else None

@@ -196,10 +196,7 @@ def execute_group(
             lanes=lanes,
             resume=resume,
         )
-        already = sum(
-            writer.periods_done(b) * (writer.block_trials(b)[1] - writer.block_trials(b)[0])
-            for b in range(writer.n_blocks)
-        )
+        already = writer.trial_periods_done()
         if already:
             bar.update(already, f"{morph.name}: resumed")
         runner = BatchRunner(trial, chunk, lanes)

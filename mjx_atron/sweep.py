@@ -410,7 +410,8 @@ def execute_sweep(
             if g in results:
                 res = results[g]
             elif len(members) > 1:
-                n = sum(len(group_specs(sweep, groups[m])) for m in members)
+                member_specs = [group_specs(sweep, groups[m]) for m in members]
+                n = sum(len(s) for s in member_specs)
                 bar.note(f"{physics}: {len(members)} robots packed, {n} trials in one batch; "
                          "compiling ...")  # fmt: skip
                 out_list = execute_pack(
@@ -418,7 +419,7 @@ def execute_sweep(
                     [sweep.morphologies[groups[m][0].robot] for m in members],
                     physics,
                     config,
-                    [group_specs(sweep, groups[m]) for m in members],
+                    member_specs,
                     sweep.n_periods,
                     sweep.chunk_periods,
                     [meta] * len(members),

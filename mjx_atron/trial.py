@@ -55,6 +55,14 @@ DIVERGED_SPEED = 1e3  # rad/s or m/s, any generalized velocity
 DIVERGED_DISTANCE = 1e3  # m from the origin
 
 
+def freeze(diverged_at: jax.Array, sane: jax.Array, period: jax.Array):
+    """(frozen, diverged_at) after a period: a trial is frozen from the period whose physics went
+    bad (diverged_at, -1 while sane) on.
+    """
+    frozen = (diverged_at >= 0) | ~sane
+    return frozen, jnp.where(diverged_at >= 0, diverged_at, jnp.where(frozen, period, -1))
+
+
 def strategy_params(
     strategy: str, alpha: float, epsilon: float, n_modules: int, active=None, q_init=None
 ) -> learner.LearnerParams:
@@ -93,6 +101,7 @@ class Trial:
         self._damp = robot.preset.linear_velocity_factor < 1.0
         self._geoms = jnp.asarray(robot.hemisphere_geoms)
         self._mask = jnp.asarray(robot.hemisphere_dof_mask, jnp.float32)
+        self._root_xyz = jnp.asarray(robot.root_xyz_qpos)
         self._root_of_geom = jnp.asarray(
             robot.mj_model.body_rootid[robot.mj_model.geom_bodyid[robot.hemisphere_geoms]]
         )
@@ -153,11 +162,7 @@ class Trial:
         With trace_every > 0 returns (state, qpos trace of the settling, see run_physics).
         """
         k_learn, k_order = jax.random.split(key)
-        d = mjx.make_data(self.mx)
-        d = d.replace(qpos=jnp.asarray(self.robot.mj_model.qpos0, d.qpos.dtype))
-        d = mjx.forward(self.mx, d)
-        hold = jnp.zeros(self.n_modules, jnp.int32)
-        out = self.run_physics(d, hold, self.settle_steps, trace_every)
+        out = self.settled(trace_every)
         d = out[0] if trace_every else out
         state = TrialState(
             data=d,
@@ -168,11 +173,21 @@ class Trial:
         )
         return (state, out[1]) if trace_every else state
 
+    def settled(self, trace_every: int = 0):
+        """The model as assembled after settle_s with every module holding home: its data, or
+        (data, qpos trace) with trace_every > 0 (see run_physics).
+        """
+        d = mjx.make_data(self.mx)
+        d = d.replace(qpos=jnp.asarray(self.robot.mj_model.qpos0, d.qpos.dtype))
+        d = mjx.forward(self.mx, d)
+        hold = jnp.zeros(self.n_modules, jnp.int32)
+        return self.run_physics(d, hold, self.settle_steps, trace_every)
+
     def sane(self, d: mjx.Data) -> jax.Array:
         """False where the physics went non-finite or exploded."""
         finite = jnp.isfinite(d.qpos).all() & jnp.isfinite(d.qvel).all()
         fast = jnp.abs(d.qvel).max() > DIVERGED_SPEED
-        far = jnp.abs(d.qpos[:3]).max() > DIVERGED_DISTANCE
+        far = jnp.abs(d.qpos[self._root_xyz]).max() > DIVERGED_DISTANCE
         return finite & ~fast & ~far
 
     def step(self, state: TrialState, params: learner.LearnerParams, trace_every: int = 0):
@@ -189,10 +204,7 @@ class Trial:
         new_ls = learner.update(ls, params, action, reward)
         # A trial whose physics went bad is frozen where it was before the bad period: no more
         # learning, NaN rewards, and the period recorded; the other trials of a batch go on.
-        frozen = (state.diverged_at >= 0) | ~self.sane(d)
-        diverged_at = jnp.where(
-            state.diverged_at >= 0, state.diverged_at, jnp.where(frozen, ls.period, -1)
-        )
+        frozen, diverged_at = freeze(state.diverged_at, self.sane(d), ls.period)
         keep = lambda old, new: jnp.where(frozen, old, new)  # noqa: E731
         d = jax.tree.map(keep, state.data, d)
         new_ls = jax.tree.map(keep, ls, new_ls).replace(period=ls.period + 1)
