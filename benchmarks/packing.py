@@ -2,6 +2,7 @@
 
     python benchmarks/packing.py speed --batch 40 --steps 1400 [--out FILE.json] [--hlo DIR]
     python benchmarks/packing.py accuracy --steps 2800 [--out FILE.json]
+    python benchmarks/packing.py solve --robots quadrupedal,two-wheeler,snake-4,bipedal [--out F]
 
 speed: wall time of `steps` bare physics steps (fixed motor commands) of `batch` worlds, for
 every robot of the pack alone, one after another, and for the pack in one world (dense and
@@ -11,9 +12,13 @@ accuracy: each robot's centre of mass after `steps` steps of fixed motor command
 in the pack (MJX, one world, float32), next to the solver's own error scale (6 against 50
 Newton iterations, alone). The robots share a floor but never touch, so only the solver
 couples them (one line search and one stopping test for the whole world).
+solve: the pack's step with the library's dense factorizations, block by block
+(small_cholesky.block_diagonal) with the library's and with small_cholesky's kernels, and
+dense with the kernels; the first robot alone with the library's and the kernels.
 """
 
 import argparse
+import contextlib
 import dataclasses
 import gzip
 import json
@@ -25,7 +30,7 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from mjx_atron import model
+from mjx_atron import model, small_cholesky
 from mjx_atron.mjx_import import mjx
 from mjx_atron.morphology import get_robot
 
@@ -179,9 +184,50 @@ def variants(args):
     return {"device": f"{dev.platform}:{dev.device_kind}", "rows": rows}
 
 
+def block_layout(m: mujoco.MjModel) -> small_cholesky.BlockLayout:
+    """One diagonal block per robot of a packed world (as PackedRobot.block_layout)."""
+    root_of_dof = m.body_rootid[m.dof_bodyid]
+    return small_cholesky.BlockLayout.of(m.nv, [np.flatnonzero(root_of_dof == b) for b in roots(m)])
+
+
+SOLVES = {  # name: (packed world?, route through small_cholesky?, blocks?, small kernels?)
+    "packed library": (True, False, False, False),
+    "packed blocks": (True, True, True, False),
+    "packed blocks+small": (True, True, True, True),
+    "packed small": (True, True, False, True),
+    "alone library": (False, False, False, False),
+    "alone small": (False, True, False, True),
+}
+
+
+def solve(args):
+    """The step's time with each way of factoring and solving (SOLVES)."""
+    dev = jax.devices()[0]
+    preset = model.PRESETS[args.physics]
+    packed = robots(args.robots, preset, True)
+    alone = robots(args.robots[:1], preset, False)[0]
+    rows = []
+    for name, (is_packed, on, blocks, small) in SOLVES.items():
+        m = packed if is_packed else alone
+        small_cholesky.install(on, small=small)
+        ctx = small_cholesky.block_diagonal(block_layout(m)) if blocks else contextlib.nullcontext()
+        try:
+            with ctx:
+                r = time_steps(m, args.batch, args.steps) | {"what": name}
+        except Exception as e:  # a kernel the compiler refuses: say so, go on
+            r = {"what": name, "error": f"{type(e).__name__}: {str(e)[:300]}"}
+            print(f"{name:<20} failed: {r['error']}", flush=True)
+        else:
+            print(f"{name:<20} {r['ms_per_step']:.3f} ms/step (nv {r['nv']}, batch {args.batch}, "
+                  f"compile {r['compile_s']:.1f} s)", flush=True)  # fmt: skip
+        rows.append(r)
+    small_cholesky.install(False, small=False)
+    return {"device": f"{dev.platform}:{dev.device_kind}", "robots": args.robots, "rows": rows}
+
+
 def main():
     p = argparse.ArgumentParser()
-    p.add_argument("part", choices=("speed", "accuracy", "variants"))
+    p.add_argument("part", choices=("speed", "accuracy", "variants", "solve"))
     p.add_argument("--variants", type=lambda s: s.split(","), default=list(VARIANTS))
     p.add_argument("--batches", type=lambda s: [int(x) for x in s.split(",")], default=[1, 40])
     p.add_argument("--robots", type=lambda s: s.split(","), default=PAPER_PACK)
@@ -193,7 +239,8 @@ def main():
     p.add_argument("--hlo", help="folder for the packed programs' optimized HLO")
     p.add_argument("--out")
     args = p.parse_args()
-    result = {"speed": speed, "accuracy": accuracy, "variants": variants}[args.part](args)
+    parts = {"speed": speed, "accuracy": accuracy, "variants": variants, "solve": solve}
+    result = parts[args.part](args)
     result |= {"date": time.strftime("%Y-%m-%d"), "physics": args.physics}
     if args.out:
         Path(args.out).write_text(json.dumps(result, indent=2))
