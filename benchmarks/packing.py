@@ -194,9 +194,9 @@ SOLVES = {  # name: (packed world?, route through small_cholesky?, blocks?, smal
     "packed library": (True, False, False, False),
     "packed blocks": (True, True, True, False),
     "packed blocks+small": (True, True, True, True),
-    "packed small": (True, True, False, True),
     "alone library": (False, False, False, False),
     "alone small": (False, True, False, True),
+    "packed small": (True, True, False, True),
 }
 
 

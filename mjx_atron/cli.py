@@ -8,6 +8,7 @@ import os
 import sys
 from pathlib import Path
 
+from mjx_atron import stopping
 from mjx_atron.cli_study import (
     add_output_options,
     add_study_commands,
@@ -417,6 +418,7 @@ def main(argv=None) -> int:
 
     use_every_cpu_core()
     enable_compilation_cache()
+    stopping.install()
     try:
         args = build_parser().parse_args(argv)
         if args.command in DRAWING_COMMANDS:
@@ -427,6 +429,9 @@ def main(argv=None) -> int:
     except (UsageError, MorphologyError, RunFolderError, SweepError, ReportError) as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_USAGE
+    except stopping.StopRequested as e:
+        print(f"{e}; what was written so far is kept (continue with --resume)", file=sys.stderr)
+        return stopping.EXIT_CODE
     except KeyboardInterrupt:
         print(
             "interrupted; what was written so far is kept (continue with --resume)", file=sys.stderr

@@ -224,6 +224,8 @@ def execute_group(
 
 def group_meta(meta: dict, morph, robot, config, n_periods: int, chunk: int, n_trials: int):
     """The run.json of one robot and physics: `meta` with the group's configuration added."""
+    from mjx_atron import small_cholesky
+
     meta = dict(meta)
     meta["config"] = dict(
         meta.get("config", {}),
@@ -237,6 +239,7 @@ def group_meta(meta: dict, morph, robot, config, n_periods: int, chunk: int, n_t
         n_periods=n_periods,
         chunk_periods=chunk,
         n_trials=n_trials,
+        factorization=small_cholesky.kernels(),  # float rounding differs: resume with the same
     )
     return meta
 

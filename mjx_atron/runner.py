@@ -12,7 +12,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjx_atron import learner
+from mjx_atron import learner, stopping
 from mjx_atron.trial import PeriodRecord, Trial
 
 
@@ -309,4 +309,5 @@ def run_blocks(
             progress.physics_steps += n_real * chunk * runner.trial.period_steps  # real trials
             progress.wall_s = time.perf_counter() - t0
             on_chunk(n_real, done, progress)
+            stopping.check(writer.periods_done(blocks[0]))
     return progress

@@ -199,6 +199,12 @@ def cho_solve(c_and_lower, b, **kwargs):
     return solve(c, b)
 
 
+def kernels() -> str:
+    """What factors a lone robot's small matrices now: "small-kernels" (SMALL) or "library"."""
+    on = jax.scipy.linalg.cho_factor is cho_factor
+    return "small-kernels" if on and SMALL else "library"
+
+
 STOCK_CHO_FACTOR = jax.scipy.linalg.cho_factor
 STOCK_CHO_SOLVE = jax.scipy.linalg.cho_solve
 

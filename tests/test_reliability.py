@@ -94,6 +94,26 @@ def test_sigkill_at_random_moments_then_resume_gives_the_same_results(reference,
     assert_same_run(ref, out)
 
 
+def test_sigterm_stops_after_the_chunk_in_flight_then_resume_completes(reference, tmp_path):
+    ref, _ = reference
+    out = tmp_path / "run"
+    p = start(out)
+    while block_periods_done(out) < 3 and p.poll() is None:
+        time.sleep(0.02)
+    p.send_signal(signal.SIGTERM)
+    assert p.wait(timeout=300) == 128 + signal.SIGTERM
+    err = p.stderr.read().strip()
+    assert "stopped on request (SIGTERM) after" in err and "--resume" in err, err
+    assert len(err.splitlines()) == 1, err
+    done = block_periods_done(out)
+    assert 3 <= done < 4 * 18, done
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert all(v["periods_done"] % 3 == 0 for v in manifest["blocks"].values())  # whole chunks
+    r = cli(*RUN, "--out", out, "--resume")
+    assert r.returncode == 0, r.stderr
+    assert_same_run(ref, out)
+
+
 def test_resume_refuses_other_settings_and_complete_runs(reference, tmp_path):
     ref, _ = reference
     assert_usage_error(cli(*RUN, "--out", ref, "--resume"), "already complete")

@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Continue sweeps/paper.toml on a GPU for at most SECONDS, then pack its run folder for the trip
+# back: how docs/paper-gpu was run, a few device calls at a time (`--resume` between them).
+#
+#   bash benchmarks/paper_gpu.sh SECONDS [OUT]
+#
+# Reads runs/paper-gpu.tgz (the folder so far) when there; SIGTERM at SECONDS lets the sweep
+# finish and write the chunk in flight (up to a minute), so nothing is lost; the folder goes to
+# OUT/paper-gpu.tgz.* (15 MB pieces: `cat OUT/paper-gpu.tgz.* | tar xzf - -C runs`).
+set -uo pipefail
+secs=$1
+out=${2:-${OUT:-.}}
+mkdir -p runs
+if [ -f runs/paper-gpu.tgz ]; then rm -rf runs/paper-gpu && tar xzf runs/paper-gpu.tgz -C runs; fi
+resume=()
+if [ -d runs/paper-gpu ]; then resume=(--resume); fi
+timeout -k 150 "$secs" python3 -m mjx_atron sweep sweeps/paper.toml --out runs/paper-gpu \
+    --pack 4 "${resume[@]}" > "$out/sweep.log" 2>&1
+echo "sweep exit $?"
+tr '\r' '\n' < "$out/sweep.log" | grep -v '^$' | tail -4
+tar czf - -C runs paper-gpu | split -b 15M - "$out/paper-gpu.tgz."
+ls -la "$out"
