@@ -4,14 +4,16 @@
 #
 #   bash benchmarks/paper_gpu.sh SECONDS [OUT]
 #
-# Reads runs/paper-gpu.tgz (the folder so far) when there; SIGTERM at SECONDS lets the sweep
-# finish and write the chunk in flight (up to a minute), so nothing is lost; the folder goes to
-# OUT/paper-gpu.tgz.* (15 MB pieces: `cat OUT/paper-gpu.tgz.* | tar xzf - -C runs`).
+# Reads the folder so far from $PAPER_GPU_TGZ (default docs/paper-gpu/run.tgz, committed between
+# sessions) when there. SIGTERM at SECONDS lets the sweep finish and write the chunk in flight
+# (up to a minute), so nothing is lost. The folder goes to OUT/paper-gpu.tgz.* (15 MB pieces:
+# `cat OUT/paper-gpu.tgz.* | tar xzf - -C runs`).
 set -uo pipefail
 secs=$1
 out=${2:-${OUT:-.}}
+tgz=${PAPER_GPU_TGZ:-docs/paper-gpu/run.tgz}
 mkdir -p runs
-if [ -f runs/paper-gpu.tgz ]; then rm -rf runs/paper-gpu && tar xzf runs/paper-gpu.tgz -C runs; fi
+if [ -f "$tgz" ]; then rm -rf runs/paper-gpu && tar xzf "$tgz" -C runs; fi
 resume=()
 if [ -d runs/paper-gpu ]; then resume=(--resume); fi
 timeout -k 150 "$secs" python3 -m mjx_atron sweep sweeps/paper.toml --out runs/paper-gpu \
