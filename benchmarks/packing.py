@@ -221,8 +221,12 @@ def solve(args):
             print(f"{name:<20} {r['ms_per_step']:.3f} ms/step (nv {r['nv']}, batch {args.batch}, "
                   f"compile {r['compile_s']:.1f} s)", flush=True)  # fmt: skip
         rows.append(r)
+        result = {"device": f"{dev.platform}:{dev.device_kind}", "robots": args.robots}
+        result["rows"] = rows
+        if args.out:  # row by row: a call cut short keeps what it measured
+            Path(args.out).write_text(json.dumps(result | {"date": time.strftime("%Y-%m-%d")}))
     small_cholesky.install(False, small=False)
-    return {"device": f"{dev.platform}:{dev.device_kind}", "robots": args.robots, "rows": rows}
+    return result
 
 
 def main():
