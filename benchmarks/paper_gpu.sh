@@ -7,7 +7,8 @@
 # Reads the folder so far from $PAPER_GPU_TGZ (default docs/paper-gpu/run.tgz, committed between
 # sessions) when there. SIGTERM at SECONDS lets the sweep finish and write the chunk in flight
 # (up to a minute), so nothing is lost. The folder goes to OUT/paper-gpu.tgz.* (15 MB pieces:
-# `cat OUT/paper-gpu.tgz.* | tar xzf - -C runs`).
+# `cat OUT/paper-gpu.tgz.* | tar xzf - -C runs`). Once the sweep is complete, the time left
+# computes its ground-truth landscapes on the GPU (`report --landscape-limit 6561`).
 set -uo pipefail
 secs=$1
 out=${2:-${OUT:-.}}
@@ -18,7 +19,18 @@ resume=()
 if [ -d runs/paper-gpu ]; then resume=(--resume); fi
 timeout -k 150 "$secs" python3 -m mjx_atron sweep sweeps/paper.toml --out runs/paper-gpu \
     --pack 4 "${resume[@]}" > "$out/sweep.log" 2>&1
-echo "sweep exit $?"
+rc=$?
+echo "sweep exit $rc"
 tr '\r' '\n' < "$out/sweep.log" | grep -v '^$' | tail -4
+left=$((secs - SECONDS))
+if [ $rc -eq 0 ] && [ $left -gt 30 ]; then
+    # the ground truth on the GPU: every landscape lands in runs/paper-gpu/landscapes as it is
+    # computed, so the report (again on a CPU: `report ... --out docs/paper-gpu`) reads them
+    rm -rf runs/paper-gpu-report
+    timeout -k 20 "$left" python3 -m mjx_atron report runs/paper-gpu --out runs/paper-gpu-report \
+        --landscape-limit 6561 > "$out/report.log" 2>&1
+    echo "report exit $?"
+    tail -3 "$out/report.log"
+fi
 tar czf - -C runs paper-gpu | split -b 15M - "$out/paper-gpu.tgz."
 ls -la "$out"

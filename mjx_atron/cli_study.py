@@ -90,6 +90,14 @@ def add_study_commands(sub, positive, float_in) -> None:
     rep = sub.add_parser("report", help="convergence report of a sweep folder")
     rep.add_argument("folder", type=Path, help="a sweep folder")
     rep.add_argument("--out", type=Path, help="new folder for the report (default FOLDER/report)")
+    rep.add_argument(
+        "--landscape-limit",
+        type=positive("landscape limit", int, 10**8),
+        default=729,
+        metavar="N",
+        help="ground truth: enumerate a robot's controllers when 3^k <= N, else sample N plus "
+        "those trials ended on (default 729; on a GPU 6561 enumerates the quadrupedal's)",
+    )
 
 
 def add_output_options(p, positive) -> None:
@@ -315,7 +323,7 @@ def cmd_bench(args, usage_error) -> int:
 def cmd_report(args, usage_error) -> int:
     from mjx_atron.report import write_report
 
-    out = write_report(args.folder, args.out)
+    out = write_report(args.folder, args.out, landscape_limit=args.landscape_limit)
     print(f"wrote {out}/report.html, report.md, summary.json, summary.csv and figures")
     return 0
 

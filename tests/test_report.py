@@ -413,3 +413,30 @@ def test_a_sweep_without_landscapes_still_renders(tmp_path):
     assert "could not be computed" in md
     summary = json.loads((out / "summary.json").read_text())
     assert all(t["convergence_time_s"] is None for t in summary["trials"])
+
+
+def test_the_landscape_limit_reaches_the_landscape(tmp_path):
+    """`report --landscape-limit N` samples N controllers of a robot with 3^k > N (a GPU can
+    afford more than the CPU default of 729); a bad N is a usage error.
+    """
+    from cli_helpers import assert_usage_error, cli
+
+    sweep_dir, _ = make_sweep(tmp_path)
+    for p in (sweep_dir / "landscapes").glob("landscape-quadrupedal-*"):
+        p.unlink()
+    seen = []
+
+    def record(morph, physics, config, limit, extra, periods, repeats):
+        seen.append((morph.name, limit))
+        raise RuntimeError("no physics in this test")
+
+    old = report._compute_landscape
+    report._compute_landscape = record
+    try:
+        report.write_report(sweep_dir, tmp_path / "r", landscape_limit=6561, log=lambda m: None)
+    finally:
+        report._compute_landscape = old
+    assert seen and all(limit == 6561 for _, limit in seen), seen
+    r = cli("report", sweep_dir, "--out", tmp_path / "r2", "--landscape-limit", "0")
+    assert_usage_error(r, "landscape limit")
+    assert not (tmp_path / "r2").exists()
