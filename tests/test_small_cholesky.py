@@ -61,3 +61,28 @@ def test_block_diagonal_factor_and_solve_match_the_dense_ones(small):
     finally:
         small_cholesky.install(False, small=False)
     np.testing.assert_allclose(x, np.linalg.solve(a.astype(np.float64), g), rtol=1e-4, atol=1e-6)
+
+
+def test_a_run_records_which_kernels_factor_its_matrices():
+    """config.factorization in run.json, so a resume with the other kernels is refused."""
+    from mjx_atron.model import build_robot
+    from mjx_atron.morphology import get_robot
+    from mjx_atron.run import group_meta
+    from mjx_atron.trial import TrialConfig
+
+    morph = get_robot("two-wheeler")
+    robot = build_robot(morph, "realistic")
+
+    def recorded():
+        return group_meta({}, morph, robot, TrialConfig(), 4, 2, 1)["config"]["factorization"]
+
+    was, on = small_cholesky.SMALL, jax.scipy.linalg.cho_factor is small_cholesky.cho_factor
+    try:
+        small_cholesky.install(False, small=False)
+        assert recorded() == "library"
+        small_cholesky.install(True, small=True)
+        assert recorded() == "small-kernels"
+        small_cholesky.install(True, small=False)  # routed, but to the library
+        assert recorded() == "library"
+    finally:
+        small_cholesky.install(on, small=was)
