@@ -418,7 +418,6 @@ def main(argv=None) -> int:
 
     use_every_cpu_core()
     enable_compilation_cache()
-    stopping.install()
     try:
         args = build_parser().parse_args(argv)
         if args.command in DRAWING_COMMANDS:

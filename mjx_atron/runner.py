@@ -275,39 +275,41 @@ def run_blocks(
             last.append(b)
         else:
             rounds.append([b])
-    for blocks in rounds:
-        keys_on, params_on, states, programs = [], [], [], []
-        start = writer.periods_done(blocks[0])
-        for dev, b in enumerate(blocks):
-            k, p = pad_lanes(
-                keys[b * lanes : (b + 1) * lanes],
-                jax.tree.map(lambda x, b=b: x[b * lanes : (b + 1) * lanes], params),
-                lanes,
-            )
-            k, p = runner.put(k, dev), runner.put(p, dev)
-            init, chunk_fn, template = runner.programs(k, p, dev)
-            if start:
-                saved = dict(np.load(writer.checkpoint_path(b)))
-                states.append(runner.put(state_from_arrays(template, [saved]), dev))
-            else:
-                states.append(init(k, p))
-            keys_on.append(k)
-            params_on.append(p)
-            programs.append(chunk_fn)
-        progress.compile_s = runner.compile_s
-        n_real = sum(t1 - t0_ for t0_, t1 in (writer.block_trials(b) for b in blocks))
-        for c in range(start // chunk, n_chunks):
-            t = time.perf_counter()
-            out = [f(s, p) for f, s, p in zip(programs, states, params_on, strict=True)]  # async
-            states = [o[0] for o in out]
-            host = jax.device_get([(o[1], state_to_arrays(o[0])) for o in out])
-            progress.chunk_times.append(time.perf_counter() - t)
-            for b, (record, saved) in zip(blocks, host, strict=True):
-                writer.add_chunk(b, c * chunk, record, saved)
-            done = min(chunk, n_periods - c * chunk)
-            progress.periods_done += done
-            progress.physics_steps += n_real * chunk * runner.trial.period_steps  # real trials
-            progress.wall_s = time.perf_counter() - t0
-            on_chunk(n_real, done, progress)
-            stopping.check(writer.periods_done(blocks[0]))
+    with stopping.deferred():  # SIGTERM: finish the chunk in flight, then stop
+        for blocks in rounds:
+            keys_on, params_on, states, programs = [], [], [], []
+            start = writer.periods_done(blocks[0])
+            for dev, b in enumerate(blocks):
+                k, p = pad_lanes(
+                    keys[b * lanes : (b + 1) * lanes],
+                    jax.tree.map(lambda x, b=b: x[b * lanes : (b + 1) * lanes], params),
+                    lanes,
+                )
+                k, p = runner.put(k, dev), runner.put(p, dev)
+                init, chunk_fn, template = runner.programs(k, p, dev)
+                if start:
+                    saved = dict(np.load(writer.checkpoint_path(b)))
+                    states.append(runner.put(state_from_arrays(template, [saved]), dev))
+                else:
+                    states.append(init(k, p))
+                keys_on.append(k)
+                params_on.append(p)
+                programs.append(chunk_fn)
+            progress.compile_s = runner.compile_s
+            n_real = sum(t1 - t0_ for t0_, t1 in (writer.block_trials(b) for b in blocks))
+            for c in range(start // chunk, n_chunks):
+                t = time.perf_counter()
+                # dispatched asynchronously, one program per device
+                out = [f(s, p) for f, s, p in zip(programs, states, params_on, strict=True)]
+                states = [o[0] for o in out]
+                host = jax.device_get([(o[1], state_to_arrays(o[0])) for o in out])
+                progress.chunk_times.append(time.perf_counter() - t)
+                for b, (record, saved) in zip(blocks, host, strict=True):
+                    writer.add_chunk(b, c * chunk, record, saved)
+                done = min(chunk, n_periods - c * chunk)
+                progress.periods_done += done
+                progress.physics_steps += n_real * chunk * runner.trial.period_steps  # real trials
+                progress.wall_s = time.perf_counter() - t0
+                on_chunk(n_real, done, progress)
+                stopping.check(writer.periods_done(blocks[0]))
     return progress

@@ -1,8 +1,9 @@
-"""A stop request (SIGTERM, as batch schedulers send before a job's time ends) that long runs
-honour between chunks: the chunk in flight is finished and written, then the run stops, ready
-for --resume.
+"""A stop request (SIGTERM, as batch schedulers send before a job's time ends) that a run's
+chunk loop honours: the chunk in flight is finished and written, then the run stops, ready for
+--resume. Outside the loop (compiling, reports) SIGTERM keeps its default: the process ends.
 """
 
+import contextlib
 import signal
 import threading
 
@@ -18,10 +19,18 @@ def request(signum=None, frame=None) -> None:
     REQUESTED.set()
 
 
-def install() -> None:
-    """Turn SIGTERM into a stop request (main thread only, as signal.signal requires)."""
-    if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGTERM, request)
+@contextlib.contextmanager
+def deferred():
+    """Inside, SIGTERM only requests a stop (see `check`); the main thread alone can catch it."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    REQUESTED.clear()
+    old = signal.signal(signal.SIGTERM, request)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
 
 
 def check(periods_done: int) -> None:

@@ -114,6 +114,20 @@ def test_sigterm_stops_after_the_chunk_in_flight_then_resume_completes(reference
     assert_same_run(ref, out)
 
 
+def test_sigterm_outside_a_run_ends_the_command_at_once(tmp_path):
+    """Only a run's chunk loop defers SIGTERM; a landscape (or a report) dies as by default."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONWARNINGS="ignore")
+    p = subprocess.Popen([sys.executable, "-m", "mjx_atron", "landscape", "two-wheeler", "--out",
+                          str(tmp_path / "land")], env=env, stdout=subprocess.DEVNULL,
+                         stderr=subprocess.DEVNULL)  # fmt: skip
+    time.sleep(3.0)
+    assert p.poll() is None
+    t = time.perf_counter()
+    p.send_signal(signal.SIGTERM)
+    assert p.wait(timeout=60) == -signal.SIGTERM
+    assert time.perf_counter() - t < 5.0
+
+
 def test_resume_refuses_other_settings_and_complete_runs(reference, tmp_path):
     ref, _ = reference
     assert_usage_error(cli(*RUN, "--out", ref, "--resume"), "already complete")
