@@ -72,9 +72,12 @@ AGREES, DIFFERS, INCONCLUSIVE, NOT_COMPARABLE = (
     "inconclusive",
     "not comparable",
 )
+DIFFERS_QUALITATIVE = "differs (qualitative)"  # a claim without a test (snake-4's gait)
+STATUSES = (AGREES, DIFFERS, DIFFERS_QUALITATIVE, INCONCLUSIVE, NOT_COMPARABLE)
 STATUS_CLASS = {
     AGREES: "agrees",
     DIFFERS: "differs",
+    DIFFERS_QUALITATIVE: "differs",
     INCONCLUSIVE: "inconclusive",
     NOT_COMPARABLE: "nc",
 }
@@ -296,10 +299,12 @@ def render_html(doc: Doc, title: str, intro: list[str], out_dir: Path, glance: d
                 for k, col in (
                     (AGREES, "#c8ecd0"),
                     (DIFFERS, "#f6c6c9"),
+                    (DIFFERS_QUALITATIVE, "#f6c6c9"),
                     (INCONCLUSIVE, "#fbe7b0"),
                     (NOT_COMPARABLE, "#e2e3e5"),
                 )
             )
+            if n or k != DIFFERS_QUALITATIVE
         )
         parts.append(f'<p class="glance">Paper comparison at a glance: {spans}</p>')
     toc = [b[1] for b in doc.blocks if b[0] == "h2"]
@@ -1548,7 +1553,7 @@ class Comparison:
             sn = best.pop("snake-4")
             med = float(np.median(list(best.values())))
             slowest = min(best.values())
-            st = AGREES if (sn < slowest and sn < 0.5 * med) else DIFFERS
+            st = AGREES if (sn < slowest and sn < 0.5 * med) else DIFFERS_QUALITATIVE
             self.rows.append(
                 _row(
                     label,
@@ -2405,9 +2410,10 @@ def _section_paper(doc, rows, paper):
     doc.p(
         "Every figure the paper gives for its simulations, beside ours. Status: **agrees** (no "
         "significant difference at 5%, or the paper's claim holds significantly), **differs "
-        "(significant)**, **inconclusive** (the claim is neither confirmed nor contradicted "
-        "significantly), **not comparable** (the sweep lacks the robot or strategy, or is "
-        "shorter than the paper's 60-minute trials). Convergence times are over converged "
+        "(significant)**, **differs (qualitative)** (a claim the paper makes without a number, "
+        "against ours, untested), **inconclusive** (the claim is neither confirmed nor "
+        "contradicted significantly), **not comparable** (the sweep lacks the robot or strategy, "
+        "or is shorter than the paper's 60-minute trials). Convergence times are over converged "
         "trials only. The paper's numbers, with their sources, are in "
         "`mjx_atron/paper_numbers.json`."
     )
@@ -2417,7 +2423,7 @@ def _section_paper(doc, rows, paper):
     doc.p(
         "At a glance: "
         + ", ".join(
-            f"{k}: {counts.get(k, 0)}" for k in (AGREES, DIFFERS, INCONCLUSIVE, NOT_COMPARABLE)
+            f"{k}: {counts.get(k, 0)}" for k in STATUSES if k != DIFFERS_QUALITATIVE or k in counts
         )
         + "."
     )

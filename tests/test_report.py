@@ -378,7 +378,7 @@ def test_paper_comparison_statuses(built):
     absent = next(r for r in real.values() if r["result"].startswith("snake-4, bipedal"))
     assert absent["status"] == "not comparable" and "lacks" in absent["note"]
     statuses = {r["status"] for r in rows}
-    assert statuses <= {"agrees", "differs (significant)", "inconclusive", "not comparable"}
+    assert statuses <= set(report.STATUSES)
     page = (out / "report.html").read_text()
     assert '<td class="agrees">agrees</td>' in page and '<td class="nc">' in page
 
