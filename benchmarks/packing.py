@@ -33,6 +33,7 @@ import numpy as np
 from mjx_atron import model, small_cholesky
 from mjx_atron.mjx_import import mjx
 from mjx_atron.morphology import get_robot
+from mjx_atron.packed import PackedRobot
 
 PAPER_PACK = ["quadrupedal", "two-wheeler", "snake-4", "bipedal", "tripedal", "quadrupedal",
               "crawler", "walker"]  # fmt: skip
@@ -184,12 +185,6 @@ def variants(args):
     return {"device": f"{dev.platform}:{dev.device_kind}", "rows": rows}
 
 
-def block_layout(m: mujoco.MjModel) -> small_cholesky.BlockLayout:
-    """One diagonal block per robot of a packed world (as PackedRobot.block_layout)."""
-    root_of_dof = m.body_rootid[m.dof_bodyid]
-    return small_cholesky.BlockLayout.of(m.nv, [np.flatnonzero(root_of_dof == b) for b in roots(m)])
-
-
 SOLVES = {  # name: (packed world?, route through small_cholesky?, blocks?, small kernels?)
     "packed library": (True, False, False, False),
     "packed blocks": (True, True, True, False),
@@ -203,14 +198,18 @@ SOLVES = {  # name: (packed world?, route through small_cholesky?, blocks?, smal
 def solve(args):
     """The step's time with each way of factoring and solving (SOLVES)."""
     dev = jax.devices()[0]
-    preset = model.PRESETS[args.physics]
-    packed = robots(args.robots, preset, True)
-    alone = robots(args.robots[:1], preset, False)[0]
+    world = PackedRobot.build([model.build_robot(get_robot(n), args.physics) for n in args.robots])
+    alone = robots(args.robots[:1], model.PRESETS[args.physics], False)[0]
     rows = []
+    result = {"device": f"{dev.platform}:{dev.device_kind}", "robots": args.robots, "rows": rows}
     for name, (is_packed, on, blocks, small) in SOLVES.items():
-        m = packed if is_packed else alone
+        m = world.mj_model if is_packed else alone
         small_cholesky.install(on, small=small)
-        ctx = small_cholesky.block_diagonal(block_layout(m)) if blocks else contextlib.nullcontext()
+        ctx = (
+            small_cholesky.block_diagonal(world.block_layout)
+            if blocks
+            else contextlib.nullcontext()
+        )
         try:
             with ctx:
                 r = time_steps(m, args.batch, args.steps) | {"what": name}
@@ -221,8 +220,6 @@ def solve(args):
             print(f"{name:<20} {r['ms_per_step']:.3f} ms/step (nv {r['nv']}, batch {args.batch}, "
                   f"compile {r['compile_s']:.1f} s)", flush=True)  # fmt: skip
         rows.append(r)
-        result = {"device": f"{dev.platform}:{dev.device_kind}", "robots": args.robots}
-        result["rows"] = rows
         if args.out:  # row by row: a call cut short keeps what it measured
             Path(args.out).write_text(json.dumps(result | {"date": time.strftime("%Y-%m-%d")}))
     small_cholesky.install(False, small=False)

@@ -6,7 +6,7 @@
 #
 # Reads the folder so far from $PAPER_GPU_TGZ (default docs/paper-gpu/run.tgz, committed between
 # sessions) when there. SIGTERM at SECONDS lets the sweep finish and write the chunk in flight
-# (up to a minute), so nothing is lost. The folder goes to OUT/paper-gpu.tgz.* (15 MB pieces:
+# (a minute or so, plus a compile under way; SIGKILL 150 s later), so nothing is lost. The folder goes to OUT/paper-gpu.tgz.* (15 MB pieces:
 # `cat OUT/paper-gpu.tgz.* | tar xzf - -C runs`). Once the sweep is complete, the time left
 # computes its ground-truth landscapes on the GPU (`report --landscape-limit 6561`).
 set -uo pipefail

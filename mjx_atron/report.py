@@ -81,6 +81,18 @@ STATUS_CLASS = {
     INCONCLUSIVE: "inconclusive",
     NOT_COMPARABLE: "nc",
 }
+STATUS_COLOR = {
+    AGREES: "#c8ecd0",
+    DIFFERS: "#f6c6c9",
+    DIFFERS_QUALITATIVE: "#f6c6c9",
+    INCONCLUSIVE: "#fbe7b0",
+    NOT_COMPARABLE: "#e2e3e5",
+}
+
+
+def glance_counts(counts: dict) -> list[tuple[str, int]]:
+    """(status, count) for the at-a-glance line: every status, the rare qualitative one if seen."""
+    return [(k, counts.get(k, 0)) for k in STATUSES if k != DIFFERS_QUALITATIVE or k in counts]
 
 
 class ReportError(ValueError):
@@ -293,18 +305,9 @@ def render_html(doc: Doc, title: str, intro: list[str], out_dir: Path, glance: d
     parts += [f"<p>{_inline_html(t)}</p>" for t in intro]
     if glance:
         spans = "".join(
-            f'<span class="{STATUS_CLASS[k]}" style="background:{c}">{html.escape(k)}: {n}</span>'
-            for k, n, c in (
-                (k, glance.get(k, 0), col)
-                for k, col in (
-                    (AGREES, "#c8ecd0"),
-                    (DIFFERS, "#f6c6c9"),
-                    (DIFFERS_QUALITATIVE, "#f6c6c9"),
-                    (INCONCLUSIVE, "#fbe7b0"),
-                    (NOT_COMPARABLE, "#e2e3e5"),
-                )
-            )
-            if n or k != DIFFERS_QUALITATIVE
+            f'<span class="{STATUS_CLASS[k]}" style="background:{STATUS_COLOR[k]}">'
+            f"{html.escape(k)}: {n}</span>"
+            for k, n in glance_counts(glance)
         )
         parts.append(f'<p class="glance">Paper comparison at a glance: {spans}</p>')
     toc = [b[1] for b in doc.blocks if b[0] == "h2"]
@@ -2420,13 +2423,7 @@ def _section_paper(doc, rows, paper):
     counts = {}
     for r in rows:
         counts[r["status"]] = counts.get(r["status"], 0) + 1
-    doc.p(
-        "At a glance: "
-        + ", ".join(
-            f"{k}: {counts.get(k, 0)}" for k in STATUSES if k != DIFFERS_QUALITATIVE or k in counts
-        )
-        + "."
-    )
+    doc.p("At a glance: " + ", ".join(f"{k}: {n}" for k, n in glance_counts(counts)) + ".")
     doc.table(
         ["result", "physics", "paper", "ours", "difference", "test", "status", "note"],
         [

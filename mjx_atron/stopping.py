@@ -1,6 +1,7 @@
 """A stop request (SIGTERM, as batch schedulers send before a job's time ends) that a run's
-chunk loop honours: the chunk in flight is finished and written, then the run stops, ready for
---resume. Outside the loop (compiling, reports) SIGTERM keeps its default: the process ends.
+chunk loop honours: the chunk in flight (or the compile before it) is finished and written,
+then the run stops, ready for --resume. Outside the loop (a report, a landscape, a sweep between
+groups) SIGTERM keeps its default: the process ends.
 """
 
 import contextlib
