@@ -90,6 +90,15 @@ STATUS_COLOR = {
 }
 
 
+def snake_gait_status(snake_best: float, others_best: list[float]) -> str:
+    """The paper's "the snake has no good gait", as a rule: its best controller is slower than
+    every other robot's best and under half their median (a claim without a number: qualitative).
+    """
+    med = float(np.median(others_best))
+    slowest_other = min(others_best)
+    return AGREES if snake_best < slowest_other and snake_best < 0.5 * med else DIFFERS_QUALITATIVE
+
+
 def glance_counts(counts: dict) -> list[tuple[str, int]]:
     """(status, count) for the at-a-glance line: every status, the rare qualitative one if seen."""
     return [(k, counts.get(k, 0)) for k in STATUSES if k != DIFFERS_QUALITATIVE or k in counts]
@@ -1556,7 +1565,7 @@ class Comparison:
             sn = best.pop("snake-4")
             med = float(np.median(list(best.values())))
             slowest = min(best.values())
-            st = AGREES if (sn < slowest and sn < 0.5 * med) else DIFFERS_QUALITATIVE
+            st = snake_gait_status(sn, list(best.values()))
             self.rows.append(
                 _row(
                     label,

@@ -128,13 +128,15 @@ def environment() -> dict:
 
 
 @contextlib.contextmanager
-def write_errors(out: Path):
-    """A failed write in the block (full disk, unwritable folder) as a one-line RunFolderError."""
+def write_errors(out: Path, file: Path | None = None):
+    """A failed write in the block (full disk, unwritable folder) as a one-line RunFolderError
+    naming the file (`file` where the error does not: a write that fails after its open).
+    """
     try:
         yield
     except OSError as e:
         raise RunFolderError(
-            f"cannot write {e.filename or out}: {e.strerror or e}; the chunks written before are "
+            f"cannot write {e.filename or file or out}: {e.strerror or e}; what was written is "
             f"kept in {out}: continue with --resume"
         ) from None
 

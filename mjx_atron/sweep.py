@@ -29,6 +29,7 @@ cell is one (robot, physics, strategy, ALPHA, EPSILON, initial Q); its trials ar
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import sys
@@ -326,6 +327,31 @@ def pack_groups(sweep: Sweep, size: int) -> dict[str, list[list[str]]]:
     return out
 
 
+def _start_folder(out: Path, source_text: str, sweep: Sweep) -> None:
+    """The new sweep folder's sweep.toml and cells.csv; if they cannot be written, the folder
+    is taken away again (it holds nothing else), so the same command can simply be rerun.
+    """
+    from mjx_atron.results import RunFolderError, write_csv
+
+    rows = cell_rows(sweep)
+    writes = {
+        out / "sweep.toml": lambda f: f.write_text(source_text),
+        out / "cells.csv": lambda f: write_csv(f, list(rows[0]), rows),
+    }
+    for file, write in writes.items():
+        try:
+            write(file)
+        except OSError as e:
+            for f in writes:
+                with contextlib.suppress(OSError):
+                    f.unlink(missing_ok=True)
+            with contextlib.suppress(OSError):
+                out.rmdir()
+            raise RunFolderError(
+                f"cannot write {e.filename or file}: {e.strerror or e}; nothing was run"
+            ) from None
+
+
 def execute_sweep(
     sweep: Sweep,
     out: Path,
@@ -346,7 +372,7 @@ def execute_sweep(
         create_run_folder,
         environment,
         run_complete,
-        write_csv,
+        write_errors,
         write_json,
     )
     from mjx_atron.run import Bar, describe_velocity, group_result, run_group
@@ -370,8 +396,7 @@ def execute_sweep(
         raise RunFolderError(f"{out} is not a sweep folder (no sweep.json); cannot --resume it")
     elif lead:
         out = create_run_folder(out, allow_empty=resume)
-        (out / "sweep.toml").write_text(source_text)
-        write_csv(out / "cells.csv", list(cell_rows(sweep)[0]), cell_rows(sweep))
+        _start_folder(out, source_text, sweep)
     manifest = recorded or {
         "format": FORMAT,
         "name": sweep.name,
@@ -391,7 +416,8 @@ def execute_sweep(
         "pack": pack,
     }
     if lead:
-        write_json(out / "sweep.json", manifest)
+        with write_errors(out, out / "sweep.json"):
+            write_json(out / "sweep.json", manifest)
     distributed.barrier("sweep started")
     config = TrialConfig(period_s=sweep.period_s, settle_s=sweep.settle_s, reward=sweep.reward)
     bar = Bar(sweep.n_periods * sweep.n_trials, progress, f"{sweep.name}", "trial-period")
@@ -455,7 +481,8 @@ def execute_sweep(
                 steps_per_s=res.steps_per_s,
             )
             if lead:
-                write_json(out / "sweep.json", manifest)
+                with write_errors(out, out / "sweep.json"):
+                    write_json(out / "sweep.json", manifest)
             offset = 0
             for c in cs:
                 v = res.velocity[offset : offset + c.trials]
@@ -470,7 +497,8 @@ def execute_sweep(
     manifest.update(status="complete", wall_s=wall)
     if not lead:
         return out
-    write_json(out / "sweep.json", manifest)
+    with write_errors(out, out / "sweep.json"):
+        write_json(out / "sweep.json", manifest)
     print(
         f"sweep {sweep.name}: {sweep.n_trials} trials x {sweep.minutes:g} min "
         f"({sweep.trial_hours():.1f} trial-hours) in {wall:.1f} s; mean velocity over the last "

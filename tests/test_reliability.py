@@ -185,6 +185,24 @@ def test_full_disk_is_a_one_line_error_and_keeps_what_was_written(reference, tmp
     assert_same_run(ref, out)
 
 
+def test_a_sweep_folder_write_that_fails_is_a_one_line_error(tmp_path):
+    """A sweep whose first file cannot be written: one line, and no half-made folder left."""
+    out = tmp_path / "sweep"
+    env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONWARNINGS="ignore")
+
+    def tiny_files():
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (64, 64))  # no sweep file is that short
+
+    r = subprocess.run(
+        [sys.executable, "-m", "mjx_atron", "sweep", str(ROOT / "sweeps/quick.toml"), "--out",
+         str(out), "--quiet"],
+        env=env, capture_output=True, text=True, preexec_fn=tiny_files, timeout=300,
+    )  # fmt: skip
+    assert_usage_error(r, "cannot write", str(out / "sweep.toml"), "nothing was run")
+    assert not out.exists()  # nothing half-made is left to block the same command again
+
+
 def test_unwritable_output_is_a_one_line_error(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("x")
