@@ -10,6 +10,9 @@
 # `cat OUT/paper-gpu.tgz.* | tar xzf - -C runs`). Once the sweep is complete, the time left
 # computes its ground-truth landscapes on the GPU (`report --landscape-limit 6561`).
 set -uo pipefail
+# The factorizations docs/paper-gpu was started with (block-wise, one-kernel Cholesky: 1.42x the
+# library's on the packed world, benchmarks/NOTES.md 2026-12-15); resume refuses any other.
+export MJX_ATRON_BLOCK_SOLVE=${MJX_ATRON_BLOCK_SOLVE:-1} MJX_ATRON_SMALL_CHOLESKY=${MJX_ATRON_SMALL_CHOLESKY:-1}
 secs=$1
 out=${2:-${OUT:-.}}
 tgz=${PAPER_GPU_TGZ:-docs/paper-gpu/run.tgz}
