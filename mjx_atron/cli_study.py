@@ -98,6 +98,12 @@ def add_study_commands(sub, positive, float_in) -> None:
         help="ground truth: enumerate a robot's controllers when 3^k <= N, else sample N plus "
         "those trials ended on (default 729; on a GPU 6561 enumerates the quadrupedal's)",
     )
+    rep.add_argument(
+        "--landscapes-only",
+        action="store_true",
+        help="only compute the ground truth of every group in the folder's sweep file (run yet "
+        "or not) into FOLDER/landscapes, for the report to read later; no report is written",
+    )
 
 
 def add_output_options(p, positive) -> None:
@@ -321,8 +327,14 @@ def cmd_bench(args, usage_error) -> int:
 
 
 def cmd_report(args, usage_error) -> int:
-    from mjx_atron.report import write_report
+    from mjx_atron.report import prepare_landscapes, write_report
 
+    if args.landscapes_only:
+        if args.out:
+            raise usage_error("--landscapes-only writes no report: leave out --out")
+        for line in prepare_landscapes(args.folder, landscape_limit=args.landscape_limit):
+            print(line)
+        return 0
     out = write_report(args.folder, args.out, landscape_limit=args.landscape_limit)
     print(f"wrote {out}/report.html, report.md, summary.json, summary.csv and figures")
     return 0

@@ -1905,26 +1905,89 @@ def _prepare_landscape(g: Group, sweep_dir: Path, cfg: dict, limit, periods, rep
         f"computing the landscape of {g.robot} ({g.physics}): {what} controllers x "
         f"{repeats} repeats x {periods} periods (cached in {csv_path.parent}) ..."
     )
-    try:
-        land = _compute_landscape(g.morph, g.physics, cfg, limit, extra, periods, repeats)
-    except Exception as e:  # noqa: BLE001 - the report renders without a landscape, saying why
-        g.land_note += f"could not be computed: {type(e).__name__}: {e}"
-        log(f"{g.name}: landscape failed: {e}")
-        return
+    land, note = _landscape_into_cache(
+        g.morph, g.physics, cfg, limit, extra, periods, repeats, g.active_names, sweep_dir, log
+    )
     g.land = land
-    g.land_note += f"computed now in {land.wall_s:.0f} s"
+    g.land_note += note
+
+
+def _landscape_into_cache(morph, physics, cfg, limit, extra, periods, repeats, active, sweep_dir,
+                          log):  # fmt: skip
+    """Compute a landscape and cache it in sweep_dir/landscapes: (landscape or None, a note)."""
+    csv_path, json_path = landscape_paths(sweep_dir, morph.name, physics)
+    try:
+        land = _compute_landscape(morph, physics, cfg, limit, extra, periods, repeats)
+    except Exception as e:  # noqa: BLE001 - the report renders without a landscape, saying why
+        log(f"{morph.name} ({physics}): landscape failed: {e}")
+        return None, f"could not be computed: {type(e).__name__}: {e}"
+    note = f"computed now in {land.wall_s:.0f} s"
     extra_meta = {
-        "active_modules": g.active_names,
+        "active_modules": active,
         "extras": extra if not land.enumerated else [],
         "config": {k: cfg.get(k) for k in ("period_s", "settle_s", "reward", "timestep")},
-        "morphology": g.morph.to_dict(),
+        "morphology": morph.to_dict(),
     }
     try:
         write_landscape_cache(land, csv_path, json_path, extra_meta)
         land.files = (csv_path, json_path)
-        g.land_note += f" and cached in `{csv_path.relative_to(sweep_dir)}`"
+        note += f" and cached in `{csv_path.relative_to(sweep_dir)}`"
     except OSError as e:
-        g.land_note += f"; could not cache it ({e.strerror})"
+        note += f"; could not cache it ({e.strerror})"
+    return land, note
+
+
+def prepare_landscapes(
+    sweep_dir,
+    landscape_limit: int = 729,
+    landscape_periods: int = 3,
+    landscape_repeats: int = 2,
+    log=_log_default,
+    physics_only: str | None = None,
+) -> list[str]:
+    """Compute the ground truth of every group in a sweep folder's sweep.toml into its
+    landscapes/ cache, whether the group has run yet or not, so that the report only reads it.
+
+    A group whose 3^k controllers exceed landscape_limit is left to the report, which samples
+    and adds the controllers its trials ended on. physics_only: that preset's groups alone (one
+    process per preset uses two CPU cores). Returns one line per group saying what was done.
+    """
+    from mjx_atron.model import PRESETS
+    from mjx_atron.sweep import SweepError, load_sweep
+
+    sweep_dir = Path(sweep_dir)
+    if not (sweep_dir / "sweep.json").is_file() or not (sweep_dir / "sweep.toml").is_file():
+        raise ReportError(f"{sweep_dir} is not a sweep folder (no sweep.json and sweep.toml)")
+    try:
+        sweep = load_sweep(sweep_dir / "sweep.toml")
+    except SweepError as e:
+        raise ReportError(str(e)) from None
+    lines = []
+    for name, cells in sweep.groups().items():
+        morph, physics = sweep.morphologies[cells[0].robot], cells[0].physics
+        if physics_only and physics != physics_only:
+            continue
+        csv_path, json_path = landscape_paths(sweep_dir, morph.name, physics)
+        active = [m.name for m, on in zip(morph.modules, morph.active, strict=True) if on]
+        space = 3 ** len(active)
+        if csv_path.is_file() and json_path.is_file():
+            lines.append(f"{name}: cached already")
+            continue
+        if space > landscape_limit:
+            lines.append(f"{name}: 3^{len(active)} = {space} controllers > {landscape_limit}: left "
+                         "to the report (sampled, plus the trials' final controllers)")  # fmt: skip
+            continue
+        log(f"computing the landscape of {morph.name} ({physics}): all {space} controllers x "
+            f"{landscape_repeats} repeats x {landscape_periods} periods ...")  # fmt: skip
+        cfg = {"period_s": sweep.period_s, "settle_s": sweep.settle_s, "reward": sweep.reward,
+               "timestep": PRESETS[physics].timestep}  # fmt: skip
+        land, note = _landscape_into_cache(morph, physics, cfg, landscape_limit, [],
+                                           landscape_periods, landscape_repeats, active,
+                                           sweep_dir, log)  # fmt: skip
+        lines.append(f"{name}: {note}")
+        if land is None:
+            raise ReportError(f"{name}: the landscape {note}")
+    return lines
 
 
 # -- sections -------------------------------------------------------------------------------------

@@ -453,3 +453,35 @@ def test_snake_gait_rule_and_its_qualitative_status():
     assert report.DIFFERS_QUALITATIVE not in shown and shown[report.DIFFERS] == 0
     shown = dict(report.glance_counts({report.AGREES: 3, report.DIFFERS_QUALITATIVE: 1}))
     assert shown[report.DIFFERS_QUALITATIVE] == 1 and shown[report.AGREES] == 3
+
+
+def test_landscapes_only_computes_the_ground_truth_of_groups_not_run_yet(tmp_path):
+    """`report DIR --landscapes-only` fills DIR/landscapes from the sweep file, before the
+    groups run (real physics, short periods); the report later reads them as its cache.
+    """
+    from cli_helpers import assert_usage_error, cli
+
+    sweep_dir = tmp_path / "sweep"
+    sweep_dir.mkdir()
+    (sweep_dir / "sweep.toml").write_text(
+        'name = "early"\nminutes = 1\nperiod_s = 0.5\nsettle_s = 0.5\n[[grid]]\n'
+        'robots = ["two-wheeler", "snake-4"]\nstrategies = ["normal"]\ntrials = 1\n'
+    )
+    write_json(sweep_dir / "sweep.json", {"format": "mjx-atron-sweep/1", "status": "running"})
+    r = cli("report", sweep_dir, "--landscapes-only", "--landscape-limit", "27")
+    assert r.returncode == 0, r.stderr
+    assert "snake-4__realistic: 3^4 = 81 controllers > 27: left to the report" in r.stdout
+    csv_path, json_path = report.landscape_paths(sweep_dir, "two-wheeler", "realistic")
+    land = report.read_landscape_cache(csv_path, json_path, 3)
+    assert land.enumerated and len(land.controllers) == 27
+    meta = json.loads(json_path.read_text())
+    assert meta["morphology"] == get_robot("two-wheeler").to_dict()  # what run.json records
+    assert meta["config"] == {"period_s": 0.5, "settle_s": 0.5, "reward": "3d", "timestep": 0.005}
+    assert not report.landscape_paths(sweep_dir, "snake-4", "realistic")[0].exists()
+    mtime = csv_path.stat().st_mtime_ns
+    r = cli("report", sweep_dir, "--landscapes-only", "--landscape-limit", "27")
+    assert "two-wheeler__realistic: cached already" in r.stdout and r.returncode == 0
+    assert csv_path.stat().st_mtime_ns == mtime
+    assert_usage_error(cli("report", sweep_dir, "--landscapes-only", "--out", tmp_path / "r"),
+                       "--landscapes-only")  # fmt: skip
+    assert_usage_error(cli("report", tmp_path, "--landscapes-only"), "not a sweep folder")
