@@ -3,6 +3,7 @@
     python benchmarks/packing.py speed --batch 40 --steps 1400 [--out FILE.json] [--hlo DIR]
     python benchmarks/packing.py accuracy --steps 2800 [--out FILE.json]
     python benchmarks/packing.py solve --robots quadrupedal,two-wheeler,snake-4,bipedal [--out F]
+    python benchmarks/packing.py solve-accuracy --robots ... --batch 40 --steps 2800 [--out F]
 
 speed: wall time of `steps` bare physics steps (fixed motor commands) of `batch` worlds, for
 every robot of the pack alone, one after another, and for the pack in one world (dense and
@@ -15,6 +16,8 @@ couples them (one line search and one stopping test for the whole world).
 solve: the pack's step with the library's dense factorizations, block by block
 (small_cholesky.block_diagonal) with the library's and with small_cholesky's kernels, and
 dense with the kernels; the first robot alone with the library's and the kernels.
+solve-accuracy: the centres of mass after 200 and `steps` steps, block-wise with the kernels
+against the library's dense path, beside 50 against 6 solver iterations (the solver's own error).
 """
 
 import argparse
@@ -226,9 +229,58 @@ def solve(args):
     return result
 
 
+def com_batch(m: mujoco.MjModel, ctrl: np.ndarray, n_steps: int) -> np.ndarray:
+    """(batch, robots, 3) centres of mass after n_steps, one world per row of ctrl (MJX)."""
+    mx = model.put_mjx(m)
+    d0 = mjx.make_data(mx)
+    data = jax.vmap(lambda c: d0.replace(ctrl=c))(jnp.asarray(ctrl))
+    d = jax.jit(jax.vmap(lambda d: mjx.forward(mx, d)))(stepper(mx, n_steps)(data))
+    return np.asarray(d.subtree_com)[:, roots(m)]
+
+
+def solve_accuracy(args):
+    """How far the packed world's robots end up from the library's dense factorization when
+    factored block by block with small_cholesky's kernels (SOLVES "packed blocks+small"), at a
+    short horizon and at args.steps, next to the solver's own error (50 against 6 iterations).
+    """
+    dev = jax.devices()[0]
+    world = PackedRobot.build([model.build_robot(get_robot(n), args.physics) for n in args.robots])
+    m = world.mj_model
+    ctrl = commands(m, args.batch, args.seed)
+    fine = mujoco.MjModel.from_xml_string(world.mjcf.replace(
+        'iterations="6" ls_iterations="6"', 'iterations="50" ls_iterations="50"'))  # fmt: skip
+    ways = {"library": (m, False, False), "blocks+small": (m, True, True),
+            "library, 50 iterations": (fine, False, False)}  # fmt: skip
+    rows = []
+    for steps in (args.short, args.steps):
+        com = {}
+        for name, (mm, on, blocks) in ways.items():
+            small_cholesky.install(on, small=on)
+            ctx = small_cholesky.block_diagonal(world.block_layout) if blocks else (
+                contextlib.nullcontext())  # fmt: skip
+            with ctx:
+                com[name] = com_batch(mm, ctrl, steps)
+        small_cholesky.install(False, small=False)
+        start = com_batch(m, ctrl, 0)
+        for r, robot in enumerate(args.robots):
+            moved = np.linalg.norm(com["library"][:, r] - start[:, r], axis=-1)
+            row = {"robot": robot, "steps": steps, "median_moved_m": float(np.median(moved))}
+            for name in ("blocks+small", "library, 50 iterations"):
+                gap = np.linalg.norm(com[name][:, r] - com["library"][:, r], axis=-1)
+                row[f"{name}: median gap m"] = float(np.median(gap))
+                row[f"{name}: max gap m"] = float(gap.max())
+            rows.append(row)
+            print(f"{steps:>5} steps {robot:<12} moved {row['median_moved_m']:.4f} m; "
+                  f"blocks+small - library: median {row['blocks+small: median gap m']:.2e}, "
+                  f"max {row['blocks+small: max gap m']:.2e} m; 50 - 6 iterations: median "
+                  f"{row['library, 50 iterations: median gap m']:.2e} m", flush=True)  # fmt: skip
+    return {"device": f"{dev.platform}:{dev.device_kind}", "robots": args.robots,
+            "batch": args.batch, "rows": rows}  # fmt: skip
+
+
 def main():
     p = argparse.ArgumentParser()
-    p.add_argument("part", choices=("speed", "accuracy", "variants", "solve"))
+    p.add_argument("part", choices=("speed", "accuracy", "variants", "solve", "solve-accuracy"))
     p.add_argument("--variants", type=lambda s: s.split(","), default=list(VARIANTS))
     p.add_argument("--batches", type=lambda s: [int(x) for x in s.split(",")], default=[1, 40])
     p.add_argument("--robots", type=lambda s: s.split(","), default=PAPER_PACK)
@@ -237,10 +289,12 @@ def main():
     p.add_argument("--steps", type=int, default=1400)
     p.add_argument("--ls", type=lambda s: [int(x) for x in s.split(",")], default=[6])
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--short", type=int, default=200, help="solve-accuracy's short horizon")
     p.add_argument("--hlo", help="folder for the packed programs' optimized HLO")
     p.add_argument("--out")
     args = p.parse_args()
-    parts = {"speed": speed, "accuracy": accuracy, "variants": variants, "solve": solve}
+    parts = {"speed": speed, "accuracy": accuracy, "variants": variants, "solve": solve,
+             "solve-accuracy": solve_accuracy}  # fmt: skip
     result = parts[args.part](args)
     result |= {"date": time.strftime("%Y-%m-%d"), "physics": args.physics}
     if args.out:
