@@ -1203,6 +1203,14 @@ class Comparison:
             f"the sweep's trials last {minutes:g} min; the paper's "
             f"{paper['trial_minutes']['value']} min (our numbers shown for information)"
         )
+        running = [g for g in groups if g.run.meta.get("status") != "complete"]
+        if running:  # an unfinished sweep: its trials so far are shorter than the paper's
+            so_far = min(g.n_periods * g.period_s / 60.0 for g in running)
+            self.too_short = True
+            self.short_note = (
+                f"the sweep is unfinished: {len(running)} group(s) have run {so_far:.3g} of "
+                f"{minutes:g} min so far (our numbers shown for information)"
+            )
 
     def presets(self) -> list[str]:
         return sorted({g.physics for g in self.groups}) or ["-"]

@@ -485,3 +485,20 @@ def test_landscapes_only_computes_the_ground_truth_of_groups_not_run_yet(tmp_pat
     assert_usage_error(cli("report", sweep_dir, "--landscapes-only", "--out", tmp_path / "r"),
                        "--landscapes-only")  # fmt: skip
     assert_usage_error(cli("report", tmp_path, "--landscapes-only"), "not a sweep folder")
+
+
+def test_an_unfinished_sweep_is_not_compared_with_the_paper(tmp_path):
+    """Trials that have run only part of their 60 minutes: every numeric row is 'not
+    comparable', with a note saying how far the sweep has got.
+    """
+    sweep_dir, _ = make_sweep(tmp_path)
+    run_json = sweep_dir / "groups" / "two-wheeler__ussr2008" / "run.json"
+    meta = json.loads(run_json.read_text())
+    meta["status"] = "running"
+    run_json.write_text(json.dumps(meta))
+    out = report.write_report(sweep_dir, tmp_path / "r", log=lambda m: None)
+    rows = json.loads((out / "summary.json").read_text())["paper_comparison"]
+    numeric = [r for r in rows if not r["result"].startswith("snake-4 has no good gait")]
+    assert numeric and all(r["status"] == report.NOT_COMPARABLE for r in numeric)
+    welch = next(r for r in rows if r["result"].endswith("faster than normal (Welch P)"))
+    assert "unfinished: 1 group(s) have run" in welch["note"]
