@@ -99,6 +99,14 @@ def add_study_commands(sub, positive, float_in) -> None:
         "those trials ended on (default 729; on a GPU 6561 enumerates the quadrupedal's)",
     )
     rep.add_argument(
+        "--landscape-repeats",
+        type=positive("landscape repeats", int, 1000),
+        default=2,
+        metavar="N",
+        help="ground truth: runs of every controller, each from a random heading (default 2); "
+        "only landscapes not cached yet are computed",
+    )
+    rep.add_argument(
         "--landscapes-only",
         action="store_true",
         help="only compute the ground truth of every group in the folder's sweep file (run yet "
@@ -332,10 +340,19 @@ def cmd_report(args, usage_error) -> int:
     if args.landscapes_only:
         if args.out:
             raise usage_error("--landscapes-only writes no report: leave out --out")
-        for line in prepare_landscapes(args.folder, landscape_limit=args.landscape_limit):
-            print(line)
+        lines = prepare_landscapes(
+            args.folder,
+            landscape_limit=args.landscape_limit,
+            landscape_repeats=args.landscape_repeats,
+        )
+        print("\n".join(lines))
         return 0
-    out = write_report(args.folder, args.out, landscape_limit=args.landscape_limit)
+    out = write_report(
+        args.folder,
+        args.out,
+        landscape_limit=args.landscape_limit,
+        landscape_repeats=args.landscape_repeats,
+    )
     print(f"wrote {out}/report.html, report.md, summary.json, summary.csv and figures")
     return 0
 

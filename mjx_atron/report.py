@@ -2183,8 +2183,7 @@ def _section_landscapes(doc, groups):
             f"{', '.join(tight)}: the fastest controller outside the set and the slowest "
             "inside it are less than one sd (over periods and repeats) apart, so which of "
             "them count as converged rests on noise. More repeats would sharpen it: delete "
-            "the cached landscape and call "
-            "`write_report(..., landscape_repeats=N)`."
+            "the cached landscape and run `mjx-atron report FOLDER --landscape-repeats N`."
         )
 
 

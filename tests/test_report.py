@@ -468,12 +468,13 @@ def test_landscapes_only_computes_the_ground_truth_of_groups_not_run_yet(tmp_pat
         'robots = ["two-wheeler", "snake-4"]\nstrategies = ["normal"]\ntrials = 1\n'
     )
     write_json(sweep_dir / "sweep.json", {"format": "mjx-atron-sweep/1", "status": "running"})
-    r = cli("report", sweep_dir, "--landscapes-only", "--landscape-limit", "27")
+    r = cli("report", sweep_dir, "--landscapes-only", "--landscape-limit", "27",
+            "--landscape-repeats", "1")  # fmt: skip
     assert r.returncode == 0, r.stderr
     assert "snake-4__realistic: 3^4 = 81 controllers > 27: left to the report" in r.stdout
     csv_path, json_path = report.landscape_paths(sweep_dir, "two-wheeler", "realistic")
     land = report.read_landscape_cache(csv_path, json_path, 3)
-    assert land.enumerated and len(land.controllers) == 27
+    assert land.enumerated and len(land.controllers) == 27 and land.repeats == 1
     meta = json.loads(json_path.read_text())
     assert meta["morphology"] == get_robot("two-wheeler").to_dict()  # what run.json records
     assert meta["config"] == {"period_s": 0.5, "settle_s": 0.5, "reward": "3d", "timestep": 0.005}
@@ -485,6 +486,7 @@ def test_landscapes_only_computes_the_ground_truth_of_groups_not_run_yet(tmp_pat
     assert_usage_error(cli("report", sweep_dir, "--landscapes-only", "--out", tmp_path / "r"),
                        "--landscapes-only")  # fmt: skip
     assert_usage_error(cli("report", tmp_path, "--landscapes-only"), "not a sweep folder")
+    assert_usage_error(cli("report", sweep_dir, "--landscape-repeats", "0"), "landscape repeats")
 
 
 def test_an_unfinished_sweep_is_not_compared_with_the_paper(tmp_path):
