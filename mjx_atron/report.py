@@ -2053,6 +2053,7 @@ def _section_setup(doc, sweep, groups, cells, missing, man):
             f"{env.get('device', '?')} ({env.get('platform', '?')}, "
             f"{env.get('device_count', '?')} device(s))",
         ],
+        ["resumed", _resumes_text(man.get("resumes"))],
         [
             "versions",
             ", ".join(
@@ -2117,6 +2118,21 @@ def _section_setup(doc, sweep, groups, cells, missing, man):
     )
     for m in missing:
         doc.note(m)
+
+
+def _resumes_text(resumes: list[dict] | None) -> str:
+    """The sweep.json's resumes in a line: how many, when, on which devices."""
+    if resumes is None:
+        return "not recorded (a folder from before resumes were recorded)"
+    if not resumes:
+        return "never (one uninterrupted command)"
+    devices: dict[str, int] = {}
+    for r in resumes:
+        d = (r.get("environment") or {}).get("device", "?")
+        devices[d] = devices.get(d, 0) + 1
+    on = ", ".join(f"{d} x{n}" for d, n in devices.items())
+    dates = [str(r.get("date", "?")) for r in resumes]
+    return f"{len(resumes)} times ({dates[0]} to {dates[-1]}), on {on}"
 
 
 def _section_landscapes(doc, groups):

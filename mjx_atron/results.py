@@ -28,6 +28,7 @@ import os
 import platform
 import shutil
 import subprocess
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -141,6 +142,12 @@ def write_errors(out: Path, file: Path | None = None):
         ) from None
 
 
+def resume_record(env: dict | None, trial_periods_done: int | None = None) -> dict:
+    """One entry of a run.json's or sweep.json's "resumes": when, on what, from how far."""
+    return {"date": time.strftime("%Y-%m-%d %H:%M:%S"), "trial_periods_done": trial_periods_done,
+            "environment": env}  # fmt: skip
+
+
 def run_complete(folder: Path) -> bool:
     """Whether the run folder's run.json says its run finished."""
     try:
@@ -189,6 +196,7 @@ class RunWriter:
             m = self.path / MANIFEST
             self.manifest = json.loads(m.read_text()) if m.is_file() else {"blocks": {}}
             self._sweep_stale()
+            self._record_resume()
         else:
             self.manifest = {"blocks": {}}
             write_csv(self.path / "trials.csv", TRIAL_FIELDS, trials)
@@ -200,6 +208,21 @@ class RunWriter:
         write_json(self.path / "run.json", self.meta)
         (self.path / "chunks").mkdir(exist_ok=True)
         (self.path / "checkpoints").mkdir(exist_ok=True)
+
+    def _record_resume(self) -> None:
+        """Keep the start's environment in run.json and add this resume's (where, when, from
+        how far): a run continued on another machine says so.
+        """
+        try:
+            old = json.loads((self.path / "run.json").read_text())
+        except (OSError, ValueError):
+            return
+        now = self.meta.get("environment")
+        self.meta["environment"] = old.get("environment", now)
+        self.meta["resumes"] = [
+            *old.get("resumes", []),
+            resume_record(now, self.trial_periods_done()),
+        ]
 
     def _sweep_stale(self) -> None:
         """Delete what a killed process left half-written (anything the manifest does not name)."""

@@ -371,6 +371,7 @@ def execute_sweep(
         RunFolderError,
         create_run_folder,
         environment,
+        resume_record,
         run_complete,
         write_errors,
         write_json,
@@ -414,7 +415,11 @@ def execute_sweep(
         "environment": environment(),
         "command": " ".join(sys.argv),
         "pack": pack,
+        "resumes": [],
     }
+    if recorded is not None:
+        this = resume_record(environment()) | {"command": " ".join(sys.argv)}
+        manifest["resumes"] = [*manifest.get("resumes", []), this]
     if lead:
         with write_errors(out, out / "sweep.json"):
             write_json(out / "sweep.json", manifest)

@@ -109,9 +109,18 @@ def test_sigterm_stops_after_the_chunk_in_flight_then_resume_completes(reference
     assert 3 <= done < 4 * 18, done
     manifest = json.loads((out / "manifest.json").read_text())
     assert all(v["periods_done"] % 3 == 0 for v in manifest["blocks"].values())  # whole chunks
+    started = json.loads((out / "run.json").read_text())
+    assert "resumes" not in started
     r = cli(*RUN, "--out", out, "--resume")
     assert r.returncode == 0, r.stderr
     assert_same_run(ref, out)
+    meta = json.loads((out / "run.json").read_text())  # the start's machine, and the resume's
+    assert meta["environment"] == started["environment"]
+    (resumed,) = meta["resumes"]
+    trial_periods = sum(v["periods_done"] * (8 if int(b) < 3 else 2)
+                        for b, v in manifest["blocks"].items())  # fmt: skip
+    assert resumed["trial_periods_done"] == trial_periods > 0
+    assert resumed["environment"]["device"] == started["environment"]["device"]
 
 
 def test_sigterm_outside_a_run_ends_the_command_at_once(tmp_path):
@@ -299,5 +308,7 @@ def test_a_killed_sweep_resumes_keeping_its_complete_groups(tmp_path):
     r = cli("sweep", sweep, "--out", out, "--resume", "--quiet")
     assert r.returncode == 0, r.stderr
     assert (out / "groups" / kept / "reward.npy").stat().st_mtime_ns == before  # not rerun
+    (resumed,) = json.loads((out / "sweep.json").read_text())["resumes"]
+    assert "--resume" in resumed["command"] and resumed["environment"]["platform"] == "cpu"
     for group in json.loads((ref / "sweep.json").read_text())["groups"]:
         assert_same_run(ref / "groups" / group, out / "groups" / group)

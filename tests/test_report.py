@@ -504,3 +504,13 @@ def test_an_unfinished_sweep_is_not_compared_with_the_paper(tmp_path):
     assert numeric and all(r["status"] == report.NOT_COMPARABLE for r in numeric)
     welch = next(r for r in rows if r["result"].endswith("faster than normal (Welch P)"))
     assert "unfinished: 1 group(s) have run" in welch["note"]
+
+
+def test_the_setup_says_where_a_sweep_was_resumed():
+    assert report._resumes_text([]) == "never (one uninterrupted command)"
+    assert report._resumes_text(None).startswith("not recorded")
+    h100, h200 = {"device": "NVIDIA H100"}, {"device": "NVIDIA H200"}
+    text = report._resumes_text([{"date": "d1", "environment": h200},
+                                 {"date": "d2", "environment": h100},
+                                 {"date": "d3", "environment": h200}])  # fmt: skip
+    assert text == "3 times (d1 to d3), on NVIDIA H200 x2, NVIDIA H100 x1"
