@@ -334,6 +334,13 @@ def resume_check(out: Path, meta: dict) -> dict | None:
     if recorded.get("layout") != "chunks":
         raise RunFolderError(f"{out} was written without chunk checkpoints; cannot resume it")
     pack, was = meta.get("pack"), recorded.get("pack")
+    if pack and was and pack.get("members") == was.get("members") and pack != was:
+        how = {None: "MJX's dense factorization", "blocks": "block-wise factorization"}
+        raise RunFolderError(
+            f"{out} was run packed with {how.get(was.get('solve'), was.get('solve'))}, not "
+            f"{how.get(pack.get('solve'), pack.get('solve'))}; resume it the same way "
+            f"(MJX_ATRON_BLOCK_SOLVE={1 if was.get('solve') == 'blocks' else 0})"
+        )
     if json.loads(json.dumps(pack)) != was:
         if was:
             members = ", ".join(was["members"])
@@ -344,9 +351,13 @@ def resume_check(out: Path, meta: dict) -> dict | None:
         if key == "command":
             continue
         if json.loads(json.dumps(recorded["config"].get(key))) != json.loads(json.dumps(value)):
+            hint = ""
+            if key == "factorization":
+                on = recorded["config"].get(key) == "small-kernels"
+                hint = f" (MJX_ATRON_SMALL_CHOLESKY={int(on)})"
             raise RunFolderError(
                 f"{out} was started with {key}={recorded['config'].get(key)!r}, not {value!r}; "
-                f"resume with the same settings"
+                f"resume with the same settings{hint}"
             )
     return recorded
 

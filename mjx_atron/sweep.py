@@ -417,6 +417,7 @@ def execute_sweep(
         "pack": pack,
         "resumes": [],
     }
+    recorded_before = dict(recorded or {})
     if recorded is not None:
         this = resume_record(environment()) | {"command": " ".join(sys.argv)}
         manifest["resumes"] = [*manifest.get("resumes", []), this]
@@ -431,6 +432,7 @@ def execute_sweep(
     packs = {g: members for ms in pack_groups(sweep, pack).values() for members in ms
              for g in members} if pack else {}  # fmt: skip
     results = {}
+    results_now, kept = [], []  # groups this command got to the end of; those it found so
     try:
         for g, cs in groups.items():
             robot, physics = cs[0].robot, cs[0].physics
@@ -464,6 +466,7 @@ def execute_sweep(
             elif manifest["groups"][g]["status"] == "complete" or run_complete(folder):
                 bar.update(len(specs) * sweep.n_periods, f"{g}: complete, kept")
                 res = group_result(folder, sweep.period_s)
+                kept.append(g)
             else:
                 bar.note(f"{g}: {len(cs)} cells, {len(specs)} trials in one batch; compiling ...")
                 res = run_group(
@@ -479,6 +482,7 @@ def execute_sweep(
                     resume=resume and (folder / "run.json").is_file(),
                     lanes=lanes,
                 )
+            results_now.append(g)
             manifest["groups"][g].update(
                 status="complete",
                 wall_s=res.wall_s,
@@ -496,6 +500,14 @@ def execute_sweep(
                     f"  {robot:<20} {physics:<9} {c.strategy:<11} alpha {c.alpha:<5g} "
                     f"epsilon {c.epsilon:<4g} x{c.trials}: {describe_velocity(v)}"
                 )
+    except RunFolderError:
+        if recorded is not None and lead and results_now == kept:  # refused before any work
+            manifest["resumes"].pop()
+            if not manifest["resumes"] and "resumes" not in recorded_before:
+                del manifest["resumes"]  # a folder from before resumes were recorded: as it was
+            with write_errors(out, out / "sweep.json"):
+                write_json(out / "sweep.json", manifest)
+        raise
     finally:
         bar.close()
     wall = time.perf_counter() - start

@@ -1,6 +1,7 @@
 """Packed worlds: several robots in one MJX world, each its own experiment, in ordinary folders."""
 
 import json
+import os
 
 import jax
 import jax.numpy as jnp
@@ -169,7 +170,16 @@ def test_packed_sweep_writes_ordinary_group_folders_and_resumes_bit_identically(
         packed_mod.PackWriter.add_chunk = real_add
     with pytest.raises(RunFolderError, match="--pack"):
         execute_sweep(sweep, out, "# pk\n", progress=False, resume=True)
+    before = (out / "sweep.json").read_text()
+    os.environ["MJX_ATRON_BLOCK_SOLVE"] = "1"  # the other arithmetic: refused, nothing recorded
+    try:
+        with pytest.raises(RunFolderError, match="dense factorization, not block-wise"):
+            execute_sweep(sweep, out, "# pk\n", progress=False, resume=True, pack=2)
+    finally:
+        del os.environ["MJX_ATRON_BLOCK_SOLVE"]
+    assert (out / "sweep.json").read_text() == before
     execute_sweep(sweep, out, "# pk\n", progress=False, resume=True, pack=2)
+    assert len(json.loads((out / "sweep.json").read_text())["resumes"]) == 1
     for group in ("two-wheeler__realistic", "snake-4__realistic"):
         a, b = (
             mjx_atron.load_run(ref / "groups" / group),
