@@ -1951,14 +1951,14 @@ def prepare_landscapes(
     landscape_periods: int = 3,
     landscape_repeats: int = 2,
     log=_log_default,
-    physics_only: str | None = None,
+    groups: list[str] | None = None,
 ) -> list[str]:
     """Compute the ground truth of every group in a sweep folder's sweep.toml into its
     landscapes/ cache, whether the group has run yet or not, so that the report only reads it.
 
     A group whose 3^k controllers exceed landscape_limit is left to the report, which samples
-    and adds the controllers its trials ended on. physics_only: that preset's groups alone (one
-    process per preset uses two CPU cores). Returns one line per group saying what was done.
+    and adds the controllers its trials ended on. groups: those groups (ROBOT__PHYSICS) alone,
+    e.g. to use two CPU cores with two processes. Returns one line per group saying what was done.
     """
     from mjx_atron.model import PRESETS
     from mjx_atron.sweep import SweepError, load_sweep
@@ -1973,7 +1973,7 @@ def prepare_landscapes(
     lines = []
     for name, cells in sweep.groups().items():
         morph, physics = sweep.morphologies[cells[0].robot], cells[0].physics
-        if physics_only and physics != physics_only:
+        if groups is not None and name not in groups:
             continue
         csv_path, json_path = landscape_paths(sweep_dir, morph.name, physics)
         active = [m.name for m, on in zip(morph.modules, morph.active, strict=True) if on]
