@@ -144,8 +144,10 @@ def write_errors(out: Path, file: Path | None = None):
 
 def resume_record(env: dict | None, trial_periods_done: int | None = None) -> dict:
     """One entry of a run.json's or sweep.json's "resumes": when, on what, from how far."""
-    return {"date": time.strftime("%Y-%m-%d %H:%M:%S"), "trial_periods_done": trial_periods_done,
-            "environment": env}  # fmt: skip
+    record = {"date": time.strftime("%Y-%m-%d %H:%M:%S"), "environment": env}
+    if trial_periods_done is not None:  # a run's; a sweep's groups keep their own
+        record["trial_periods_done"] = trial_periods_done
+    return record
 
 
 def run_complete(folder: Path) -> bool:
