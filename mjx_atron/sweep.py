@@ -417,13 +417,17 @@ def execute_sweep(
         "pack": pack,
         "resumes": [],
     }
-    recorded_before = dict(recorded or {})
+    had_resumes = "resumes" in manifest  # a folder from before resumes were recorded has none
     if recorded is not None:
         this = resume_record(environment()) | {"command": " ".join(sys.argv)}
         manifest["resumes"] = [*manifest.get("resumes", []), this]
-    if lead:
-        with write_errors(out, out / "sweep.json"):
-            write_json(out / "sweep.json", manifest)
+
+    def save_manifest():
+        if lead:
+            with write_errors(out, out / "sweep.json"):
+                write_json(out / "sweep.json", manifest)
+
+    save_manifest()
     distributed.barrier("sweep started")
     config = TrialConfig(period_s=sweep.period_s, settle_s=sweep.settle_s, reward=sweep.reward)
     bar = Bar(sweep.n_periods * sweep.n_trials, progress, f"{sweep.name}", "trial-period")
@@ -432,7 +436,7 @@ def execute_sweep(
     packs = {g: members for ms in pack_groups(sweep, pack).values() for members in ms
              for g in members} if pack else {}  # fmt: skip
     results = {}
-    results_now, kept = [], []  # groups this command got to the end of; those it found so
+    ran = False  # whether this command has run any group (a refused resume has not)
     try:
         for g, cs in groups.items():
             robot, physics = cs[0].robot, cs[0].physics
@@ -462,11 +466,11 @@ def execute_sweep(
                 )
                 results.update(zip(members, out_list, strict=True))
                 res = results[g]
+                ran = True
             # complete in sweep.json, or finished just before a kill kept sweep.json from saying so
             elif manifest["groups"][g]["status"] == "complete" or run_complete(folder):
                 bar.update(len(specs) * sweep.n_periods, f"{g}: complete, kept")
                 res = group_result(folder, sweep.period_s)
-                kept.append(g)
             else:
                 bar.note(f"{g}: {len(cs)} cells, {len(specs)} trials in one batch; compiling ...")
                 res = run_group(
@@ -482,16 +486,14 @@ def execute_sweep(
                     resume=resume and (folder / "run.json").is_file(),
                     lanes=lanes,
                 )
-            results_now.append(g)
+                ran = True
             manifest["groups"][g].update(
                 status="complete",
                 wall_s=res.wall_s,
                 compile_s=res.compile_s,
                 steps_per_s=res.steps_per_s,
             )
-            if lead:
-                with write_errors(out, out / "sweep.json"):
-                    write_json(out / "sweep.json", manifest)
+            save_manifest()
             offset = 0
             for c in cs:
                 v = res.velocity[offset : offset + c.trials]
@@ -501,12 +503,11 @@ def execute_sweep(
                     f"epsilon {c.epsilon:<4g} x{c.trials}: {describe_velocity(v)}"
                 )
     except RunFolderError:
-        if recorded is not None and lead and results_now == kept:  # refused before any work
+        if recorded is not None and not ran:  # refused before any work: sweep.json as it was
             manifest["resumes"].pop()
-            if not manifest["resumes"] and "resumes" not in recorded_before:
-                del manifest["resumes"]  # a folder from before resumes were recorded: as it was
-            with write_errors(out, out / "sweep.json"):
-                write_json(out / "sweep.json", manifest)
+            if not had_resumes:
+                del manifest["resumes"]
+            save_manifest()
         raise
     finally:
         bar.close()
@@ -514,8 +515,7 @@ def execute_sweep(
     manifest.update(status="complete", wall_s=wall)
     if not lead:
         return out
-    with write_errors(out, out / "sweep.json"):
-        write_json(out / "sweep.json", manifest)
+    save_manifest()
     print(
         f"sweep {sweep.name}: {sweep.n_trials} trials x {sweep.minutes:g} min "
         f"({sweep.trial_hours():.1f} trial-hours) in {wall:.1f} s; mean velocity over the last "
