@@ -13,6 +13,9 @@ set -uo pipefail
 # The factorizations docs/paper-gpu was started with (block-wise, one-kernel Cholesky: 1.42x the
 # library's on the packed world, benchmarks/NOTES.md 2026-12-15); resume refuses any other.
 export MJX_ATRON_BLOCK_SOLVE=${MJX_ATRON_BLOCK_SOLVE:-1} MJX_ATRON_SMALL_CHOLESKY=${MJX_ATRON_SMALL_CHOLESKY:-1}
+# Jax's compilation cache in the tree, so that `carry: [".jax-cache"]` brings the last call's
+# programs (a cache hit needs the same jax, GPU model and program; anything else compiles anew).
+export MJX_ATRON_CACHE_DIR=${MJX_ATRON_CACHE_DIR:-$PWD/.jax-cache}
 secs=$1
 out=${2:-${OUT:-.}}
 tgz=${PAPER_GPU_TGZ:-docs/paper-gpu/run.tgz}
@@ -36,4 +39,7 @@ if [ $rc -eq 0 ] && [ $left -gt 30 ]; then
     tail -3 "$out/report.log"
 fi
 tar czf - -C runs paper-gpu | split -b 15M - "$out/paper-gpu.tgz."
+if [ -d "$MJX_ATRON_CACHE_DIR" ]; then
+    tar czf - -C "$MJX_ATRON_CACHE_DIR" . | split -b 15M - "$out/jax-cache.tgz."
+fi
 ls -la "$out"

@@ -62,6 +62,18 @@ def add_study_commands(sub, positive, float_in) -> None:
     )
     land.add_argument("--seed", type=positive("seed", int, 2**31), default=1)
     land.add_argument("--out", type=Path, help="new folder (default landscape-ROBOT-PHYSICS)")
+    land.add_argument(
+        "--batch",
+        type=positive("batch", int, 10**7),
+        default=0,
+        help="runs per compiled batch (default 64 on a CPU, 8192 on a GPU)",
+    )
+    land.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue the unfinished landscape in --out (from its landscape.partial.npz) with "
+        "the options it was started with",
+    )
 
     bench = sub.add_parser("bench", help="throughput: MJX on this device against native MuJoCo")
     bench.add_argument("--robots", default="two-wheeler,quadrupedal,walker,millipede-12")
@@ -247,7 +259,7 @@ def _final_controllers(folder: Path) -> list[str]:
 
 
 def cmd_landscape(args, usage_error, morphology_of) -> int:
-    from mjx_atron.landscape import compute_landscape, write_landscape
+    from mjx_atron.landscape import PARTIAL, CheckpointError, compute_landscape, write_landscape
     from mjx_atron.results import create_run_folder
 
     morph = morphology_of(args)
@@ -256,8 +268,13 @@ def cmd_landscape(args, usage_error, morphology_of) -> int:
     if not morph.active.any():
         raise usage_error(f"robot {morph.name!r} has no active module")
     out = args.out or Path(f"landscape-{morph.name}-{args.physics}")
-    if out.exists():
-        raise usage_error(f"output folder {out} already exists; choose a new --out")
+    partial = out / PARTIAL
+    if args.resume:
+        if not partial.is_file():
+            raise usage_error(f"--resume: {out} holds no unfinished landscape ({PARTIAL})")
+    elif out.exists() and not (out.is_dir() and not any(out.iterdir())):
+        hint = "; add --resume to continue its unfinished landscape" if partial.is_file() else ""
+        raise usage_error(f"output folder {out} already exists; choose a new --out{hint}")
     extra = []
     for folder in args.from_run:
         ends = _final_controllers(folder)
@@ -270,18 +287,26 @@ def cmd_landscape(args, usage_error, morphology_of) -> int:
         f"{morph.name}: {k} active modules, {space:,} controllers; evaluating {how}, "
         f"{args.repeats} repeats x {args.periods} periods, {args.physics} physics ..."
     )
-    land = compute_landscape(
-        morph,
-        args.physics,
-        args.periods,
-        args.repeats,
-        args.limit,
-        extra,
-        args.tolerance,
-        seed=args.seed,
-    )
-    create_run_folder(out)
+    if not args.resume:
+        create_run_folder(out, allow_empty=True)
+    try:
+        land = compute_landscape(
+            morph,
+            args.physics,
+            args.periods,
+            args.repeats,
+            args.limit,
+            extra,
+            args.tolerance,
+            batch=args.batch,
+            seed=args.seed,
+            checkpoint=partial,
+            log=lambda line: print(line, flush=True),
+        )
+    except CheckpointError as e:
+        raise usage_error(f"{e}; rerun with those options or choose a new --out") from None
     write_landscape(land, morph, out)
+    partial.unlink()
     order = land.order()
     print(f"{'controller':<14} {'velocity m/s':>12} {'sd':>8}  optimal")
     for i in order[:10]:

@@ -8,13 +8,22 @@ their spread shows how sensitive a gait is to tiny perturbations. The optimal se
 controller whose mean velocity is within `tolerance` (relative) of the best, so symmetric twins
 are all in it. Where 3^k controllers are too many, a uniform random sample is evaluated, plus
 every controller named in `extra` (e.g. those learning trials ended on).
+
+A long landscape (the walker's 531,441 controllers) is checkpointed: the runs done so far go
+to a `.partial.npz` file after the first batch and then every `save_every_s`, and the same
+call with the same checkpoint continues from there, in the batches it was started with, so its
+numbers are those of an uninterrupted computation.
 """
 
 from __future__ import annotations
 
+import hashlib
 import itertools
+import json
 import math
+import os
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -81,6 +90,48 @@ def controller_space(n_active: int, limit: int, extra=(), seed: int = 0):
     return digits.astype(np.int32), False
 
 
+PARTIAL = "landscape.partial.npz"  # the checkpoint in a `landscape` output folder
+
+
+class CheckpointError(ValueError):
+    """A landscape checkpoint that belongs to another computation, or cannot be read."""
+
+
+def _digest(*arrays: np.ndarray) -> str:
+    h = hashlib.sha256()
+    for a in arrays:
+        h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()[:16]
+
+
+def _load_checkpoint(path: Path, settings: dict, n: int, periods: int):
+    """(velocities so far, runs done, batch) of a checkpoint of this computation, else raises."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            saved = json.loads(str(z["settings"]))
+            out, done, batch = z["velocities"], int(z["done"]), int(z["batch"])
+    except (OSError, ValueError, KeyError) as e:
+        raise CheckpointError(f"cannot read the landscape checkpoint {path}: {e}") from None
+    differ = sorted(k for k in settings.keys() | saved.keys() if settings.get(k) != saved.get(k))
+    if differ:
+        was = ", ".join(f"{k}={saved.get(k)!r}" for k in differ if k != "runs")
+        was = f": it has {was}" if was else ""
+        raise CheckpointError(
+            f"the landscape checkpoint {path} was started with other settings "
+            f"({', '.join(differ)} differ{was})"
+        )
+    if out.shape != (n, periods) or not 0 <= done <= n or batch < 1:
+        raise CheckpointError(f"the landscape checkpoint {path} is damaged (shape {out.shape})")
+    return out, done, batch
+
+
+def _save_checkpoint(path: Path, settings: dict, out: np.ndarray, done: int, batch: int) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as f:
+        np.savez(f, velocities=out, done=done, batch=batch, settings=json.dumps(settings))
+    os.replace(tmp, path)  # a kill mid-write leaves the previous checkpoint whole
+
+
 class Evaluator:
     """Runs fixed controllers of one robot in batches: one compiled program per batch size."""
 
@@ -113,19 +164,52 @@ class Evaluator:
 
         self._fn = jax.jit(jax.vmap(one))
 
-    def velocities(self, codes: np.ndarray, yaw: np.ndarray, batch: int) -> np.ndarray:
-        """(C, periods) velocities of controllers codes (C, k), in batches of `batch`."""
+    def velocities(
+        self,
+        codes: np.ndarray,
+        yaw: np.ndarray,
+        batch: int,
+        checkpoint: Path | None = None,
+        settings: dict | None = None,
+        save_every_s: float = 10.0,
+        log: Callable[[str], None] | None = None,
+    ) -> np.ndarray:
+        """(C, periods) velocities of controllers codes (C, k), in batches of `batch`.
+
+        checkpoint: a file to continue from (when it exists; its batch size is kept) and to
+        save progress to; settings: what must match for a checkpoint to be continued.
+        """
         n = len(codes)
         actions = np.zeros((n, self.morph.n_modules), np.int32)
         actions[:, self.active] = codes
-        out = np.zeros((n, self.periods), np.float32)
-        for s in range(0, n, batch):
+        out, start = np.zeros((n, self.periods), np.float32), 0
+        if checkpoint is not None:
+            settings = dict(settings or {}, runs=_digest(codes, yaw))
+            if checkpoint.exists():
+                out, start, batch = _load_checkpoint(checkpoint, settings, n, self.periods)
+                if log:
+                    log(f"continuing from {checkpoint.name}: {start:,} of {n:,} runs done")
+        t0, saved = time.perf_counter(), -math.inf  # the first batch is always saved
+        for s in range(start, n, batch):
             a, y = actions[s : s + batch], yaw[s : s + batch]
             k = len(a)
             if k < batch:  # pad the last batch so every call uses one compiled shape
                 a = np.concatenate([a, np.repeat(a[-1:], batch - k, 0)])
                 y = np.concatenate([y, np.repeat(y[-1:], batch - k, 0)])
             out[s : s + k] = np.asarray(self._fn(jnp.asarray(a), jnp.asarray(y)))[:k]
+            now, done = time.perf_counter(), s + k
+            if checkpoint is not None and (now - saved >= save_every_s or done == n):
+                try:
+                    _save_checkpoint(checkpoint, settings, out, done, batch)
+                except OSError as e:  # computed all the same, only not resumable
+                    if log:
+                        log(f"cannot save the checkpoint {checkpoint}: {e.strerror}; going on")
+                    checkpoint = None
+                saved = now
+                if log and done < n:
+                    rate = (done - start) / (now - t0)
+                    log(f"{done:,} of {n:,} runs ({done / n:.0%}), "
+                        f"~{(n - done) / rate / 60:.0f} min left")  # fmt: skip
         return out
 
 
@@ -153,8 +237,16 @@ def compute_landscape(
     batch: int = 0,
     seed: int = 0,
     config: TrialConfig | None = None,
+    checkpoint: Path | None = None,
+    save_every_s: float = 10.0,
+    log: Callable[[str], None] | None = None,
 ) -> Landscape:
-    """Evaluate every controller (or a sample) and mark the optimal set."""
+    """Evaluate every controller (or a sample) and mark the optimal set.
+
+    checkpoint: continue from this file when it holds a checkpoint of the same computation
+    (else CheckpointError), and save progress there every save_every_s; the caller removes it
+    once the landscape is written.
+    """
     if periods < 2:
         raise ValueError("periods must be at least 2 (the first is dropped as the transient)")
     start = time.perf_counter()
@@ -167,7 +259,20 @@ def compute_landscape(
     if batch <= 0:
         batch = min(len(all_codes), 64 if jax.default_backend() == "cpu" else 8192)
     ev = Evaluator(morph, physics, periods, config)
-    v = ev.velocities(all_codes, yaw, batch)[:, 1:].reshape(n, repeats * (periods - 1))
+    settings = {
+        "robot": morph.name,
+        "morphology": _digest(np.frombuffer(json.dumps(morph.to_dict()).encode(), np.uint8)),
+        "physics": physics,
+        "periods": periods,
+        "repeats": repeats,
+        "limit": limit,
+        "seed": seed,
+        "extras": len(extra),
+        "config": repr(ev.trial.config),
+    }
+    v = ev.velocities(all_codes, yaw, batch, checkpoint, settings, save_every_s, log)[
+        :, 1:
+    ].reshape(n, repeats * (periods - 1))
     mean, std = v.mean(axis=1), v.std(axis=1)
     best = mean.max()
     optimal = mean >= best * (1 - tolerance)

@@ -473,8 +473,11 @@ def read_landscape_cache(csv_path: Path, json_path: Path, n_active: int) -> Grou
     )
 
 
-def _compute_landscape(morph, physics, config: dict, limit, extra, periods, repeats):
-    """Run mjx_atron.landscape for one robot (imports jax; minutes on a CPU)."""
+def _compute_landscape(morph, physics, config: dict, limit, extra, periods, repeats,
+                       checkpoint=None, log=None):  # fmt: skip
+    """Run mjx_atron.landscape for one robot (imports jax; minutes on a CPU), continuing from
+    and saving to `checkpoint` (landscape.CheckpointError when it belongs to other settings).
+    """
     from mjx_atron import landscape as ls
     from mjx_atron.trial import TrialConfig
 
@@ -492,6 +495,8 @@ def _compute_landscape(morph, physics, config: dict, limit, extra, periods, repe
         extra=extra,
         tolerance=TOLERANCE,
         config=trial_config,
+        checkpoint=checkpoint,
+        log=log,
     )
     mean, std, opt = land.mean_velocity, land.std_velocity, land.optimal
     controllers, enumerated, wall = land.controllers, land.enumerated, land.wall_s
@@ -1923,9 +1928,25 @@ def _prepare_landscape(g: Group, sweep_dir: Path, cfg: dict, limit, periods, rep
 def _landscape_into_cache(morph, physics, cfg, limit, extra, periods, repeats, active, sweep_dir,
                           log):  # fmt: skip
     """Compute a landscape and cache it in sweep_dir/landscapes: (landscape or None, a note)."""
+    from mjx_atron.landscape import CheckpointError
+
     csv_path, json_path = landscape_paths(sweep_dir, morph.name, physics)
+    # An interrupted computation (a GPU call's time limit, say) continues from here next time.
+    partial = csv_path.with_suffix(".partial.npz")
     try:
-        land = _compute_landscape(morph, physics, cfg, limit, extra, periods, repeats)
+        partial.parent.mkdir(parents=True, exist_ok=True)
+        checkpoint = partial
+    except OSError:
+        checkpoint = None  # a read-only folder: computed all the same, and not cached (below)
+    try:
+        try:
+            land = _compute_landscape(morph, physics, cfg, limit, extra, periods, repeats,
+                                      checkpoint=checkpoint, log=log)  # fmt: skip
+        except CheckpointError as e:
+            log(f"{morph.name} ({physics}): {e}: starting it anew")
+            partial.unlink()
+            land = _compute_landscape(morph, physics, cfg, limit, extra, periods, repeats,
+                                      checkpoint=partial, log=log)  # fmt: skip
     except Exception as e:  # noqa: BLE001 - the report renders without a landscape, saying why
         log(f"{morph.name} ({physics}): landscape failed: {e}")
         return None, f"could not be computed: {type(e).__name__}: {e}"
@@ -1938,6 +1959,7 @@ def _landscape_into_cache(morph, physics, cfg, limit, extra, periods, repeats, a
     }
     try:
         write_landscape_cache(land, csv_path, json_path, extra_meta)
+        partial.unlink(missing_ok=True)
         land.files = (csv_path, json_path)
         note += f" and cached in `{csv_path.relative_to(sweep_dir)}`"
     except OSError as e:

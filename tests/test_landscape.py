@@ -3,8 +3,14 @@
 import csv
 
 import numpy as np
+import pytest
 
-from mjx_atron.landscape import compute_landscape, controller_space, write_landscape
+from mjx_atron.landscape import (
+    CheckpointError,
+    compute_landscape,
+    controller_space,
+    write_landscape,
+)
 from mjx_atron.morphology import get_robot
 
 
@@ -30,3 +36,33 @@ def test_two_wheeler_best_controllers_drive_both_wheels_the_same_way(tmp_path):
     assert optimal and all({c[1], c[2]} == {"R", "L"} for c in optimal)
     assert v[0] > 2 * np.median(v)
     assert (tmp_path / "landscape.png").stat().st_size > 10_000
+
+
+class Interrupted(Exception):
+    pass
+
+
+def test_an_interrupted_landscape_continues_to_the_numbers_of_an_uninterrupted_one(tmp_path):
+    morph, args = get_robot("two-wheeler"), dict(periods=2, repeats=1, batch=8)
+    whole = compute_landscape(morph, "realistic", **args)
+    partial, lines = tmp_path / "land.partial.npz", []
+
+    def stop_after_two_saves(line):
+        lines.append(line)
+        if len(lines) == 2:
+            raise Interrupted
+
+    with pytest.raises(Interrupted):
+        compute_landscape(morph, "realistic", **args, checkpoint=partial, save_every_s=0,
+                          log=stop_after_two_saves)  # fmt: skip
+    assert lines[1].startswith("16 of 27 runs")
+    with pytest.raises(CheckpointError, match=r"repeats, runs differ: it has repeats=1"):
+        compute_landscape(morph, "realistic", periods=2, repeats=2, checkpoint=partial)
+    lines.clear()
+    # batch 27 asked for: the checkpoint's batch of 8 is kept, so the lanes are the same
+    resumed = compute_landscape(morph, "realistic", periods=2, repeats=1, batch=27,
+                                checkpoint=partial, log=lines.append)  # fmt: skip
+    assert lines[0].endswith("16 of 27 runs done")
+    np.testing.assert_array_equal(resumed.mean_velocity, whole.mean_velocity)
+    np.testing.assert_array_equal(resumed.std_velocity, whole.std_velocity)
+    assert resumed.controllers == whole.controllers

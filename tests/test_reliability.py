@@ -312,3 +312,28 @@ def test_a_killed_sweep_resumes_keeping_its_complete_groups(tmp_path):
     assert "--resume" in resumed["command"] and resumed["environment"]["platform"] == "cpu"
     for group in json.loads((ref / "sweep.json").read_text())["groups"]:
         assert_same_run(ref / "groups" / group, out / "groups" / group)
+
+
+def test_a_killed_landscape_resumes_to_the_uninterrupted_one(tmp_path):
+    """SIGKILL after its first checkpoint, then `landscape --resume`: the same landscape.csv."""
+    land = ["landscape", "two-wheeler", "--periods", "2", "--repeats", "1", "--batch", "1"]
+    ref, out = tmp_path / "ref", tmp_path / "land"
+    assert cli(*land, "--out", ref).returncode == 0
+    env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONWARNINGS="ignore")
+    p = subprocess.Popen([sys.executable, "-m", "mjx_atron", *land, "--out", str(out)], env=env,
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    partial, deadline = out / "landscape.partial.npz", time.time() + 300
+    while not partial.is_file() and p.poll() is None and time.time() < deadline:
+        time.sleep(0.02)
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+    assert partial.is_file() and not (out / "landscape.csv").exists()
+    assert_usage_error(cli(*land, "--out", out), "already exists", "--resume")
+    assert_usage_error(cli(*land[:-2], "--batch", "1", "--seed", "2", "--out", out, "--resume"),
+                       "seed", "it has", "seed=1")  # fmt: skip
+    r = cli(*land, "--out", out, "--resume")
+    assert r.returncode == 0, r.stderr
+    assert "continuing from landscape.partial.npz" in r.stdout
+    assert (out / "landscape.csv").read_text() == (ref / "landscape.csv").read_text()
+    assert not partial.exists()
+    assert_usage_error(cli(*land, "--out", out, "--resume"), "holds no unfinished landscape")

@@ -426,7 +426,7 @@ def test_the_landscape_limit_reaches_the_landscape(tmp_path):
         p.unlink()
     seen = []
 
-    def record(morph, physics, config, limit, extra, periods, repeats):
+    def record(morph, physics, config, limit, extra, periods, repeats, **kw):
         seen.append((morph.name, limit))
         raise RuntimeError("no physics in this test")
 
