@@ -6,9 +6,11 @@
 #
 # Reads the folder so far from $PAPER_GPU_TGZ (default docs/paper-gpu/run.tgz, committed between
 # sessions) when there. SIGTERM at SECONDS lets the sweep finish and write the chunk in flight
-# (a minute or so, plus a compile under way; SIGKILL 150 s later), so nothing is lost. The folder goes to OUT/paper-gpu.tgz.* (15 MB pieces:
-# `cat OUT/paper-gpu.tgz.* | tar xzf - -C runs`). Once the sweep is complete, the time left
-# computes its ground-truth landscapes on the GPU (`report --landscape-limit 6561`).
+# (a minute or so, plus a compile under way; SIGKILL 150 s later), so nothing is lost. The
+# folder goes to OUT/paper-gpu.tgz.* (15 MB pieces: `cat OUT/paper-gpu.tgz.* | tar xzf - -C
+# runs`), jax's compilation cache to OUT/jax-cache.tgz.* (unpack into .jax-cache and carry it).
+# Once the sweep is complete, the time left computes its ground-truth landscapes on the GPU
+# (`report --landscape-limit 6561`; one cut short continues from its checkpoint next call).
 set -uo pipefail
 # The factorizations docs/paper-gpu was started with (block-wise, one-kernel Cholesky: 1.42x the
 # library's on the packed world, benchmarks/NOTES.md 2026-12-15); resume refuses any other.
