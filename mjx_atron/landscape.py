@@ -189,7 +189,7 @@ class Evaluator:
                 out, start, batch = _load_checkpoint(checkpoint, settings, n, self.periods)
                 if log:
                     log(f"continuing from {checkpoint.name}: {start:,} of {n:,} runs done")
-        t0, saved = time.perf_counter(), -math.inf  # the first batch is always saved
+        t0, saved, first = time.perf_counter(), -math.inf, None  # the first batch is saved
         for s in range(start, n, batch):
             a, y = actions[s : s + batch], yaw[s : s + batch]
             k = len(a)
@@ -206,10 +206,15 @@ class Evaluator:
                         log(f"cannot save the checkpoint {checkpoint}: {e.strerror}; going on")
                     checkpoint = None
                 saved = now
-                if log and done < n:
-                    rate = (done - start) / (now - t0)
-                    log(f"{done:,} of {n:,} runs ({done / n:.0%}), "
-                        f"~{(n - done) / rate / 60:.0f} min left")  # fmt: skip
+                if log and done < n and first is None:
+                    log(f"{done:,} of {n:,} runs ({done / n:.0%}), the first batch with its "
+                        f"compile in {now - t0:.0f} s")  # fmt: skip
+                elif log and done < n:  # the rate after the first batch, without its compile
+                    left = (n - done) * (now - first[0]) / (done - first[1])
+                    left = f"{left / 60:.0f} min" if left >= 120 else f"{left:.0f} s"
+                    log(f"{done:,} of {n:,} runs ({done / n:.0%}), ~{left} left")
+            if first is None:
+                first = (time.perf_counter(), done)
         return out
 
 
