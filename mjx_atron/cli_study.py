@@ -269,12 +269,11 @@ def cmd_landscape(args, usage_error, morphology_of) -> int:
         raise usage_error(f"robot {morph.name!r} has no active module")
     out = args.out or Path(f"landscape-{morph.name}-{args.physics}")
     partial = out / PARTIAL
-    if args.resume:
-        if not partial.is_file():
-            raise usage_error(f"--resume: {out} holds no unfinished landscape ({PARTIAL})")
-    elif out.exists() and not (out.is_dir() and not any(out.iterdir())):
-        hint = "; add --resume to continue its unfinished landscape" if partial.is_file() else ""
-        raise usage_error(f"output folder {out} already exists; choose a new --out{hint}")
+    if args.resume and not partial.is_file():
+        raise usage_error(f"--resume: {out} holds no unfinished landscape ({PARTIAL})")
+    if not args.resume and partial.is_file():
+        raise usage_error(f"output folder {out} already exists; choose a new --out; add "
+                          "--resume to continue its unfinished landscape")  # fmt: skip
     extra = []
     for folder in args.from_run:
         ends = _final_controllers(folder)
@@ -283,12 +282,12 @@ def cmd_landscape(args, usage_error, morphology_of) -> int:
     k = int(morph.active.sum())
     space = 3**k
     how = "all" if space <= args.limit else f"a sample of {args.limit} (plus {len(extra)} ended on)"
+    if not args.resume:
+        create_run_folder(out, allow_empty=True)  # (an empty one: killed before its checkpoint)
     print(
         f"{morph.name}: {k} active modules, {space:,} controllers; evaluating {how}, "
         f"{args.repeats} repeats x {args.periods} periods, {args.physics} physics ..."
     )
-    if not args.resume:
-        create_run_folder(out, allow_empty=True)
     try:
         land = compute_landscape(
             morph,

@@ -97,10 +97,10 @@ class CheckpointError(ValueError):
     """A landscape checkpoint that belongs to another computation, or cannot be read."""
 
 
-def _digest(*arrays: np.ndarray) -> str:
+def _digest(*parts: bytes | np.ndarray) -> str:
     h = hashlib.sha256()
-    for a in arrays:
-        h.update(np.ascontiguousarray(a).tobytes())
+    for p in parts:
+        h.update(p if isinstance(p, bytes) else np.ascontiguousarray(p).tobytes())
     return h.hexdigest()[:16]
 
 
@@ -266,7 +266,7 @@ def compute_landscape(
     ev = Evaluator(morph, physics, periods, config)
     settings = {
         "robot": morph.name,
-        "morphology": _digest(np.frombuffer(json.dumps(morph.to_dict()).encode(), np.uint8)),
+        "morphology": _digest(json.dumps(morph.to_dict()).encode()),
         "physics": physics,
         "periods": periods,
         "repeats": repeats,
@@ -275,9 +275,8 @@ def compute_landscape(
         "extras": len(extra),
         "config": repr(ev.trial.config),
     }
-    v = ev.velocities(all_codes, yaw, batch, checkpoint, settings, save_every_s, log)[
-        :, 1:
-    ].reshape(n, repeats * (periods - 1))
+    v = ev.velocities(all_codes, yaw, batch, checkpoint, settings, save_every_s, log)
+    v = v[:, 1:].reshape(n, repeats * (periods - 1))
     mean, std = v.mean(axis=1), v.std(axis=1)
     best = mean.max()
     optimal = mean >= best * (1 - tolerance)
