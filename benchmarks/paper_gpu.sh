@@ -22,7 +22,12 @@ secs=$1
 out=${2:-${OUT:-.}}
 tgz=${PAPER_GPU_TGZ:-docs/paper-gpu/run.tgz}
 mkdir -p runs
-if [ -f "$tgz" ]; then rm -rf runs/paper-gpu && tar xzf "$tgz" -C runs; fi
+# A warm device machine keeps ignored folders between calls: there runs/paper-gpu is the last
+# call's folder, newer than the tgz that travelled with the tree (marker written below).
+if [ -f runs/.paper-gpu-local ] && [ -d runs/paper-gpu ]; then
+    echo "continuing runs/paper-gpu left by the last call on this machine"
+elif [ -f "$tgz" ]; then rm -rf runs/paper-gpu && tar xzf "$tgz" -C runs; fi
+rm -f runs/.paper-gpu-local
 resume=()
 if [ -d runs/paper-gpu ]; then resume=(--resume); fi
 timeout -k 150 "$secs" python3 -m mjx_atron sweep sweeps/paper.toml --out runs/paper-gpu \
@@ -41,6 +46,7 @@ if [ $rc -eq 0 ] && [ $left -gt 30 ]; then
     tail -3 "$out/report.log"
 fi
 tar czf - -C runs paper-gpu | split -b 15M - "$out/paper-gpu.tgz."
+touch runs/.paper-gpu-local
 if [ -d "$MJX_ATRON_CACHE_DIR" ]; then
     tar czf - -C "$MJX_ATRON_CACHE_DIR" . | split -b 15M - "$out/jax-cache.tgz."
 fi
