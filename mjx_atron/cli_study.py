@@ -315,7 +315,8 @@ def cmd_landscape(args, usage_error, morphology_of) -> int:
         )
     print(
         f"{int(land.optimal.sum())} controllers within {land.tolerance:.0%} of the best; "
-        f"{'enumerated' if land.enumerated else 'sampled'}; {land.wall_s:.1f} s; "
+        f"{'enumerated' if land.enumerated else 'sampled'}; {land.wall_s:.1f} s"
+        f"{f' over {land.calls} calls' if land.calls > 1 else ''}; "
         f"wrote {out}/landscape.csv, landscape.png, landscape.json"
     )
     return 0

@@ -51,7 +51,8 @@ class Landscape:
     tolerance: float
     periods: int
     repeats: int
-    wall_s: float
+    wall_s: float  # of every call that computed it (a resumed one's earlier calls included)
+    calls: int = 1  # commands it took: 1 + resumes from a checkpoint
 
     def order(self) -> np.ndarray:
         return np.argsort(-self.mean_velocity, kind="stable")
@@ -105,11 +106,16 @@ def _digest(*parts: bytes | np.ndarray) -> str:
 
 
 def _load_checkpoint(path: Path, settings: dict, n: int, periods: int):
-    """(velocities so far, runs done, batch) of a checkpoint of this computation, else raises."""
+    """(velocities so far, runs done, batch, seconds spent, calls) of a checkpoint of this
+    computation, else raises.
+    """
     try:
         with np.load(path, allow_pickle=False) as z:
             saved = json.loads(str(z["settings"]))
             out, done, batch = z["velocities"], int(z["done"]), int(z["batch"])
+            # checkpoints from before these were kept: their time is unknown, counted as 0
+            spent = float(z["spent_s"]) if "spent_s" in z.files else 0.0
+            calls = int(z["calls"]) if "calls" in z.files else 1
     except (OSError, ValueError, KeyError) as e:
         raise CheckpointError(f"cannot read the landscape checkpoint {path}: {e}") from None
     differ = sorted(k for k in settings.keys() | saved.keys() if settings.get(k) != saved.get(k))
@@ -122,13 +128,16 @@ def _load_checkpoint(path: Path, settings: dict, n: int, periods: int):
         )
     if out.shape != (n, periods) or not 0 <= done <= n or batch < 1:
         raise CheckpointError(f"the landscape checkpoint {path} is damaged (shape {out.shape})")
-    return out, done, batch
+    return out, done, batch, spent, calls
 
 
-def _save_checkpoint(path: Path, settings: dict, out: np.ndarray, done: int, batch: int) -> None:
+def _save_checkpoint(
+    path: Path, settings: dict, out: np.ndarray, done: int, batch: int, spent: float, calls: int
+) -> None:
     tmp = path.with_name(path.name + ".tmp")
     with open(tmp, "wb") as f:
-        np.savez(f, velocities=out, done=done, batch=batch, settings=json.dumps(settings))
+        np.savez(f, velocities=out, done=done, batch=batch, settings=json.dumps(settings),
+                 spent_s=spent, calls=calls)  # fmt: skip
     os.replace(tmp, path)  # a kill mid-write leaves the previous checkpoint whole
 
 
@@ -140,6 +149,8 @@ class Evaluator:
         self.trial = Trial(build_robot(morph, physics), config or TrialConfig())
         self.periods = periods
         self.active = np.flatnonzero(morph.active)
+        # what the checkpoint continued from recorded: seconds of earlier calls, calls so far
+        self.earlier_s, self.calls = 0.0, 1
         trial = self.trial
         qpos0 = jnp.asarray(trial.robot.mj_model.qpos0)
 
@@ -186,7 +197,10 @@ class Evaluator:
         if checkpoint is not None:
             settings = dict(settings or {}, runs=_digest(codes, yaw))
             if checkpoint.exists():
-                out, start, batch = _load_checkpoint(checkpoint, settings, n, self.periods)
+                out, start, batch, self.earlier_s, calls = _load_checkpoint(
+                    checkpoint, settings, n, self.periods
+                )
+                self.calls = calls + 1
                 if log:
                     log(f"continuing from {checkpoint.name}: {start:,} of {n:,} runs done")
         t0, saved, first = time.perf_counter(), -math.inf, None  # the first batch is saved
@@ -200,7 +214,8 @@ class Evaluator:
             now, done = time.perf_counter(), s + k
             if checkpoint is not None and (now - saved >= save_every_s or done == n):
                 try:
-                    _save_checkpoint(checkpoint, settings, out, done, batch)
+                    spent = self.earlier_s + now - t0
+                    _save_checkpoint(checkpoint, settings, out, done, batch, spent, self.calls)
                 except OSError as e:  # computed all the same, only not resumable
                     if log:
                         log(f"cannot save the checkpoint {checkpoint}: {e.strerror}; going on")
@@ -292,7 +307,8 @@ def compute_landscape(
         tolerance,
         periods,
         repeats,
-        time.perf_counter() - start,
+        ev.earlier_s + time.perf_counter() - start,
+        ev.calls,
     )
 
 
@@ -380,6 +396,7 @@ def write_landscape(land: Landscape, morph: Morphology, out: Path) -> None:
         "best_velocity": float(land.mean_velocity.max()),
         "optimal": [land.controllers[i] for i in order if land.optimal[i]],
         "wall_s": land.wall_s,
+        "calls": land.calls,
         "morphology": morph.to_dict(),
     }
     (out / "landscape.json").write_text(json.dumps(meta, indent=2) + "\n")

@@ -380,8 +380,9 @@ class GroundTruth:
     tolerance: float
     periods: int
     repeats: int
-    wall_s: float
+    wall_s: float  # every call's that computed it (resumes from a checkpoint included)
     origin: str = "cached"  # or "computed"
+    calls: int = 1
     files: tuple = ()
 
     def order(self) -> np.ndarray:
@@ -439,6 +440,7 @@ def write_landscape_cache(land: GroundTruth, csv_path: Path, json_path: Path, ex
         "best_velocity": land.best[1],
         "optimal": land.optimal_letters,
         "wall_s": land.wall_s,
+        "calls": land.calls,
         **extra,
     }
     json_path.write_text(json.dumps(_clean(meta), indent=2) + "\n")
@@ -469,6 +471,7 @@ def read_landscape_cache(csv_path: Path, json_path: Path, n_active: int) -> Grou
         repeats=int(meta.get("repeats", 0)),
         wall_s=float(meta.get("wall_s", 0.0)),
         origin="cached",
+        calls=int(meta.get("calls", 1)),
         files=(csv_path, json_path),
     )
 
@@ -514,6 +517,7 @@ def _compute_landscape(morph, physics, config: dict, limit, extra, periods, repe
         repeats=repeats,
         wall_s=float(wall),
         origin="computed",
+        calls=land.calls,
     )
 
 
@@ -1950,7 +1954,9 @@ def _landscape_into_cache(morph, physics, cfg, limit, extra, periods, repeats, a
     except Exception as e:  # noqa: BLE001 - the report renders without a landscape, saying why
         log(f"{morph.name} ({physics}): landscape failed: {e}")
         return None, f"could not be computed: {type(e).__name__}: {e}"
-    note = f"computed now in {land.wall_s:.0f} s"
+    note = f"computed now in {land.wall_s:.0f} s" + (
+        f" over {land.calls} calls" if land.calls > 1 else ""
+    )
     extra_meta = {
         "active_modules": active,
         "extras": extra if not land.enumerated else [],
@@ -2075,7 +2081,7 @@ def _section_setup(doc, sweep, groups, cells, missing, man):
             f"{env.get('device', '?')} ({env.get('platform', '?')}, "
             f"{env.get('device_count', '?')} device(s))",
         ],
-        ["resumed", _resumes_text(man.get("resumes"))],
+        ["resumed", _resumes_text(man.get("resumes"), env)],
         [
             "versions",
             ", ".join(
@@ -2083,7 +2089,9 @@ def _section_setup(doc, sweep, groups, cells, missing, man):
                 for k in ("mjx_atron", "python", "jax", "mujoco", "mujoco_mjx")
                 if k in env
             )
-            + (f"; git {str(env.get('git_commit'))[:12]}" if env.get("git_commit") else ""),
+            + (f"; git {str(env.get('git_commit'))[:12]}" if env.get("git_commit") else "")
+            + (" with uncommitted changes" if env.get("git_dirty") else "")
+            + (f"; source {env['source_digest']}" if env.get("source_digest") else ""),
         ],
     ]
     doc.table(["", ""], rows)
@@ -2142,8 +2150,10 @@ def _section_setup(doc, sweep, groups, cells, missing, man):
         doc.note(m)
 
 
-def _resumes_text(resumes: list[dict] | None) -> str:
-    """The sweep.json's resumes in a line: how many, when, on which devices."""
+def _resumes_text(resumes: list[dict] | None, start: dict | None = None) -> str:
+    """The sweep.json's resumes in a line: how many, when, on which devices, and whether the
+    package's source (results.source_digest) was the start's throughout.
+    """
     if resumes is None:
         return "not recorded (a folder from before resumes were recorded)"
     if not resumes:
@@ -2154,7 +2164,16 @@ def _resumes_text(resumes: list[dict] | None) -> str:
         devices[d] = devices.get(d, 0) + 1
     on = ", ".join(f"{d} x{n}" for d, n in devices.items())
     dates = [str(r.get("date", "?")) for r in resumes]
-    return f"{len(resumes)} times ({dates[0]} to {dates[-1]}), on {on}"
+    text = f"{len(resumes)} times ({dates[0]} to {dates[-1]}), on {on}"
+    digests = [(start or {}).get("source_digest")]
+    digests += [(r.get("environment") or {}).get("source_digest") for r in resumes]
+    if all(digests):
+        if len(set(digests)) == 1:
+            return text + "; the same source throughout"
+        return text + f"; the source changed between them ({', '.join(dict.fromkeys(digests))})"
+    if any(digests):
+        return text + "; source digests recorded for some of them only"
+    return text
 
 
 def _section_landscapes(doc, groups):

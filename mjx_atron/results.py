@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import hashlib
 import json
 import os
 import platform
@@ -90,6 +91,33 @@ def write_csv(path: Path, fields: list[str], rows: list[dict]) -> None:
     _atomic_write_bytes(path, write)
 
 
+def source_digest(package: Path | None = None) -> str:
+    """SHA-256 (first 16 hex digits) of the package's source: every .py and .json file under it,
+    by relative path and content. It names the code that ran where git cannot: a working tree
+    with uncommitted changes, or a copy whose .git is at another commit (a device machine's).
+    """
+    root = Path(package or Path(__file__).resolve().parent)
+    h = hashlib.sha256()
+    for f in sorted(p for p in root.rglob("*") if p.suffix in (".py", ".json") and p.is_file()):
+        if "__pycache__" in f.parts:
+            continue
+        h.update(f.relative_to(root).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()[:16]
+
+
+def _git(*args: str) -> str:
+    try:
+        return subprocess.run(
+            ["git", *args],
+            cwd=Path(__file__).resolve().parent,
+            capture_output=True,
+            text=True,
+            timeout=5,
+        ).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return ""
+
+
 def environment() -> dict:
     """Versions of what produced a run, and the device it ran on."""
     import jax
@@ -103,20 +131,14 @@ def environment() -> dict:
         mjx_version = version("mujoco-mjx")
     except Exception:  # noqa: BLE001 - a checkout on PYTHONPATH has no metadata
         mjx_version = "unknown"
-    try:
-        commit = subprocess.run(
-            ["git", "rev-parse", "HEAD"],
-            cwd=Path(__file__).resolve().parent,
-            capture_output=True,
-            text=True,
-            timeout=5,
-        ).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        commit = ""
+    commit = _git("rev-parse", "HEAD")
     device = jax.devices()[0]
     return {
         "mjx_atron": mjx_atron.__version__,
         "git_commit": commit or "unknown",
+        # the package's own files differ from git_commit's (uncommitted changes)
+        "git_dirty": bool(commit) and bool(_git("status", "--porcelain", "--", ".")),
+        "source_digest": source_digest(),
         "python": platform.python_version(),
         "jax": jax.__version__,
         "mujoco": mujoco.__version__,

@@ -1,6 +1,7 @@
 """The controller landscape: the two-wheeler's best controllers drive both wheels the same way."""
 
 import csv
+import time
 
 import numpy as np
 import pytest
@@ -60,9 +61,13 @@ def test_an_interrupted_landscape_continues_to_the_numbers_of_an_uninterrupted_o
         compute_landscape(morph, "realistic", periods=2, repeats=2, checkpoint=partial)
     lines.clear()
     # batch 27 asked for: the checkpoint's batch of 8 is kept, so the lanes are the same
+    t = time.perf_counter()
     resumed = compute_landscape(morph, "realistic", periods=2, repeats=1, batch=27,
                                 checkpoint=partial, log=lines.append)  # fmt: skip
+    this_call = time.perf_counter() - t
     assert lines[0].endswith("16 of 27 runs done")
+    # its time and calls count the interrupted call too
+    assert (whole.calls, resumed.calls) == (1, 2) and resumed.wall_s > this_call
     np.testing.assert_array_equal(resumed.mean_velocity, whole.mean_velocity)
     np.testing.assert_array_equal(resumed.std_velocity, whole.std_velocity)
     assert resumed.controllers == whole.controllers

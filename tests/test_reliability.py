@@ -333,7 +333,8 @@ def test_a_killed_landscape_resumes_to_the_uninterrupted_one(tmp_path):
                        "seed", "it has", "seed=1")  # fmt: skip
     r = cli(*land, "--out", out, "--resume")
     assert r.returncode == 0, r.stderr
-    assert "continuing from landscape.partial.npz" in r.stdout
+    assert "continuing from landscape.partial.npz" in r.stdout and " over 2 calls; " in r.stdout
+    assert json.loads((out / "landscape.json").read_text())["calls"] == 2
     assert (out / "landscape.csv").read_text() == (ref / "landscape.csv").read_text()
     assert not partial.exists()
     assert_usage_error(cli(*land, "--out", out, "--resume"), "holds no unfinished landscape")

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from mjx_atron import report
+from mjx_atron import report, results
 from mjx_atron.analysis import code_to_letters
 from mjx_atron.morphology import get_robot, parse_morphology
 from mjx_atron.results import RunWriter, create_run_folder, write_csv, write_json
@@ -514,3 +514,36 @@ def test_the_setup_says_where_a_sweep_was_resumed():
                                  {"date": "d2", "environment": h100},
                                  {"date": "d3", "environment": h200}])  # fmt: skip
     assert text == "3 times (d1 to d3), on NVIDIA H200 x2, NVIDIA H100 x1"
+    start, a, b = (
+        {"source_digest": "aaaa"},
+        h100 | {"source_digest": "aaaa"},
+        {"source_digest": "bbbb"},
+    )
+    same = report._resumes_text([{"date": "d1", "environment": a}], start)
+    assert same.endswith("on NVIDIA H100 x1; the same source throughout")
+    changed = report._resumes_text([{"date": "d1", "environment": a},
+                                    {"date": "d2", "environment": b}], start)  # fmt: skip
+    assert changed.endswith("; the source changed between them (aaaa, bbbb)")
+    assert report._resumes_text([{"date": "d1", "environment": a}], {}).endswith(
+        "some of them only"
+    )
+
+
+def test_the_source_digest_names_the_code_that_ran(tmp_path):
+    pkg = tmp_path / "pkg"
+    (pkg / "sub").mkdir(parents=True)
+    (pkg / "a.py").write_text("x = 1\n")
+    (pkg / "sub" / "b.json").write_text("{}")
+    (pkg / "notes.txt").write_text("not source")
+    first = results.source_digest(pkg)
+    (pkg / "notes.txt").write_text("still not source")
+    assert results.source_digest(pkg) == first
+    (pkg / "sub" / "b.json").write_text('{"k": 1}')
+    assert results.source_digest(pkg) != first
+    (pkg / "sub" / "b.json").write_text("{}")
+    assert results.source_digest(pkg) == first
+    (pkg / "a.py").rename(pkg / "c.py")  # same bytes under another name: other source
+    assert results.source_digest(pkg) != first
+    env = results.environment()
+    assert env["source_digest"] == results.source_digest()
+    assert isinstance(env["git_dirty"], bool)
