@@ -149,8 +149,7 @@ class Evaluator:
         self.trial = Trial(build_robot(morph, physics), config or TrialConfig())
         self.periods = periods
         self.active = np.flatnonzero(morph.active)
-        # what the checkpoint continued from recorded: seconds of earlier calls, calls so far
-        self.earlier_s, self.calls = 0.0, 1
+        self.earlier_s, self.calls = 0.0, 1  # of the last velocities(), see there
         trial = self.trial
         qpos0 = jnp.asarray(trial.robot.mj_model.qpos0)
 
@@ -194,6 +193,8 @@ class Evaluator:
         actions = np.zeros((n, self.morph.n_modules), np.int32)
         actions[:, self.active] = codes
         out, start = np.zeros((n, self.periods), np.float32), 0
+        # what a checkpoint continued from had recorded: seconds of earlier calls, calls so far
+        self.earlier_s, self.calls = 0.0, 1
         if checkpoint is not None:
             settings = dict(settings or {}, runs=_digest(codes, yaw))
             if checkpoint.exists():

@@ -99,8 +99,6 @@ def source_digest(package: Path | None = None) -> str:
     root = Path(package or Path(__file__).resolve().parent)
     h = hashlib.sha256()
     for f in sorted(p for p in root.rglob("*") if p.suffix in (".py", ".json") and p.is_file()):
-        if "__pycache__" in f.parts:
-            continue
         h.update(f.relative_to(root).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")
     return h.hexdigest()[:16]
 
