@@ -30,6 +30,29 @@ elif [ -f "$tgz" ]; then rm -rf runs/paper-gpu && tar xzf "$tgz" -C runs; fi
 rm -f runs/.paper-gpu-local
 resume=()
 if [ -d runs/paper-gpu ]; then resume=(--resume); fi
+# A call cut off by the device's time limit brings back what is under OUT, so snapshots of the
+# folder go there as it grows: taken only when nothing in it has changed for 6 s (a chunk's four
+# groups are written within a second, 43 s apart) and kept only if nothing changed while tar
+# read it, so each is a state that a kill between chunks would have left. Atomic by rename.
+snapshot() {  # $1: name in OUT, $2: folder, $3 $4: tar's -C folder and member
+    local stamp="$out/.stamp-$1" tgz="$out/$1.tgz.aa"
+    [ -d "$2" ] || return 1
+    [ -f "$tgz" ] && ! find "$2" -newer "$tgz" | grep -q . && return 0
+    find "$2" -mmin -0.1 | grep -q . && return 1
+    touch "$stamp"
+    tar czf "$out/.$1.tmp" -C "$3" "$4" || return 1
+    if find "$2" -newer "$stamp" | grep -q .; then rm -f "$out/.$1.tmp"; return 1; fi
+    mv "$out/.$1.tmp" "$tgz"
+}
+rm -f "$out/.stop"
+(
+    while [ ! -f "$out/.stop" ]; do
+        sleep 5
+        snapshot paper-gpu-snap runs/paper-gpu runs paper-gpu
+        snapshot jax-cache "$MJX_ATRON_CACHE_DIR" "$MJX_ATRON_CACHE_DIR" .
+    done
+) &
+snapper=$!
 timeout -k 150 "$secs" python3 -m mjx_atron sweep sweeps/paper.toml --out runs/paper-gpu \
     --pack 4 "${resume[@]}" > "$out/sweep.log" 2>&1
 rc=$?
@@ -45,6 +68,8 @@ if [ $rc -eq 0 ] && [ $left -gt 30 ]; then
     echo "report exit $?"
     tail -3 "$out/report.log"
 fi
+touch "$out/.stop"; wait $snapper
+rm -f "$out"/paper-gpu-snap.tgz.* "$out"/jax-cache.tgz.* "$out"/.stamp-* "$out"/.*.tmp "$out/.stop"
 tar czf - -C runs paper-gpu | split -b 15M - "$out/paper-gpu.tgz."
 touch runs/.paper-gpu-local
 if [ -d "$MJX_ATRON_CACHE_DIR" ]; then
