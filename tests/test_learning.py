@@ -12,18 +12,20 @@ from mjx_atron.reference import greedy_replay_mismatches
 from mjx_atron.runner import BatchRunner, plan_chunks, stack_params, trial_key
 from mjx_atron.trial import Trial, TrialConfig, strategy_params
 
-MINUTES = 5
+# 42 learning periods, as 5 minutes of the paper's 7 s periods would be, at half their physics
+# (the suite's costliest test on a 2-core CPU); at 3.5 s learning still beats random 2:1, P < 0.001
+MINUTES, PERIOD_S = 2.5, 3.5
 # (strategy, epsilon, trials): one batch, one compiled program, parameters varying per trial
 CELLS = [("accelerated", 0.2, 8), ("random", 1.0, 8), ("accelerated", 0.0, 2), ("normal", 0.0, 2)]
 
 
 def run_batch():
     morph = get_robot("two-wheeler")
-    trial = Trial(build_robot(morph, "realistic"), TrialConfig())
+    trial = Trial(build_robot(morph, "realistic"), TrialConfig(period_s=PERIOD_S))
     specs = [(s, e) for s, e, n in CELLS for _ in range(n)]
     params = stack_params([strategy_params(s, 0.1, e, morph.n_modules) for s, e in specs])
     keys = jax.vmap(lambda i: trial_key(7, i))(np.arange(len(specs)))
-    n_periods = int(MINUTES * 60 / 7)
+    n_periods = int(MINUTES * 60 / PERIOD_S)
     n_chunks, chunk = plan_chunks(n_periods, 12)
     records = []
     BatchRunner(trial, chunk).run(keys, params, n_chunks, lambda c, r, p: records.append(r))
@@ -36,7 +38,7 @@ def test_learning_beats_random_and_greedy_trials_replay_exactly():
     specs, reward, action = run_batch()
     assert np.isfinite(reward).all() and (reward >= 0).all()
     strategies = np.array([s for s, _ in specs])
-    last = reward[:, -10:].mean(axis=1) / 7.0  # m/s over the last 70 s
+    last = reward[:, -20:].mean(axis=1) / PERIOD_S  # m/s over the last 70 s
     learned, rand = last[strategies == "accelerated"][:8], last[strategies == "random"]
     assert learned.mean() > 1.5 * rand.mean(), (learned, rand)
     assert stats.ttest_ind(learned, rand, equal_var=False, alternative="greater").pvalue < 0.01
