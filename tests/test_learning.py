@@ -38,7 +38,7 @@ def test_learning_beats_random_and_greedy_trials_replay_exactly():
     specs, reward, action = run_batch()
     assert np.isfinite(reward).all() and (reward >= 0).all()
     strategies = np.array([s for s, _ in specs])
-    last = reward[:, -20:].mean(axis=1) / PERIOD_S  # m/s over the last 70 s
+    last = reward[:, -int(70 / PERIOD_S) :].mean(axis=1) / PERIOD_S  # m/s over the last 70 s
     learned, rand = last[strategies == "accelerated"][:8], last[strategies == "random"]
     assert learned.mean() > 1.5 * rand.mean(), (learned, rand)
     assert stats.ttest_ind(learned, rand, equal_var=False, alternative="greater").pvalue < 0.01
