@@ -9,12 +9,11 @@ import subprocess
 import sys
 
 import numpy as np
-import pytest
 from cli_helpers import ROOT, assert_usage_error, cli
 
 from mjx_atron.results import ARRAYS, load_run
 
-# Four blocks of 8 lanes (26 trials), 1 s periods, chunks of 3 periods.
+# the CLI checks of the cluster options
 RUN = ["run", "--robot", "two-wheeler", "--trials", "26", "--minutes", "0.2", "--period", "1",
        "--chunk", "3", "--quiet"]  # fmt: skip
 ONE_DEVICE = {"XLA_FLAGS": "--xla_force_host_platform_device_count=1"}
@@ -30,7 +29,7 @@ seed = 5
 robots = ["two-wheeler"]
 physics = ["realistic", "ussr2008"]
 strategies = ["random", "accelerated"]
-trials = 5
+trials = 13
 """
 
 
@@ -78,48 +77,32 @@ def assert_same(a, b):
     assert a.trials == b.trials
 
 
-@pytest.fixture(scope="module")
-def reference(tmp_path_factory):
-    out = tmp_path_factory.mktemp("ref") / "run"
-    r = cli(*RUN, "--out", out, **ONE_DEVICE)
-    assert r.returncode == 0, r.stderr
-    return out
-
-
-def test_three_processes_give_one_run_folder_with_the_same_numbers(reference, tmp_path):
-    out = tmp_path / "run"
-    results = cluster([*RUN, "--out", out], 3)
-    for r in results:
-        assert r.returncode == 0, r.stderr
-    # blocks 0 and 3 (10 trials) ran in process 0, block 1 in process 1, block 2 in process 2
-    meta = json.loads((out / "run.json").read_text())
-    assert meta["status"] == "complete" and meta["layout"] == "arrays"
-    assert meta["processes"] == 3 and meta["lanes"] == 8 and meta["config"]["n_trials"] == 26
-    per_process = meta["timing"]["per_process"]
-    assert [t["process"] for t in per_process] == [0, 1, 2]
-    assert sum(t["physics_steps"] for t in per_process) == meta["timing"]["physics_steps"]
-    assert not (out / "parts").exists()
-    assert_same(load_run(out), load_run(reference))
-    # process 0 alone prints the summary
-    assert "mean velocity" in results[0].stdout
-    assert all("mean velocity" not in r.stdout for r in results[1:])
-
-
-def test_a_sweep_over_two_processes_matches_one(tmp_path):
+def test_a_sweep_over_two_processes_gives_one_folder_with_the_numbers_of_one_process(tmp_path):
+    """Both groups of the sweep are dealt out in blocks: 0 and 2 to process 0, 1 and 3 (the
+    partial one) to process 1. (This covers `run` as well: run and sweep share run_group.)
+    """
     sweep = tmp_path / "tiny.toml"
     sweep.write_text(SWEEP)
     one = tmp_path / "one"
     r = cli("sweep", sweep, "--out", one, "--quiet", **ONE_DEVICE)
     assert r.returncode == 0, r.stderr
     two = tmp_path / "two"
-    for r in cluster(["sweep", sweep, "--out", two, "--quiet"], 2):
+    results = cluster(["sweep", sweep, "--out", two], 2)
+    for r in results:
         assert r.returncode == 0, r.stderr
     assert json.loads((two / "sweep.json").read_text())["status"] == "complete"
-    for physics in ("realistic", "ussr2008"):  # two groups, each 10 trials in blocks 0 and 1
-        a = load_run(one, robot="two-wheeler", physics=physics)
-        b = load_run(two, robot="two-wheeler", physics=physics)
-        assert b.meta["processes"] == 2
-        assert_same(a, b)
+    for physics in ("realistic", "ussr2008"):  # two groups of 26 trials: blocks of 8, 8, 8, 2
+        group = load_run(two, robot="two-wheeler", physics=physics)
+        meta = group.meta
+        assert meta["status"] == "complete" and meta["layout"] == "arrays"
+        assert meta["processes"] == 2 and meta["lanes"] == 8 and meta["config"]["n_trials"] == 26
+        per_process = meta["timing"]["per_process"]
+        assert [t["process"] for t in per_process] == [0, 1]
+        assert sum(t["physics_steps"] for t in per_process) == meta["timing"]["physics_steps"]
+        assert not (group.path / "parts").exists()
+        assert_same(load_run(one, robot="two-wheeler", physics=physics), group)
+    # process 0 alone prints the summary
+    assert "mean velocity" in results[0].stdout and "mean velocity" not in results[1].stdout
 
 
 def test_cluster_options_are_checked():

@@ -24,7 +24,7 @@ def test_controller_space_enumerates_or_samples_with_extras():
 
 def test_two_wheeler_best_controllers_drive_both_wheels_the_same_way(tmp_path):
     morph = get_robot("two-wheeler")
-    land = compute_landscape(morph, "realistic", periods=2, repeats=1)
+    land = compute_landscape(morph, "realistic", periods=2, repeats=1, batch=8)  # as below
     write_landscape(land, morph, tmp_path)
     rows = list(csv.DictReader(open(tmp_path / "landscape.csv")))
     assert len(rows) == 27

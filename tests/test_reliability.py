@@ -19,8 +19,8 @@ from mjx_atron.run import Bar, execute_group
 from mjx_atron.runner import TrialSpec
 from mjx_atron.trial import TrialConfig
 
-# Four blocks of 8 lanes (26 trials), 1 s periods, 6 chunks of 3 periods per block.
-RUN = ["run", "--robot", "two-wheeler", "--trials", "26", "--minutes", "0.3", "--period", "1",
+# Four blocks of 8 lanes (26 trials), 1 s periods, 4 chunks of 3 periods per block.
+RUN = ["run", "--robot", "two-wheeler", "--trials", "26", "--minutes", "0.2", "--period", "1",
        "--chunk", "3", "--quiet"]  # fmt: skip
 
 
@@ -65,10 +65,11 @@ def test_sigkill_at_random_moments_then_resume_gives_the_same_results(reference,
     ref, _ = reference
     out = tmp_path / "run"
     rng = np.random.default_rng(7)
-    total = 4 * 18  # blocks x periods
+    total = 4 * 12  # blocks x periods
     # one kill during start-up, then kills at random points of progress, each a random few
-    # milliseconds after the chunk that reached it (so inside writes as well as physics)
-    targets = [None] + sorted(rng.integers(1, total, size=4).tolist())
+    # milliseconds after the chunk that reached it (so inside writes as well as physics); the
+    # last at least two chunks before the end, which a kill a few milliseconds late cannot miss
+    targets = [None] + sorted(rng.integers(1, total - 6, size=4).tolist())
     seen = []
     for i, target in enumerate(targets):
         p = start(out, *(["--resume"] if i else []))
@@ -87,7 +88,7 @@ def test_sigkill_at_random_moments_then_resume_gives_the_same_results(reference,
     print(f"kill targets {targets}, block-periods done at each kill {seen}, "
           f"final resume {time.perf_counter() - t:.1f} s")  # fmt: skip
     assert r.returncode == 0, r.stderr
-    # kills landed at several points, some mid-physics (a kill at `total` hit the final joining)
+    # kills landed at several points, some mid-physics
     assert len(set(seen)) >= 3 and any(0 < n < total for n in seen), seen
     meta = json.loads((out / "run.json").read_text())
     assert meta["status"] == "complete" and not (out / "chunks").exists()
@@ -106,7 +107,7 @@ def test_sigterm_stops_after_the_chunk_in_flight_then_resume_completes(reference
     assert "stopped on request (SIGTERM) after" in err and "--resume" in err, err
     assert len(err.splitlines()) == 1, err
     done = block_periods_done(out)
-    assert 3 <= done < 4 * 18, done
+    assert 3 <= done < 4 * 12, done
     manifest = json.loads((out / "manifest.json").read_text())
     assert all(v["periods_done"] % 3 == 0 for v in manifest["blocks"].values())  # whole chunks
     started = json.loads((out / "run.json").read_text())
@@ -147,8 +148,8 @@ def test_resume_refuses_other_settings_and_complete_runs(reference, tmp_path):
         time.sleep(0.2)
     p.send_signal(signal.SIGKILL)
     p.wait()
-    other = [a if a != "0.3" else "0.4" for a in RUN]
-    assert_usage_error(cli(*other, "--out", out, "--resume"), "minutes=0.3", "same settings")
+    other = [a if a != "0.2" else "0.25" for a in RUN]
+    assert_usage_error(cli(*other, "--out", out, "--resume"), "minutes=0.2", "same settings")
     assert (out / "manifest.json").is_file()  # nothing was touched
 
 
@@ -247,23 +248,25 @@ def test_a_trial_does_not_depend_on_its_batch_neighbours_or_the_chunk_size(tmp_p
 def test_results_do_not_depend_on_the_number_of_devices(reference, tmp_path):
     ref, _ = reference
     out = tmp_path / "run"
-    r = cli(*RUN, "--out", out, XLA_FLAGS="--xla_force_host_platform_device_count=4")
+    r = cli(*RUN, "--out", out, XLA_FLAGS="--xla_force_host_platform_device_count=2")
     assert r.returncode == 0, r.stderr
     meta = json.loads((out / "run.json").read_text())
-    assert meta["environment"]["device_count"] == 4  # a round of 4 blocks, one per device
+    assert meta["environment"]["device_count"] == 2  # two rounds of 2 blocks, one per device
     assert json.loads((ref / "run.json").read_text())["environment"]["device_count"] == 1
     assert_same_run(ref, out)
 
 
+# two groups of one compiled program, RUN's (the same robot, periods, chunks and lanes)
 SWEEP = """
 name = "tiny"
 minutes = 0.1
 period_s = 1.0
-chunk_periods = 2
+chunk_periods = 3
 seed = 5
 
 [[grid]]
-robots = ["two-wheeler", "snake-4"]
+robots = ["two-wheeler"]
+physics = ["realistic", "ussr2008"]
 strategies = ["accelerated"]
 trials = 2
 """
@@ -316,7 +319,9 @@ def test_a_killed_sweep_resumes_keeping_its_complete_groups(tmp_path):
 
 def test_a_killed_landscape_resumes_to_the_uninterrupted_one(tmp_path):
     """SIGKILL after its first checkpoint, then `landscape --resume`: the same landscape.csv."""
-    land = ["landscape", "two-wheeler", "--periods", "2", "--repeats", "1", "--batch", "1"]
+    # the program of tests/test_landscape.py (batch 8: 4 batches of 27 runs, so 3 are left to
+    # run after the first checkpoint, some seconds for the kill to land in)
+    land = ["landscape", "two-wheeler", "--periods", "2", "--repeats", "1", "--batch", "8"]
     ref, out = tmp_path / "ref", tmp_path / "land"
     assert cli(*land, "--out", ref).returncode == 0
     env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONWARNINGS="ignore")
@@ -329,7 +334,7 @@ def test_a_killed_landscape_resumes_to_the_uninterrupted_one(tmp_path):
     p.wait()
     assert partial.is_file() and not (out / "landscape.csv").exists()
     assert_usage_error(cli(*land, "--out", out), "already exists", "--resume")
-    assert_usage_error(cli(*land[:-2], "--batch", "1", "--seed", "2", "--out", out, "--resume"),
+    assert_usage_error(cli(*land, "--seed", "2", "--out", out, "--resume"),
                        "seed", "it has", "seed=1")  # fmt: skip
     r = cli(*land, "--out", out, "--resume")
     assert r.returncode == 0, r.stderr
