@@ -79,7 +79,8 @@ def assert_same(a, b):
 
 def test_a_sweep_over_two_processes_gives_one_folder_with_the_numbers_of_one_process(tmp_path):
     """Both groups of the sweep are dealt out in blocks: 0 and 2 to process 0, 1 and 3 (the
-    partial one) to process 1. (This covers `run` as well: run and sweep share run_group.)
+    partial one) to process 1. `run` deals out its blocks through the same run_group; its own
+    summary line is not run in a cluster here.
     """
     sweep = tmp_path / "tiny.toml"
     sweep.write_text(SWEEP)

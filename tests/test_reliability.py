@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from cli_helpers import ROOT, assert_usage_error, cli
 
+from mjx_atron.cli import MAX_CPU_DEVICES
 from mjx_atron.results import ARRAYS, load_run
 from mjx_atron.run import Bar, execute_group
 from mjx_atron.runner import TrialSpec
@@ -66,10 +67,12 @@ def test_sigkill_at_random_moments_then_resume_gives_the_same_results(reference,
     out = tmp_path / "run"
     rng = np.random.default_rng(7)
     total = 4 * 12  # blocks x periods
+    # the CLI's CPU devices each finish a chunk of 3 periods at once: progress jumps a round
+    round_ = 3 * min(MAX_CPU_DEVICES, os.cpu_count() or 1)
     # one kill during start-up, then kills at random points of progress, each a random few
     # milliseconds after the chunk that reached it (so inside writes as well as physics); the
-    # last at least two chunks before the end, which a kill a few milliseconds late cannot miss
-    targets = [None] + sorted(rng.integers(1, total - 6, size=4).tolist())
+    # last a whole round before the end, which a kill a few milliseconds late cannot miss
+    targets = [None] + sorted(rng.integers(1, total - round_, size=4).tolist())
     seen = []
     for i, target in enumerate(targets):
         p = start(out, *(["--resume"] if i else []))
