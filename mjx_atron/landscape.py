@@ -380,7 +380,7 @@ def write_landscape(land: Landscape, morph: Morphology, out: Path) -> None:
     import json
 
     write_landscape_csv(land, out / "landscape.csv")
-    active_names = [m.name for m in morph.modules if not m.disabled]
+    active_names = morph.active_names
     plot_landscape(land, out / "landscape.png", active_names)
     order = land.order()
     meta = {

@@ -343,6 +343,11 @@ class Morphology:
     def names(self) -> list[str]:
         return [m.name for m in self.modules]
 
+    @property
+    def active_names(self) -> list[str]:
+        """The driven modules' names, in module order (a controller's letters follow it)."""
+        return [m.name for m in self.modules if not m.disabled]
+
     def index(self, name: str) -> int:
         """Return the index of the module called ``name``."""
         for i, m in enumerate(self.modules):

@@ -90,13 +90,15 @@ STATUS_COLOR = {
 }
 
 
-def snake_gait_status(snake_best: float, others_best: list[float]) -> str:
+def snake_gait_status(snake_best: float, others_best: list[float]) -> tuple[str, float, float]:
     """The paper's "the snake has no good gait", as a rule: its best controller is slower than
     every other robot's best and under half their median (a claim without a number: qualitative).
+    Returns (status, the others' median best, their slowest best).
     """
     med = float(np.median(others_best))
-    slowest_other = min(others_best)
-    return AGREES if snake_best < slowest_other and snake_best < 0.5 * med else DIFFERS_QUALITATIVE
+    slowest = float(min(others_best))
+    agrees = snake_best < slowest and snake_best < 0.5 * med
+    return (AGREES if agrees else DIFFERS_QUALITATIVE), med, slowest
 
 
 def glance_counts(counts: dict) -> list[tuple[str, int]]:
@@ -1580,9 +1582,7 @@ class Comparison:
             )
         else:
             sn = best.pop("snake-4")
-            med = float(np.median(list(best.values())))
-            slowest = min(best.values())
-            st = snake_gait_status(sn, list(best.values()))
+            st, med, slowest = snake_gait_status(sn, list(best.values()))
             self.rows.append(
                 _row(
                     label,
@@ -1777,7 +1777,7 @@ def write_report(
             physics=str(cfg.get("physics", "realistic")),
             morph=morph,
             active_idx=active_idx,
-            active_names=[morph.modules[i].name for i in active_idx],
+            active_names=morph.active_names,
             k=int(active_idx.size),
             n_periods=n_periods,
             period_s=run.period_s,

@@ -160,6 +160,7 @@ def test_disabled_and_active():
     )
     assert m.active.tolist() == [True, False]
     assert m.active.dtype == bool
+    assert m.active_names == ["a"]
     assert m.modules[1].disabled
     assert parse_morphology(m.to_dict()) == m
 

@@ -445,9 +445,9 @@ def test_the_landscape_limit_reaches_the_landscape(tmp_path):
 def test_snake_gait_rule_and_its_qualitative_status():
     """The snake-4 claim has no test: a miss is 'differs (qualitative)', shown only when seen."""
     others = [0.02, 0.03, 0.05]  # median 0.03, slowest 0.02
-    assert report.snake_gait_status(0.01, others) == report.AGREES
-    assert report.snake_gait_status(0.016, others) == report.DIFFERS_QUALITATIVE  # > half median
-    assert report.snake_gait_status(0.025, [0.02, 0.2, 0.3]) == report.DIFFERS_QUALITATIVE
+    assert report.snake_gait_status(0.01, others) == (report.AGREES, 0.03, 0.02)
+    assert report.snake_gait_status(0.016, others)[0] == report.DIFFERS_QUALITATIVE  # > half median
+    assert report.snake_gait_status(0.025, [0.02, 0.2, 0.3])[0] == report.DIFFERS_QUALITATIVE
     assert report.STATUS_COLOR[report.DIFFERS_QUALITATIVE] != report.STATUS_COLOR[report.AGREES]
     shown = dict(report.glance_counts({report.AGREES: 3}))
     assert report.DIFFERS_QUALITATIVE not in shown and shown[report.DIFFERS] == 0
