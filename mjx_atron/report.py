@@ -2164,7 +2164,10 @@ def _resumes_text(resumes: list[dict] | None, start: dict | None = None) -> str:
         devices[d] = devices.get(d, 0) + 1
     on = ", ".join(f"{d} x{n}" for d, n in devices.items())
     dates = [str(r.get("date", "?")) for r in resumes]
-    text = f"{len(resumes)} times ({dates[0]} to {dates[-1]}), on {on}"
+    if len(resumes) == 1:
+        text = f"once ({dates[0]}), on {on}"
+    else:
+        text = f"{len(resumes)} times ({dates[0]} to {dates[-1]}), on {on}"
     digests = [(start or {}).get("source_digest")]
     digests += [(r.get("environment") or {}).get("source_digest") for r in resumes]
     if all(digests):

@@ -520,7 +520,7 @@ def test_the_setup_says_where_a_sweep_was_resumed():
         {"source_digest": "bbbb"},
     )
     same = report._resumes_text([{"date": "d1", "environment": a}], start)
-    assert same.endswith("on NVIDIA H100 x1; the same source throughout")
+    assert same == "once (d1), on NVIDIA H100 x1; the same source throughout"
     changed = report._resumes_text([{"date": "d1", "environment": a},
                                     {"date": "d2", "environment": b}], start)  # fmt: skip
     assert changed.endswith("; the source changed between them (aaaa, bbbb)")
