@@ -263,7 +263,8 @@ def test_results_do_not_depend_on_the_number_of_devices(reference, tmp_path):
     assert_same_run(ref, out)
 
 
-# two groups of one compiled program, RUN's (the same robot, periods, chunks and lanes)
+# two groups: the realistic one is RUN's program (the same robot, period, chunk and lanes), the
+# ussr2008 one its own (10 ms steps: a period has half the steps)
 SWEEP = """
 name = "tiny"
 minutes = 0.1
