@@ -535,9 +535,6 @@ class Group:
     robot: str
     physics: str
     morph: object
-    active_idx: np.ndarray
-    active_names: list[str]
-    k: int
     n_periods: int
     period_s: float
     window: tuple[float, float]
@@ -545,6 +542,19 @@ class Group:
     land_note: str = ""
     codes: np.ndarray | None = None  # (trials, periods) preferred controller codes
     trials: list = field(default_factory=list)  # per-trial dicts
+
+    @property
+    def active_idx(self) -> np.ndarray:
+        return np.flatnonzero(self.morph.active)
+
+    @property
+    def active_names(self) -> list[str]:
+        return self.morph.active_names
+
+    @property
+    def k(self) -> int:
+        """The number of active modules."""
+        return int(self.morph.active.sum())
 
     def rows(self, strategy=None, cells=None) -> list[int]:
         return [
@@ -1769,16 +1779,12 @@ def write_report(
         if n_periods == 0:
             missing.append(f"group {name}: no periods recorded yet; left out")
             continue
-        active_idx = np.flatnonzero(morph.active)
         g = Group(
             name=name,
             run=run,
             robot=run.robot,
             physics=str(cfg.get("physics", "realistic")),
             morph=morph,
-            active_idx=active_idx,
-            active_names=morph.active_names,
-            k=int(active_idx.size),
             n_periods=n_periods,
             period_s=run.period_s,
             window=_window(minutes, n_periods, run.period_s, paper["fig4_window_min"]["value"]),
