@@ -124,6 +124,13 @@ def add_study_commands(sub, positive, float_in) -> None:
         help="only compute the ground truth of every group in the folder's sweep file (run yet "
         "or not) into FOLDER/landscapes, for the report to read later; no report is written",
     )
+    rep.add_argument(
+        "--group",
+        action="append",
+        metavar="ROBOT__PHYSICS",
+        help="with --landscapes-only: only this group's ground truth (repeatable), e.g. to give "
+        "each CPU core a process of its own",
+    )
 
 
 def add_output_options(p, positive) -> None:
@@ -362,6 +369,8 @@ def cmd_bench(args, usage_error) -> int:
 def cmd_report(args, usage_error) -> int:
     from mjx_atron.report import prepare_landscapes, write_report
 
+    if args.group and not args.landscapes_only:
+        raise usage_error("--group needs --landscapes-only (a report covers every group)")
     if args.landscapes_only:
         if args.out:
             raise usage_error("--landscapes-only writes no report: leave out --out")
@@ -369,6 +378,7 @@ def cmd_report(args, usage_error) -> int:
             args.folder,
             landscape_limit=args.landscape_limit,
             landscape_repeats=args.landscape_repeats,
+            groups=args.group,
         )
         print("\n".join(lines))
         return 0

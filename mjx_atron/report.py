@@ -2004,6 +2004,10 @@ def prepare_landscapes(
         sweep = load_sweep(sweep_dir / "sweep.toml")
     except SweepError as e:
         raise ReportError(str(e)) from None
+    unknown = sorted(set(groups or ()) - set(sweep.groups()))
+    if unknown:
+        raise ReportError(f"no group {', '.join(unknown)} in {sweep_dir / 'sweep.toml'} (its "
+                          f"groups: {', '.join(sweep.groups())})")  # fmt: skip
     lines = []
     for name, cells in sweep.groups().items():
         morph, physics = sweep.morphologies[cells[0].robot], cells[0].physics

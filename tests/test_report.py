@@ -468,6 +468,17 @@ def test_landscapes_only_computes_the_ground_truth_of_groups_not_run_yet(tmp_pat
         'robots = ["two-wheeler", "snake-4"]\nstrategies = ["normal"]\ntrials = 1\n'
     )
     write_json(sweep_dir / "sweep.json", {"format": "mjx-atron-sweep/1", "status": "running"})
+    r = cli("report", sweep_dir, "--landscapes-only", "--landscape-limit", "27", "--group",
+            "snake-4__realistic")  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == (
+        "snake-4__realistic: 3^4 = 81 controllers > 27: left to the report (sampled, plus the "
+        "trials' final controllers)"
+    )
+    assert not (sweep_dir / "landscapes").exists()  # the two-wheeler's is not computed
+    r = cli("report", sweep_dir, "--landscapes-only", "--group", "walker__realistic")
+    assert_usage_error(r, "no group walker__realistic in")
+    assert_usage_error(cli("report", sweep_dir, "--group", "snake-4__realistic"), "--group needs")
     r = cli("report", sweep_dir, "--landscapes-only", "--landscape-limit", "27",
             "--landscape-repeats", "1")  # fmt: skip
     assert r.returncode == 0, r.stderr
