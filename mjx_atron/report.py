@@ -2004,17 +2004,18 @@ def prepare_landscapes(
         sweep = load_sweep(sweep_dir / "sweep.toml")
     except SweepError as e:
         raise ReportError(str(e)) from None
-    unknown = sorted(set(groups or ()) - set(sweep.groups()))
+    in_sweep = sweep.groups()
+    unknown = sorted(set(groups or ()) - set(in_sweep))
     if unknown:
         raise ReportError(f"no group {', '.join(unknown)} in {sweep_dir / 'sweep.toml'} (its "
-                          f"groups: {', '.join(sweep.groups())})")  # fmt: skip
+                          f"groups: {', '.join(in_sweep)})")  # fmt: skip
     lines = []
-    for name, cells in sweep.groups().items():
+    for name, cells in in_sweep.items():
         morph, physics = sweep.morphologies[cells[0].robot], cells[0].physics
         if groups is not None and name not in groups:
             continue
         csv_path, json_path = landscape_paths(sweep_dir, morph.name, physics)
-        active = [m.name for m, on in zip(morph.modules, morph.active, strict=True) if on]
+        active = morph.active_names
         space = 3 ** len(active)
         if csv_path.is_file() and json_path.is_file():
             lines.append(f"{name}: cached already")
