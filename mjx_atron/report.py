@@ -2085,7 +2085,7 @@ def _section_setup(doc, sweep, groups, cells, missing, man):
             "EPSILON values",
             ", ".join(f"{e:g}" for e in sorted({c["epsilon"] for c in cells})) + " (random: 1)",
         ],
-        ["ran for", f"{wall:.0f} s wall-clock" if isinstance(wall, int | float) else "unknown"],
+        ["ran for", _ran_for_text(wall, man.get("resumes"))],
         ["command", f"`{man['command']}`" if man.get("command") else "-"],
         [
             "device",
@@ -2118,7 +2118,7 @@ def _section_setup(doc, sweep, groups, cells, missing, man):
                 str(len(g.trials)),
                 f"{g.n_periods}",
                 str(g.run.meta.get("status", "?")),
-                _f(timing.get("wall_s", info.get("wall_s")), 0),
+                _f(timing.get("wall_s", info.get("wall_s")), 0) + _last_call(g.run.meta),
                 _f(timing.get("compile_s", info.get("compile_s")), 0),
                 f"{timing['steps_per_s']:,.0f}" if "steps_per_s" in timing else "-",
                 _packed_with(g.run.meta.get("pack"), g.name),
@@ -2139,6 +2139,12 @@ def _section_setup(doc, sweep, groups, cells, missing, man):
         ],
         grows,
     )
+    if any(g.run.meta.get("resumes") for g in groups):
+        doc.note(
+            "A resumed group's wall time, compile time and physics steps/s are those of its last "
+            "call, which ran the periods from where the one before it stopped; a folder does "
+            "not keep earlier calls' times."
+        )
     cell_tab = [
         [
             str(c["cell"]),
@@ -2159,6 +2165,21 @@ def _section_setup(doc, sweep, groups, cells, missing, man):
     )
     for m in missing:
         doc.note(m)
+
+
+def _ran_for_text(wall, resumes: list[dict] | None) -> str:
+    """The sweep's wall time, said to be its last command's only where it was resumed."""
+    if not isinstance(wall, int | float):
+        return "unknown"
+    if resumes:
+        return f"{wall:.0f} s wall-clock in the last of {len(resumes) + 1} commands"
+    return f"{wall:.0f} s wall-clock"
+
+
+def _last_call(meta: dict) -> str:
+    """' (last of N calls)' after a resumed group's timings, else nothing."""
+    resumes = meta.get("resumes")
+    return f" (last of {len(resumes) + 1} calls)" if resumes else ""
 
 
 def _resumes_text(resumes: list[dict] | None, start: dict | None = None) -> str:

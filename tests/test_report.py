@@ -540,6 +540,15 @@ def test_the_setup_says_where_a_sweep_was_resumed():
     )
 
 
+def test_a_resumed_sweeps_times_are_said_to_be_its_last_calls():
+    assert report._ran_for_text(None, None) == "unknown"
+    assert report._ran_for_text(12.4, []) == "12 s wall-clock"
+    resumes = [{"date": "d1"}, {"date": "d2"}]
+    assert report._ran_for_text(386.2, resumes) == "386 s wall-clock in the last of 3 commands"
+    assert report._last_call({"resumes": resumes}) == " (last of 3 calls)"
+    assert report._last_call({}) == ""
+
+
 def test_the_source_digest_names_the_code_that_ran(tmp_path):
     pkg = tmp_path / "pkg"
     (pkg / "sub").mkdir(parents=True)
