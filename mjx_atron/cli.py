@@ -389,35 +389,9 @@ def enable_compilation_cache() -> None:
     jax.config.update("jax_compilation_cache_dir", where)
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
     jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+    from mjx_atron.cpu_cache_key import share_cpu_programs_between_devices
+
     share_cpu_programs_between_devices()
-
-
-def share_cpu_programs_between_devices() -> None:
-    """One persistent-cache entry per program for all CPU devices, not one per device.
-
-    Jax's cache key holds the device a CPU program was compiled for (on a GPU it strips the
-    device assignment), so each of the CLI's CPU devices compiled every program anew: a 2-core
-    machine's first run of a robot compiled it twice (61 s, against 34 s with this;
-    benchmarks/NOTES.md 2026-12-17). With the assignment stripped from the key, as jax does on a
-    GPU, device 1 loads the executable device 0 wrote, and it runs bit-identically there
-    (tests/test_reliability.py). The pinned jax 0.11's private key function is wrapped; if a
-    later jax lacks it, every device compiles its own again, which is slower, never wrong.
-    """
-    import inspect
-
-    from jax._src import cache_key
-
-    original = getattr(cache_key, "_hash_serialized_compile_options", None)
-    if original is None or getattr(original, "strips_devices", False):
-        return
-    if "strip_device_assignment" not in inspect.signature(original).parameters:
-        return
-
-    def stripped(hash_obj, compile_options_obj, strip_device_assignment=False):
-        return original(hash_obj, compile_options_obj, strip_device_assignment=True)
-
-    stripped.strips_devices = True
-    cache_key._hash_serialized_compile_options = stripped
 
 
 MAX_CPU_DEVICES = 4
@@ -429,8 +403,8 @@ def use_every_cpu_core() -> None:
     Blocks are dealt out to devices and each runs the same one-device program, so results are
     bit-identical whatever the device count (tests/test_reliability.py); on the 2-core CPU four
     devices ran a 26-trial two-wheeler run at 28.6k physics steps/s against 13.3k with one (the
-    devices share one compile: `share_cpu_programs_between_devices`). At most MAX_CPU_DEVICES:
-    on a many-core host dozens of first-time compiles would cost more than they save (only the
+    devices share one compile: `cpu_cache_key`). At most MAX_CPU_DEVICES: on a many-core host
+    dozens of first-time compiles would cost more than they save (only the
     2-core machine was measured). GPU runs are unaffected.
     """
     flags = os.environ.get("XLA_FLAGS", "")

@@ -249,18 +249,25 @@ def test_a_trial_does_not_depend_on_its_batch_neighbours_or_the_chunk_size(tmp_p
 
 
 def test_results_do_not_depend_on_the_number_of_devices(reference, tmp_path):
-    """Two CPU devices give the one-device numbers, from one compile that both devices load."""
+    """Two CPU devices give the one-device numbers, from one compile that both devices load;
+    four devices then load that compile too (the cache key names the machine, not the devices).
+    """
     ref, _ = reference
-    out, cache = tmp_path / "run", tmp_path / "cache"
-    r = cli(*RUN, "--out", out, XLA_FLAGS="--xla_force_host_platform_device_count=2",
-            MJX_ATRON_CACHE_DIR=str(cache))  # fmt: skip
-    assert r.returncode == 0, r.stderr
-    programs = sorted(f.name.split("-")[0] for f in cache.iterdir() if "-" in f.name)
-    assert programs.count("jit_init") == 1 and programs.count("jit_chunk") == 1, programs
-    meta = json.loads((out / "run.json").read_text())
-    assert meta["environment"]["device_count"] == 2  # two rounds of 2 blocks, one per device
+    cache = tmp_path / "cache"
+
+    def programs():
+        return sorted(f.name.split("-")[0] for f in cache.iterdir() if "-" in f.name)
+
+    for devices in (2, 4):
+        out = tmp_path / f"run{devices}"
+        r = cli(*RUN, "--out", out, XLA_FLAGS=f"--xla_force_host_platform_device_count={devices}",
+                MJX_ATRON_CACHE_DIR=str(cache))  # fmt: skip
+        assert r.returncode == 0, r.stderr
+        assert programs().count("jit_init") == 1 and programs().count("jit_chunk") == 1, programs()
+        meta = json.loads((out / "run.json").read_text())
+        assert meta["environment"]["device_count"] == devices  # 4 blocks dealt out to them
+        assert_same_run(ref, out)
     assert json.loads((ref / "run.json").read_text())["environment"]["device_count"] == 1
-    assert_same_run(ref, out)
 
 
 # two groups: the realistic one is RUN's program (the same robot, period, chunk and lanes), the
