@@ -19,6 +19,7 @@ from mjx_atron.cli_study import (
     join_cluster,
     prepare_output,
 )
+from mjx_atron.cpu_cache_key import share_cpu_programs_between_devices
 
 EXIT_USAGE = 2
 
@@ -389,8 +390,6 @@ def enable_compilation_cache() -> None:
     jax.config.update("jax_compilation_cache_dir", where)
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
     jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
-    from mjx_atron.cpu_cache_key import share_cpu_programs_between_devices
-
     share_cpu_programs_between_devices()
 
 
@@ -404,8 +403,8 @@ def use_every_cpu_core() -> None:
     bit-identical whatever the device count (tests/test_reliability.py); on the 2-core CPU four
     devices ran a 26-trial two-wheeler run at 28.6k physics steps/s against 13.3k with one (the
     devices share one compile: `cpu_cache_key`). At most MAX_CPU_DEVICES: on a many-core host
-    dozens of first-time compiles would cost more than they save (only the
-    2-core machine was measured). GPU runs are unaffected.
+    dozens of first-time compiles would cost more than they save (only the 2-core machine was
+    measured). GPU runs are unaffected.
     """
     flags = os.environ.get("XLA_FLAGS", "")
     if "xla_force_host_platform_device_count" not in flags:

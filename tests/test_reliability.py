@@ -263,7 +263,8 @@ def test_results_do_not_depend_on_the_number_of_devices(reference, tmp_path):
         r = cli(*RUN, "--out", out, XLA_FLAGS=f"--xla_force_host_platform_device_count={devices}",
                 MJX_ATRON_CACHE_DIR=str(cache))  # fmt: skip
         assert r.returncode == 0, r.stderr
-        assert programs().count("jit_init") == 1 and programs().count("jit_chunk") == 1, programs()
+        names = programs()
+        assert names.count("jit_init") == 1 and names.count("jit_chunk") == 1, names
         meta = json.loads((out / "run.json").read_text())
         assert meta["environment"]["device_count"] == devices  # 4 blocks dealt out to them
         assert_same_run(ref, out)
