@@ -2085,7 +2085,7 @@ def _section_setup(doc, sweep, groups, cells, missing, man):
             "EPSILON values",
             ", ".join(f"{e:g}" for e in sorted({c["epsilon"] for c in cells})) + " (random: 1)",
         ],
-        ["ran for", _ran_for_text(wall, man.get("resumes"))],
+        ["ran for", _ran_for_text(wall, man.get("resumes"), man)],
         ["command", f"`{man['command']}`" if man.get("command") else "-"],
         [
             "device",
@@ -2118,7 +2118,7 @@ def _section_setup(doc, sweep, groups, cells, missing, man):
                 str(len(g.trials)),
                 f"{g.n_periods}",
                 str(g.run.meta.get("status", "?")),
-                _f(timing.get("wall_s", info.get("wall_s")), 0) + _last_call(g.run.meta),
+                _group_wall(g.run.meta, timing.get("wall_s", info.get("wall_s"))),
                 _f(timing.get("compile_s", info.get("compile_s")), 0),
                 f"{timing['steps_per_s']:,.0f}" if "steps_per_s" in timing else "-",
                 _packed_with(g.run.meta.get("pack"), g.name),
@@ -2141,9 +2141,10 @@ def _section_setup(doc, sweep, groups, cells, missing, man):
     )
     if any(g.run.meta.get("resumes") for g in groups):
         doc.note(
-            "A resumed group's wall time, compile time and physics steps/s are those of its last "
-            "call, which ran the periods from where the one before it stopped; a folder does "
-            "not keep earlier calls' times."
+            "A resumed group's compile time and physics steps/s are those of its last call, "
+            "which ran the periods from where the one before it stopped; its wall time is the "
+            "sum over the calls that ran it, each up to its last chunk written, where the folder "
+            "recorded them (folders started before calls were timed keep the last call's only)."
         )
     cell_tab = [
         [
@@ -2167,8 +2168,20 @@ def _section_setup(doc, sweep, groups, cells, missing, man):
         doc.note(m)
 
 
-def _ran_for_text(wall, resumes: list[dict] | None) -> str:
-    """The sweep's wall time, said to be its last command's only where it was resumed."""
+def _ran_for_text(wall, resumes: list[dict] | None, man: dict | None = None) -> str:
+    """The sweep's wall time: the sum over its timed commands (sweep.json's "calls"), or, in a
+    folder from before commands were timed, its last command's, said to be that.
+    """
+    calls = (man or {}).get("calls")
+    if calls:
+        total = sum(float(c.get("wall_s") or 0.0) for c in calls)
+        text = f"{total:.0f} s wall-clock" + (f" over {len(calls)} commands" if len(calls) > 1
+                                              else "")  # fmt: skip
+        untimed = int((man or {}).get("untimed_commands") or 0)
+        if untimed:
+            text += (f", and {untimed} earlier command{'s' if untimed > 1 else ''} not timed "
+                     "(run before commands were timed)")  # fmt: skip
+        return text
     if not isinstance(wall, int | float):
         return "unknown"
     if resumes:
@@ -2176,10 +2189,22 @@ def _ran_for_text(wall, resumes: list[dict] | None) -> str:
     return f"{wall:.0f} s wall-clock"
 
 
-def _last_call(meta: dict) -> str:
-    """' (last of N calls)' after a resumed group's timings, else nothing."""
+def _group_wall(meta: dict, last_wall) -> str:
+    """A group's wall time: summed over the calls that ran it where run.json has them (with
+    what earlier, untimed calls ran), else the last call's, said to be that where resumed.
+    """
+    calls = meta.get("calls")
+    untimed = int(meta.get("untimed_trial_periods") or 0)
+    if calls:
+        text = f"{sum(float(c.get('wall_s') or 0.0) for c in calls):.0f}"
+        if len(calls) == 1 and not untimed:
+            return text
+        text += f" ({len(calls)} call{'s' if len(calls) > 1 else ''}"
+        if untimed:
+            text += f"; {untimed:,} trial-periods before them untimed"
+        return text + ")"
     resumes = meta.get("resumes")
-    return f" (last of {len(resumes) + 1} calls)" if resumes else ""
+    return _f(last_wall, 0) + (f" (last of {len(resumes) + 1} calls)" if resumes else "")
 
 
 def _resumes_text(resumes: list[dict] | None, start: dict | None = None) -> str:

@@ -219,6 +219,8 @@ class RunWriter:
             self.manifest = json.loads(m.read_text()) if m.is_file() else {"blocks": {}}
             self._sweep_stale()
             self._record_resume()
+            if "calls" not in self.manifest:  # started before calls were timed
+                self.manifest["untimed_trial_periods"] = self.trial_periods_done()
         else:
             self.manifest = {"blocks": {}}
             write_csv(self.path / "trials.csv", TRIAL_FIELDS, trials)
@@ -230,6 +232,13 @@ class RunWriter:
         write_json(self.path / "run.json", self.meta)
         (self.path / "chunks").mkdir(exist_ok=True)
         (self.path / "checkpoints").mkdir(exist_ok=True)
+        # This command's share of the work, kept with the chunks (a killed call's too): the
+        # folder's total time over every call that ran it, not only the last one's.
+        self._call_start = time.perf_counter()
+        self._call_before = self.trial_periods_done()
+        self.manifest.setdefault("calls", []).append(
+            {"date": time.strftime("%Y-%m-%d %H:%M:%S"), "wall_s": 0.0, "trial_periods": 0}
+        )
 
     def _record_resume(self) -> None:
         """Keep the start's environment in run.json and add this resume's (where, when, from
@@ -303,6 +312,10 @@ class RunWriter:
         info = {"periods_done": start + k, "checkpoint": ckpt,
                 "chunks": (old["chunks"] if old else []) + [name]}  # fmt: skip
         self.manifest["blocks"][str(block)] = info
+        self.manifest["calls"][-1].update(
+            wall_s=round(time.perf_counter() - self._call_start, 3),
+            trial_periods=self.trial_periods_done() - self._call_before,
+        )
         write_json(self.path / MANIFEST, self.manifest)
         if old and old["checkpoint"] != ckpt:
             (self.path / "checkpoints" / old["checkpoint"]).unlink(missing_ok=True)
@@ -324,6 +337,8 @@ class RunWriter:
             write_npy(self.path / f"{name}.npy", array)
         self.meta.update(extra)
         self.meta.update(status="complete", layout="arrays", periods_done=arrays["reward"].shape[1])
+        self.meta["calls"] = [c for c in self.manifest["calls"] if c["trial_periods"]]
+        self.meta["untimed_trial_periods"] = self.manifest.get("untimed_trial_periods", 0)
         write_json(self.path / "run.json", self.meta)
         shutil.rmtree(self.path / "chunks", ignore_errors=True)
         shutil.rmtree(self.path / "checkpoints", ignore_errors=True)

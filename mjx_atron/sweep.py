@@ -418,12 +418,20 @@ def execute_sweep(
         "resumes": [],
     }
     had_resumes = "resumes" in manifest  # a folder from before resumes were recorded has none
+    had_calls = "calls" in manifest or recorded is None
+    if not had_calls:  # started before commands were timed: how many ran untimed
+        manifest["untimed_commands"] = len(manifest.get("resumes", [])) + 1
     if recorded is not None:
         this = resume_record(environment()) | {"command": " ".join(sys.argv)}
         manifest["resumes"] = [*manifest.get("resumes", []), this]
+    # every command's wall time (a stopped one's too), so that a resumed sweep's total is known
+    manifest["calls"] = [*manifest.get("calls", []), {"date": time.strftime("%Y-%m-%d %H:%M:%S"),
+                                                      "wall_s": 0.0}]  # fmt: skip
+    call_start = time.perf_counter()
 
     def save_manifest():
         if lead:
+            manifest["calls"][-1]["wall_s"] = round(time.perf_counter() - call_start, 3)
             with write_errors(out, out / "sweep.json"):
                 write_json(out / "sweep.json", manifest)
 
@@ -507,6 +515,18 @@ def execute_sweep(
             manifest["resumes"].pop()
             if not had_resumes:
                 del manifest["resumes"]
+            manifest["calls"].pop()
+            if not had_calls:
+                del manifest["calls"], manifest["untimed_commands"]
+            if lead:
+                with write_errors(out, out / "sweep.json"):
+                    write_json(out / "sweep.json", manifest)
+        else:
+            with contextlib.suppress(RunFolderError):  # the first error is the one to report
+                save_manifest()
+        raise
+    except BaseException:  # a stop request or an interrupt: this call's time so far
+        with contextlib.suppress(RunFolderError):
             save_manifest()
         raise
     finally:

@@ -178,8 +178,16 @@ def test_packed_sweep_writes_ordinary_group_folders_and_resumes_bit_identically(
     finally:
         del os.environ["MJX_ATRON_BLOCK_SOLVE"]
     assert (out / "sweep.json").read_text() == before
+    (interrupted,) = json.loads(before)["calls"]  # timed though interrupted
+    assert interrupted["wall_s"] > 0
     execute_sweep(sweep, out, "# pk\n", progress=False, resume=True, pack=2)
-    assert len(json.loads((out / "sweep.json").read_text())["resumes"]) == 1
+    manifest = json.loads((out / "sweep.json").read_text())
+    assert len(manifest["resumes"]) == 1 and len(manifest["calls"]) == 2
+    assert manifest["calls"][0] == interrupted and "untimed_commands" not in manifest
+    for group, n in (("two-wheeler__realistic", 10), ("snake-4__realistic", 3)):
+        meta = json.loads((out / "groups" / group / "run.json").read_text())
+        first, second = (c["trial_periods"] for c in meta["calls"])  # each call's share
+        assert 0 < first < n * 6 and first + second == n * 6, meta["calls"]
     for group in ("two-wheeler__realistic", "snake-4__realistic"):
         a, b = (
             mjx_atron.load_run(ref / "groups" / group),

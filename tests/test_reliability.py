@@ -125,6 +125,11 @@ def test_sigterm_stops_after_the_chunk_in_flight_then_resume_completes(reference
                         for b, v in manifest["blocks"].items())  # fmt: skip
     assert resumed["trial_periods_done"] == trial_periods > 0
     assert resumed["environment"]["device"] == started["environment"]["device"]
+    # both calls timed: the stopped one up to its last chunk, the resume the rest
+    stopped, last = meta["calls"]
+    assert stopped["trial_periods"] == trial_periods
+    assert stopped["trial_periods"] + last["trial_periods"] == 26 * 12
+    assert stopped["wall_s"] > 0 and last["wall_s"] > 0 and meta["untimed_trial_periods"] == 0
 
 
 def test_sigterm_outside_a_run_ends_the_command_at_once(tmp_path):

@@ -540,13 +540,59 @@ def test_the_setup_says_where_a_sweep_was_resumed():
     )
 
 
-def test_a_resumed_sweeps_times_are_said_to_be_its_last_calls():
+def test_a_resumed_sweeps_time_is_summed_over_its_timed_calls():
     assert report._ran_for_text(None, None) == "unknown"
     assert report._ran_for_text(12.4, []) == "12 s wall-clock"
     resumes = [{"date": "d1"}, {"date": "d2"}]
+    # a folder from before commands were timed: the last command's, said to be that
     assert report._ran_for_text(386.2, resumes) == "386 s wall-clock in the last of 3 commands"
-    assert report._last_call({"resumes": resumes}) == " (last of 3 calls)"
-    assert report._last_call({}) == ""
+    calls = [{"wall_s": 100.2}, {"wall_s": 50.0}, {"wall_s": 386.2}]
+    assert report._ran_for_text(386.2, resumes, {"calls": calls}) == (
+        "536 s wall-clock over 3 commands"
+    )
+    assert report._ran_for_text(386.2, resumes, {"calls": calls[2:], "untimed_commands": 2}) == (
+        "386 s wall-clock, and 2 earlier commands not timed (run before commands were timed)"
+    )
+    assert report._group_wall({"resumes": resumes}, 386.2) == "386 (last of 3 calls)"
+    assert report._group_wall({}, 12.4) == "12"
+    assert report._group_wall({"calls": calls[:1], "untimed_trial_periods": 0}, 100.2) == "100"
+    assert report._group_wall({"resumes": resumes, "calls": calls}, 386.2) == "536 (3 calls)"
+    legacy = {"resumes": resumes, "calls": calls[1:], "untimed_trial_periods": 1200}
+    assert report._group_wall(legacy, 386.2) == (
+        "436 (2 calls; 1,200 trial-periods before them untimed)"
+    )
+
+
+def test_run_writer_times_each_call_and_says_what_ran_untimed(tmp_path):
+    """A folder started before calls were timed (no "calls" in its manifest) is timed from its
+    next resume on, with the trial-periods done before that said to be untimed.
+    """
+    from types import SimpleNamespace
+
+    def chunk(k):
+        return SimpleNamespace(reward=np.ones((2, k), np.float32), action=np.zeros((2, k, 3)),
+                               q=np.zeros((2, k, 3, 3)), com=np.zeros((2, k, 3)),
+                               diverged=np.zeros((2, k), bool))  # fmt: skip
+
+    def open_writer(folder, resume):
+        return RunWriter(folder, {"config": {}}, [], [], (2, 4, 3), lanes=2, resume=resume)
+
+    timed, legacy = tmp_path / "timed", tmp_path / "legacy"
+    for folder in (timed, legacy):
+        folder.mkdir()
+        open_writer(folder, False).add_chunk(0, 0, chunk(2), {})
+    m = json.loads((legacy / "manifest.json").read_text())
+    del m["calls"]
+    (legacy / "manifest.json").write_text(json.dumps(m))
+    for folder in (timed, legacy):
+        w = open_writer(folder, True)
+        w.add_chunk(0, 2, chunk(2), {})
+        w.finish()
+    meta = json.loads((timed / "run.json").read_text())
+    assert [c["trial_periods"] for c in meta["calls"]] == [4, 4]
+    assert meta["untimed_trial_periods"] == 0 and all(c["wall_s"] >= 0 for c in meta["calls"])
+    meta = json.loads((legacy / "run.json").read_text())
+    assert [c["trial_periods"] for c in meta["calls"]] == [4] and meta["untimed_trial_periods"] == 4
 
 
 def test_the_source_digest_names_the_code_that_ran(tmp_path):
