@@ -204,5 +204,21 @@ def _join(out: Path, specs, lanes: int, n_proc: int) -> None:
         ),
         joined_at=time.strftime("%Y-%m-%d %H:%M:%S %Z"),
     )
+    meta.pop("calls", None)
+    meta.pop("untimed_trial_periods", None)
+    calls = [parts[p].meta.get("calls") for p in parts]
+    # the parts ran in the same commands: the group's call is the slowest part's, all trials
+    if all(calls) and len({len(c) for c in calls}) == 1:
+        meta["calls"] = [
+            dict(
+                same[0],
+                wall_s=max(c["wall_s"] for c in same),
+                trial_periods=sum(c["trial_periods"] for c in same),
+            )  # fmt: skip
+            for same in zip(*calls, strict=True)
+        ]
+        meta["untimed_trial_periods"] = sum(
+            int(parts[p].meta.get("untimed_trial_periods") or 0) for p in parts
+        )
     write_json(out / "run.json", meta)
     shutil.rmtree(out / "parts")

@@ -100,6 +100,9 @@ def test_a_sweep_over_two_processes_gives_one_folder_with_the_numbers_of_one_pro
         per_process = meta["timing"]["per_process"]
         assert [t["process"] for t in per_process] == [0, 1]
         assert sum(t["physics_steps"] for t in per_process) == meta["timing"]["physics_steps"]
+        (call,) = meta["calls"]  # one command: the slower part's time, both parts' trials
+        assert call["trial_periods"] == 26 * 6 and meta["untimed_trial_periods"] == 0
+        assert call["wall_s"] > 0
         assert not (group.path / "parts").exists()
         assert_same(load_run(one, robot="two-wheeler", physics=physics), group)
     # process 0 alone prints the summary
