@@ -2063,7 +2063,6 @@ def _section_setup(doc, sweep, groups, cells, missing, man):
     env = man.get("environment") or next(
         (g.run.meta.get("environment") for g in groups if g.run.meta.get("environment")), {}
     )
-    wall = man.get("wall_s")
     rows = [
         ["sweep", f"`{man.get('name', '?')}`" + (f": {desc}" if desc else "")],
         ["status", str(man.get("status", "?"))],
@@ -2085,7 +2084,7 @@ def _section_setup(doc, sweep, groups, cells, missing, man):
             "EPSILON values",
             ", ".join(f"{e:g}" for e in sorted({c["epsilon"] for c in cells})) + " (random: 1)",
         ],
-        ["ran for", _ran_for_text(wall, man.get("resumes"), man)],
+        ["ran for", _ran_for_text(man)],
         ["command", f"`{man['command']}`" if man.get("command") else "-"],
         [
             "device",
@@ -2168,16 +2167,21 @@ def _section_setup(doc, sweep, groups, cells, missing, man):
         doc.note(m)
 
 
-def _ran_for_text(wall, resumes: list[dict] | None, man: dict | None = None) -> str:
+def _calls_wall(calls: list[dict]) -> float:
+    """The wall time of a run.json's or sweep.json's "calls", summed."""
+    return sum(float(c.get("wall_s") or 0.0) for c in calls)
+
+
+def _ran_for_text(man: dict) -> str:
     """The sweep's wall time: the sum over its timed commands (sweep.json's "calls"), or, in a
     folder from before commands were timed, its last command's, said to be that.
     """
-    calls = (man or {}).get("calls")
+    calls, wall, resumes = man.get("calls"), man.get("wall_s"), man.get("resumes")
     if calls:
-        total = sum(float(c.get("wall_s") or 0.0) for c in calls)
-        text = f"{total:.0f} s wall-clock" + (f" over {len(calls)} commands" if len(calls) > 1
-                                              else "")  # fmt: skip
-        untimed = int((man or {}).get("untimed_commands") or 0)
+        text = f"{_calls_wall(calls):.0f} s wall-clock" + (
+            f" over {len(calls)} commands" if len(calls) > 1 else ""
+        )
+        untimed = int(man.get("untimed_commands") or 0)
         if untimed:
             text += (f", and {untimed} earlier command{'s' if untimed > 1 else ''} not timed "
                      "(run before commands were timed)")  # fmt: skip
@@ -2196,7 +2200,7 @@ def _group_wall(meta: dict, last_wall) -> str:
     calls = meta.get("calls")
     untimed = int(meta.get("untimed_trial_periods") or 0)
     if calls:
-        text = f"{sum(float(c.get('wall_s') or 0.0) for c in calls):.0f}"
+        text = f"{_calls_wall(calls):.0f}"
         if len(calls) == 1 and not untimed:
             return text
         text += f" ({len(calls)} call{'s' if len(calls) > 1 else ''}"

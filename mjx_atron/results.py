@@ -170,6 +170,13 @@ def resume_record(env: dict | None, trial_periods_done: int | None = None) -> di
     return record
 
 
+def call_record() -> dict:
+    """A new entry of a run.json's or sweep.json's "calls": one command's time (filled in as it
+    works) and, in a run's, the trial-periods it ran.
+    """
+    return {"date": time.strftime("%Y-%m-%d %H:%M:%S"), "wall_s": 0.0}
+
+
 def run_complete(folder: Path) -> bool:
     """Whether the run folder's run.json says its run finished."""
     try:
@@ -236,9 +243,7 @@ class RunWriter:
         # folder's total time over every call that ran it, not only the last one's.
         self._call_start = time.perf_counter()
         self._call_before = self.trial_periods_done()
-        self.manifest.setdefault("calls", []).append(
-            {"date": time.strftime("%Y-%m-%d %H:%M:%S"), "wall_s": 0.0, "trial_periods": 0}
-        )
+        self.manifest.setdefault("calls", []).append(call_record() | {"trial_periods": 0})
 
     def _record_resume(self) -> None:
         """Keep the start's environment in run.json and add this resume's (where, when, from

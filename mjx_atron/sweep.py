@@ -369,6 +369,7 @@ def execute_sweep(
     from mjx_atron.packed import execute_pack
     from mjx_atron.results import (
         RunFolderError,
+        call_record,
         create_run_folder,
         environment,
         resume_record,
@@ -425,13 +426,13 @@ def execute_sweep(
         this = resume_record(environment()) | {"command": " ".join(sys.argv)}
         manifest["resumes"] = [*manifest.get("resumes", []), this]
     # every command's wall time (a stopped one's too), so that a resumed sweep's total is known
-    manifest["calls"] = [*manifest.get("calls", []), {"date": time.strftime("%Y-%m-%d %H:%M:%S"),
-                                                      "wall_s": 0.0}]  # fmt: skip
+    manifest["calls"] = [*manifest.get("calls", []), call_record()]
     call_start = time.perf_counter()
 
-    def save_manifest():
+    def save_manifest(time_call: bool = True):
         if lead:
-            manifest["calls"][-1]["wall_s"] = round(time.perf_counter() - call_start, 3)
+            if time_call:
+                manifest["calls"][-1]["wall_s"] = round(time.perf_counter() - call_start, 3)
             with write_errors(out, out / "sweep.json"):
                 write_json(out / "sweep.json", manifest)
 
@@ -518,9 +519,7 @@ def execute_sweep(
             manifest["calls"].pop()
             if not had_calls:
                 del manifest["calls"], manifest["untimed_commands"]
-            if lead:
-                with write_errors(out, out / "sweep.json"):
-                    write_json(out / "sweep.json", manifest)
+            save_manifest(time_call=False)
         else:
             with contextlib.suppress(RunFolderError):  # the first error is the one to report
                 save_manifest()

@@ -541,16 +541,15 @@ def test_the_setup_says_where_a_sweep_was_resumed():
 
 
 def test_a_resumed_sweeps_time_is_summed_over_its_timed_calls():
-    assert report._ran_for_text(None, None) == "unknown"
-    assert report._ran_for_text(12.4, []) == "12 s wall-clock"
+    assert report._ran_for_text({}) == "unknown"
+    assert report._ran_for_text({"wall_s": 12.4, "resumes": []}) == "12 s wall-clock"
     resumes = [{"date": "d1"}, {"date": "d2"}]
     # a folder from before commands were timed: the last command's, said to be that
-    assert report._ran_for_text(386.2, resumes) == "386 s wall-clock in the last of 3 commands"
+    last = {"wall_s": 386.2, "resumes": resumes}
+    assert report._ran_for_text(last) == "386 s wall-clock in the last of 3 commands"
     calls = [{"wall_s": 100.2}, {"wall_s": 50.0}, {"wall_s": 386.2}]
-    assert report._ran_for_text(386.2, resumes, {"calls": calls}) == (
-        "536 s wall-clock over 3 commands"
-    )
-    assert report._ran_for_text(386.2, resumes, {"calls": calls[2:], "untimed_commands": 2}) == (
+    assert report._ran_for_text(last | {"calls": calls}) == "536 s wall-clock over 3 commands"
+    assert report._ran_for_text(last | {"calls": calls[2:], "untimed_commands": 2}) == (
         "386 s wall-clock, and 2 earlier commands not timed (run before commands were timed)"
     )
     assert report._group_wall({"resumes": resumes}, 386.2) == "386 (last of 3 calls)"
