@@ -187,6 +187,10 @@ def _join(out: Path, specs, lanes: int, n_proc: int) -> None:
     timings = [parts[p].meta["timing"] for p in parts]
     wall = max(t["wall_s"] for t in timings)
     steps = sum(t["physics_steps"] for t in timings)
+    # the parts' chunks ran side by side: the cluster's rate is all steps over the slowest
+    # part's chunk time (compilation excluded, as for one process)
+    run_s = max(t["physics_steps"] / t["steps_per_s"] if t["steps_per_s"] > 0 else 0.0
+                for t in timings)  # fmt: skip
     meta = dict(first.meta)
     meta["config"] = dict(meta["config"], n_trials=len(specs))
     meta.update(
@@ -198,7 +202,7 @@ def _join(out: Path, specs, lanes: int, n_proc: int) -> None:
             wall_s=wall,
             compile_s=max(t["compile_s"] for t in timings),
             physics_steps=steps,
-            steps_per_s=steps / wall if wall > 0 else float("nan"),
+            steps_per_s=steps / run_s if run_s > 0 else float("nan"),
             resumed_from_trial_periods=sum(t["resumed_from_trial_periods"] for t in timings),
             per_process=[dict(t, process=p) for p, t in zip(parts, timings, strict=True)],
         ),

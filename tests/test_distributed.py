@@ -9,6 +9,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 from cli_helpers import ROOT, assert_usage_error, cli
 
 from mjx_atron.results import ARRAYS, load_run
@@ -107,6 +108,32 @@ def test_a_sweep_over_two_processes_gives_one_folder_with_the_numbers_of_one_pro
         assert_same(load_run(one, robot="two-wheeler", physics=physics), group)
     # process 0 alone prints the summary
     assert "mean velocity" in results[0].stdout and "mean velocity" not in results[1].stdout
+
+
+def test_a_run_over_two_processes_gives_the_run_folder_of_one_process(tmp_path):
+    """`run` end to end over a cluster: 26 trials in blocks of 8 (0 and 2 to process 0, 1 and 3
+    to process 1), joined into one ordinary run folder; process 0 alone prints the summary, and
+    its steps/s is the cluster's (every part's steps over the slowest part's chunk time).
+    """
+    one, two = tmp_path / "one", tmp_path / "two"
+    r = cli(*RUN, "--out", one, **ONE_DEVICE)
+    assert r.returncode == 0, r.stderr
+    results = cluster([*RUN, "--out", two], 2)
+    for r in results:
+        assert r.returncode == 0, r.stderr
+    run = load_run(two)
+    assert_same(load_run(one), run)
+    assert run.meta["status"] == "complete" and run.meta["processes"] == 2
+    assert not (two / "parts").exists()
+    timing = run.meta["timing"]
+    parts = timing["per_process"]
+    assert [t["process"] for t in parts] == [0, 1]
+    assert [t["physics_steps"] for t in parts] == [16 * 2400, 10 * 2400]  # 12 periods of 200 steps
+    slowest = max(t["physics_steps"] / t["steps_per_s"] for t in parts)
+    assert timing["steps_per_s"] == pytest.approx(timing["physics_steps"] / slowest)
+    assert timing["steps_per_s"] > max(t["steps_per_s"] for t in parts)
+    assert f"{timing['steps_per_s']:,.0f} physics steps/s" in results[0].stdout
+    assert results[1].stdout == ""
 
 
 def test_cluster_options_are_checked():
