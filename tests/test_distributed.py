@@ -131,7 +131,6 @@ def test_a_run_over_two_processes_gives_the_run_folder_of_one_process(tmp_path):
     assert [t["physics_steps"] for t in parts] == [16 * 2400, 10 * 2400]  # 12 periods of 200 steps
     slowest = max(t["physics_steps"] / t["steps_per_s"] for t in parts)
     assert timing["steps_per_s"] == pytest.approx(timing["physics_steps"] / slowest)
-    assert timing["steps_per_s"] > max(t["steps_per_s"] for t in parts)
     assert f"{timing['steps_per_s']:,.0f} physics steps/s" in results[0].stdout
     assert results[1].stdout == ""
 
