@@ -1,6 +1,7 @@
 """Running the mjx-atron command in a real subprocess, and checking its one-line errors."""
 
 import os
+import socket
 import subprocess
 import sys
 from pathlib import Path
@@ -29,3 +30,46 @@ def assert_usage_error(result, *words):
     assert len(lines) == 1, result.stderr
     for w in words:
         assert w in lines[0], lines[0]
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("localhost", 0))
+        return s.getsockname()[1]
+
+
+def cluster(args, n: int):
+    """The same command as n processes of one jax.distributed cluster; their CompletedProcesses."""
+    port = free_port()
+    env = dict(
+        os.environ,
+        PYTHONPATH=str(ROOT),
+        PYTHONWARNINGS="ignore",
+        XLA_FLAGS="--xla_force_host_platform_device_count=1",
+    )  # one CPU device each
+    procs = [
+        subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "mjx_atron",
+                *map(str, args),
+                "--coordinator",
+                f"localhost:{port}",
+                "--processes",
+                str(n),
+                "--process-id",
+                str(i),
+            ],
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )  # fmt: skip
+        for i in range(n)
+    ]
+    out = []
+    for p in procs:
+        stdout, stderr = p.communicate(timeout=900)
+        out.append(subprocess.CompletedProcess(p.args, p.returncode, stdout, stderr))
+    return out

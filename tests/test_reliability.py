@@ -1,5 +1,5 @@
-"""Runs that survive SIGKILL, numbers that do not depend on batch, chunk or device count, and
-output folders that are never lost: real subprocesses and real files.
+"""Runs that survive SIGKILL, numbers that do not depend on batch, chunk, device or process
+count, and output folders that are never lost: real subprocesses and real files.
 """
 
 import json
@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 import pytest
-from cli_helpers import ROOT, assert_usage_error, cli
+from cli_helpers import ROOT, assert_usage_error, cli, cluster
 
 from mjx_atron.cli import MAX_CPU_DEVICES
 from mjx_atron.results import ARRAYS, load_run
@@ -130,6 +130,31 @@ def test_sigterm_stops_after_the_chunk_in_flight_then_resume_completes(reference
     assert stopped["trial_periods"] == trial_periods
     assert stopped["trial_periods"] + last["trial_periods"] == 26 * 12
     assert stopped["wall_s"] > 0 and last["wall_s"] > 0 and meta["untimed_trial_periods"] == 0
+
+
+def test_a_run_over_two_processes_gives_the_run_folder_of_one_process(reference, tmp_path):
+    """`run` end to end over a cluster: 26 trials in blocks of 8 (0 and 2 to process 0, 1 and 3
+    to process 1), joined into one ordinary run folder; process 0 alone prints the summary, and
+    its steps/s is the cluster's (every part's steps over the slowest part's chunk time).
+    """
+    one, _ = reference  # the same command in one process on one device
+    two = tmp_path / "two"
+    results = cluster([*RUN, "--out", two], 2)
+    for r in results:
+        assert r.returncode == 0, r.stderr
+    assert_same_run(one, two)
+    run = load_run(two)
+    assert run.trials == load_run(one).trials
+    assert run.meta["status"] == "complete" and run.meta["processes"] == 2
+    assert not (two / "parts").exists()
+    timing = run.meta["timing"]
+    parts = timing["per_process"]
+    assert [t["process"] for t in parts] == [0, 1]
+    assert [t["physics_steps"] for t in parts] == [16 * 2400, 10 * 2400]  # 12 periods of 200 steps
+    slowest = max(t["physics_steps"] / t["steps_per_s"] for t in parts)
+    assert timing["steps_per_s"] == pytest.approx(timing["physics_steps"] / slowest)
+    assert f"{timing['steps_per_s']:,.0f} physics steps/s" in results[0].stdout
+    assert results[1].stdout == ""
 
 
 def test_sigterm_outside_a_run_ends_the_command_at_once(tmp_path):
