@@ -7,6 +7,9 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+# one CPU device per process: the environment of the one-process references and of each
+# process of a test cluster
+ONE_DEVICE = {"XLA_FLAGS": "--xla_force_host_platform_device_count=1"}
 
 
 def cli(*args, cwd=None, **env_extra):
@@ -41,12 +44,7 @@ def free_port() -> int:
 def cluster(args, n: int):
     """The same command as n processes of one jax.distributed cluster; their CompletedProcesses."""
     port = free_port()
-    env = dict(
-        os.environ,
-        PYTHONPATH=str(ROOT),
-        PYTHONWARNINGS="ignore",
-        XLA_FLAGS="--xla_force_host_platform_device_count=1",
-    )  # one CPU device each
+    env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONWARNINGS="ignore", **ONE_DEVICE)
     procs = [
         subprocess.Popen(
             [

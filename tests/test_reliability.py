@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 import pytest
-from cli_helpers import ROOT, assert_usage_error, cli, cluster
+from cli_helpers import ONE_DEVICE, ROOT, assert_usage_error, cli, cluster
 
 from mjx_atron.cli import MAX_CPU_DEVICES
 from mjx_atron.results import ARRAYS, load_run
@@ -38,7 +38,7 @@ def reference(tmp_path_factory):
     """
     out = tmp_path_factory.mktemp("ref") / "run"
     t = time.perf_counter()
-    r = cli(*RUN, "--out", out, XLA_FLAGS="--xla_force_host_platform_device_count=1")
+    r = cli(*RUN, "--out", out, **ONE_DEVICE)
     assert r.returncode == 0, r.stderr
     return out, time.perf_counter() - t
 
