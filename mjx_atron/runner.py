@@ -117,6 +117,14 @@ def program_bytes(compiled) -> int:
     return m.argument_size_in_bytes + m.output_size_in_bytes + m.temp_size_in_bytes
 
 
+def lanes_that_fit(need_bytes: int, lanes: int, limit_bytes: int) -> int:
+    """The widest block, at most `lanes`, of a program that needs need_bytes at `lanes` lanes
+    within MEMORY_FRACTION of limit_bytes: a multiple of 8 where one fits, else what fits (>= 1).
+    """
+    fit = int(MEMORY_FRACTION * limit_bytes // (need_bytes / lanes))
+    return lanes if fit >= lanes else max(1, fit // 8 * 8 or fit)
+
+
 def state_to_arrays(state) -> dict[str, np.ndarray]:
     """A (batched) TrialState as named host arrays for a checkpoint file (keys as key data)."""
     out = {}
@@ -203,9 +211,7 @@ class BatchRunner:
         k, p = pad_lanes(keys[: self.lanes], jax.tree.map(lambda x: x[: self.lanes], params),
                          self.lanes)  # fmt: skip
         init, chunk, _ = self.programs(self.put(k, 0), self.put(p, 0), 0)
-        need = max(program_bytes(init), program_bytes(chunk))
-        fit = int(MEMORY_FRACTION * limit // (need / self.lanes))
-        return self.lanes if fit >= self.lanes else max(1, fit // 8 * 8 or fit)
+        return lanes_that_fit(max(program_bytes(init), program_bytes(chunk)), self.lanes, limit)
 
     def run(
         self,

@@ -9,6 +9,7 @@ from cli_helpers import assert_usage_error, cli
 from PIL import Image
 
 import mjx_atron
+from mjx_atron.cli import build_parser
 from mjx_atron.reference import greedy_replay_mismatches
 
 
@@ -104,6 +105,13 @@ def test_show_refuses_to_overwrite(tmp_path):
     assert png.read_bytes() == b"old"
 
 
+def test_run_defaults_are_the_papers_period_alpha_and_epsilon():
+    args = build_parser().parse_args(["run", "--robot", "two-wheeler", "--out", "x"])
+    assert (args.period, args.minutes, args.trials) == (7.0, 60.0, 10)
+    assert (args.alpha, args.epsilon, args.strategy) == (0.1, 0.2, "accelerated")
+    assert args.physics == "realistic" and args.reward == "3d"
+
+
 def test_run_writes_a_run_folder_that_numpy_reads(tmp_path):
     out = tmp_path / "run"
     r = cli(
@@ -113,7 +121,9 @@ def test_run_writes_a_run_folder_that_numpy_reads(tmp_path):
         "--trials",
         "3",
         "--minutes",
-        "1.2",
+        "0.2",
+        "--period",
+        "1",
         "--seed",
         "4",
         "--physics",
@@ -125,15 +135,15 @@ def test_run_writes_a_run_folder_that_numpy_reads(tmp_path):
         "--out",
         out,
         "--chunk",
-        "4",
-    )
+        "3",
+    )  # the program of the ussr2008 groups in tests/test_reliability.py's sweep: often cached
     assert r.returncode == 0, r.stderr
     assert "mean velocity" in r.stdout and "steps/s" in r.stdout
     run = mjx_atron.load_run(out)
-    assert run.reward.shape == (3, 10) and run.reward.dtype == np.float32
-    assert run.action.shape == (3, 10, 3)
+    assert run.reward.shape == (3, 12) and run.reward.dtype == np.float32
+    assert run.action.shape == (3, 12, 3)
     assert set(np.unique(run.action)) <= {0, 1, 2}
-    assert run.period_s == 7.0
+    assert run.period_s == 1.0
     assert run.trials[1] == {
         "index": 1,
         "robot": "two-wheeler",
@@ -151,7 +161,7 @@ def test_run_writes_a_run_folder_that_numpy_reads(tmp_path):
     for t in range(3):
         assert greedy_replay_mismatches(run.reward[t], run.action[t], 0.1, True) == []
     meta = json.loads((out / "run.json").read_text())
-    assert meta["status"] == "complete" and meta["periods_done"] == 10
+    assert meta["status"] == "complete" and meta["periods_done"] == 12
     assert meta["environment"]["jax"] and meta["environment"]["mujoco"] == mujoco.__version__
     # plain numpy reads the arrays without this package
     np.testing.assert_array_equal(np.load(out / "reward.npy"), run.reward)

@@ -91,12 +91,14 @@ def test_trial_keys_depend_on_identity_only():
 
 
 def test_sweep_runs_every_cell_and_load_run_reads_it(tmp_path):
-    sweep = parse_sweep(with_(grid_epsilon=[0.0, 0.2]), "t.toml")
+    # RUN's program in tests/test_reliability.py (robot, period, chunk, lanes): often cached
+    grid = with_(grid_epsilon=[0.0, 0.2], minutes=0.1, period_s=1.0, chunk_periods=3)
+    sweep = parse_sweep(grid, "t.toml")
     out = execute_sweep(sweep, tmp_path / "sw", "# source\n", progress=False)
     results = mjx_atron.load_run(out)
     assert list(results.runs) == ["two-wheeler__realistic"]
     trials = results.trials
-    assert len(trials) == 6 and results.reward.shape == (6, 2)
+    assert len(trials) == 6 and results.reward.shape == (6, 6)
     assert sorted({(t["strategy"], t["epsilon"]) for t in trials}) == [
         ("accelerated", 0.0),
         ("accelerated", 0.2),
@@ -104,7 +106,7 @@ def test_sweep_runs_every_cell_and_load_run_reads_it(tmp_path):
     ]
     assert {t["cell"] for t in trials} == {0, 1, 2}
     run = mjx_atron.load_run(out, robot="two-wheeler")
-    assert run.action.shape == (6, 2, 3)
+    assert run.action.shape == (6, 6, 3)
     manifest = json.loads((out / "sweep.json").read_text())
     assert manifest["status"] == "complete"
     assert (out / "sweep.toml").read_text() == "# source\n"
