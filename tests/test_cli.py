@@ -121,7 +121,7 @@ def test_run_writes_a_run_folder_that_numpy_reads(tmp_path):
         "--trials",
         "3",
         "--minutes",
-        "0.2",
+        "0.19",  # 11 periods: the last of 4 chunks of 3 runs past the end and is cut off
         "--period",
         "1",
         "--seed",
@@ -140,8 +140,8 @@ def test_run_writes_a_run_folder_that_numpy_reads(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "mean velocity" in r.stdout and "steps/s" in r.stdout
     run = mjx_atron.load_run(out)
-    assert run.reward.shape == (3, 12) and run.reward.dtype == np.float32
-    assert run.action.shape == (3, 12, 3)
+    assert run.reward.shape == (3, 11) and run.reward.dtype == np.float32
+    assert run.action.shape == (3, 11, 3)
     assert set(np.unique(run.action)) <= {0, 1, 2}
     assert run.period_s == 1.0
     assert run.trials[1] == {
@@ -161,7 +161,7 @@ def test_run_writes_a_run_folder_that_numpy_reads(tmp_path):
     for t in range(3):
         assert greedy_replay_mismatches(run.reward[t], run.action[t], 0.1, True) == []
     meta = json.loads((out / "run.json").read_text())
-    assert meta["status"] == "complete" and meta["periods_done"] == 12
+    assert meta["status"] == "complete" and meta["periods_done"] == 11
     assert meta["environment"]["jax"] and meta["environment"]["mujoco"] == mujoco.__version__
     # plain numpy reads the arrays without this package
     np.testing.assert_array_equal(np.load(out / "reward.npy"), run.reward)
