@@ -10,6 +10,11 @@ ROOT = Path(__file__).resolve().parent.parent
 # one CPU device per process: the environment of the one-process references and of each
 # process of a test cluster
 ONE_DEVICE = {"XLA_FLAGS": "--xla_force_host_platform_device_count=1"}
+# The suite's shared run: four blocks of 8 lanes (26 trials), 1 s periods, 4 chunks of 3 periods
+# per block. Tests that need a program but not these exact trials use its settings (two-wheeler,
+# 1 s periods, chunks of 3, 8 lanes), so that they load it from the compilation cache.
+RUN = ["run", "--robot", "two-wheeler", "--trials", "26", "--minutes", "0.2", "--period", "1",
+       "--chunk", "3", "--quiet"]  # fmt: skip
 
 
 def cli(*args, cwd=None, **env_extra):

@@ -6,13 +6,9 @@ one-process reference in test_reliability.py). Real subprocesses and real files.
 import json
 
 import numpy as np
-from cli_helpers import ONE_DEVICE, assert_usage_error, cli, cluster
+from cli_helpers import ONE_DEVICE, RUN, assert_usage_error, cli, cluster
 
 from mjx_atron.results import ARRAYS, load_run
-
-# the CLI checks of the cluster options
-RUN = ["run", "--robot", "two-wheeler", "--trials", "26", "--minutes", "0.2", "--period", "1",
-       "--chunk", "3", "--quiet"]  # fmt: skip
 
 SWEEP = """
 name = "tiny"

@@ -12,17 +12,13 @@ import time
 
 import numpy as np
 import pytest
-from cli_helpers import ONE_DEVICE, ROOT, assert_usage_error, cli, cluster
+from cli_helpers import ONE_DEVICE, ROOT, RUN, assert_usage_error, cli, cluster
 
 from mjx_atron.cli import MAX_CPU_DEVICES
 from mjx_atron.results import ARRAYS, load_run
 from mjx_atron.run import Bar, execute_group
 from mjx_atron.runner import TrialSpec
 from mjx_atron.trial import TrialConfig
-
-# Four blocks of 8 lanes (26 trials), 1 s periods, 4 chunks of 3 periods per block.
-RUN = ["run", "--robot", "two-wheeler", "--trials", "26", "--minutes", "0.2", "--period", "1",
-       "--chunk", "3", "--quiet"]  # fmt: skip
 
 
 def assert_same_run(a, b):

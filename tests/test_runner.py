@@ -10,7 +10,7 @@ from mjx_atron.trial import Trial, TrialConfig, strategy_params
 
 
 def test_memory_sizing_narrows_a_block_that_does_not_fit():
-    # RUN's program in tests/test_reliability.py (robot, period, chunk, lanes): cached by the
+    # the program of cli_helpers.RUN (robot, period, chunk, lanes): cached by the
     # time this file's turn comes, where xdist runs the files in order
     morph = get_robot("two-wheeler")
     trial = Trial(build_robot(morph, "realistic"), TrialConfig(period_s=1.0))

@@ -91,7 +91,7 @@ def test_trial_keys_depend_on_identity_only():
 
 
 def test_sweep_runs_every_cell_and_load_run_reads_it(tmp_path):
-    # RUN's program in tests/test_reliability.py (robot, period, chunk, lanes): often cached
+    # the program of cli_helpers.RUN (robot, period, chunk, lanes): often cached
     grid = with_(grid_epsilon=[0.0, 0.2], minutes=0.1, period_s=1.0, chunk_periods=3)
     sweep = parse_sweep(grid, "t.toml")
     out = execute_sweep(sweep, tmp_path / "sw", "# source\n", progress=False)
