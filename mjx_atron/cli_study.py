@@ -122,7 +122,9 @@ def add_study_commands(sub, positive, float_in) -> None:
         "--landscapes-only",
         action="store_true",
         help="only compute the ground truth of every group in the folder's sweep file (run yet "
-        "or not) into FOLDER/landscapes, for the report to read later; no report is written",
+        "or not) into FOLDER/landscapes, for the report to read later (of a robot with more "
+        "controllers than --landscape-limit, its sample: the report adds the controllers its "
+        "trials end on); no report is written",
     )
     rep.add_argument(
         "--group",
@@ -266,7 +268,13 @@ def _final_controllers(folder: Path) -> list[str]:
 
 
 def cmd_landscape(args, usage_error, morphology_of) -> int:
-    from mjx_atron.landscape import PARTIAL, CheckpointError, compute_landscape, write_landscape
+    from mjx_atron.landscape import (
+        PARTIAL,
+        CheckpointError,
+        checkpoint_files,
+        compute_landscape,
+        write_landscape,
+    )
     from mjx_atron.results import create_run_folder
 
     morph = morphology_of(args)
@@ -312,7 +320,8 @@ def cmd_landscape(args, usage_error, morphology_of) -> int:
     except CheckpointError as e:
         raise usage_error(f"{e}; rerun with those options or choose a new --out") from None
     write_landscape(land, morph, out)
-    partial.unlink()
+    for f in checkpoint_files(partial):
+        f.unlink(missing_ok=True)
     order = land.order()
     print(f"{'controller':<14} {'velocity m/s':>12} {'sd':>8}  optimal")
     for i in order[:10]:

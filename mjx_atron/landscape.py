@@ -6,8 +6,11 @@ starts from the robot turned to a random heading on the floor: the physics is de
 repeats differ only by that (an exact symmetry of a flat floor) and the rounding it brings, and
 their spread shows how sensitive a gait is to tiny perturbations. The optimal set is every
 controller whose mean velocity is within `tolerance` (relative) of the best, so symmetric twins
-are all in it. Where 3^k controllers are too many, a uniform random sample is evaluated, plus
-every controller named in `extra` (e.g. those learning trials ended on).
+are all in it. Where 3^k controllers are too many, a uniform random sample is evaluated, then
+every controller named in `extra` (e.g. those learning trials ended on) that the sample lacks.
+The two parts have headings of their own and checkpoints of their own, so the sample, which
+does not depend on any trial, can be computed before the trials have run
+(`precompute_sample`), and the extras are added in a few batches once they are known.
 
 A long landscape (the walker's 531,441 controllers) is checkpointed: the runs done so far go
 to a `.partial.npz` file after the first batch and then every `save_every_s`, and the same
@@ -75,20 +78,34 @@ def letters(codes: np.ndarray) -> list[str]:
     return ["".join(ACTION_LETTERS[a] for a in row) for row in codes]
 
 
+def _digits(codes, n_active: int) -> np.ndarray:
+    codes = np.asarray(codes, np.int64)
+    return ((codes[:, None] // 3 ** np.arange(n_active - 1, -1, -1)[None, :]) % 3).astype(np.int32)
+
+
+def _code(letters_: str) -> int:
+    n = len(letters_)
+    return int(sum(ACTION_LETTERS.index(c) * 3 ** (n - 1 - i) for i, c in enumerate(letters_)))
+
+
+def sampled_codes(n_active: int, limit: int, seed: int = 0) -> np.ndarray:
+    """`limit` distinct controllers of 3^n_active drawn uniformly, as sorted integer codes."""
+    rng = np.random.default_rng(seed)
+    return np.sort(rng.choice(3**n_active, size=limit, replace=False).astype(np.int64))
+
+
+def extra_codes(extra, sample: np.ndarray) -> np.ndarray:
+    """The integer codes of the controllers named in `extra` that `sample` lacks, sorted."""
+    return np.array(sorted({_code(e) for e in extra} - set(sample.tolist())), np.int64)
+
+
 def controller_space(n_active: int, limit: int, extra=(), seed: int = 0):
     """(codes (C, k) int, enumerated): all 3^k controllers, or `limit` sampled plus extras."""
     space = 3**n_active
     if space <= limit:
         return np.array(list(itertools.product(range(3), repeat=n_active)), np.int32), True
-    rng = np.random.default_rng(seed)
-    picked = set(int(v) for v in rng.choice(space, size=limit, replace=False))
-    for e in extra:
-        picked.add(
-            int(sum(ACTION_LETTERS.index(c) * 3 ** (n_active - 1 - i) for i, c in enumerate(e)))
-        )
-    codes = np.array(sorted(picked))
-    digits = (codes[:, None] // 3 ** np.arange(n_active - 1, -1, -1)[None, :]) % 3
-    return digits.astype(np.int32), False
+    sample = sampled_codes(n_active, limit, seed)
+    return _digits(np.sort(np.concatenate([sample, extra_codes(extra, sample)])), n_active), False
 
 
 PARTIAL = "landscape.partial.npz"  # the checkpoint in a `landscape` output folder
@@ -129,6 +146,15 @@ def _load_checkpoint(path: Path, settings: dict, n: int, periods: int):
     if out.shape != (n, periods) or not 0 <= done <= n or batch < 1:
         raise CheckpointError(f"the landscape checkpoint {path} is damaged (shape {out.shape})")
     return out, done, batch, spent, calls
+
+
+def checkpoint_progress(path: Path) -> tuple[int, int] | None:
+    """(runs done, runs) of a landscape checkpoint; None where there is none to read."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return int(z["done"]), int(z["velocities"].shape[0])
+    except (OSError, ValueError, KeyError):
+        return None
 
 
 def _save_checkpoint(
@@ -247,6 +273,96 @@ def _quat_mul(a, b):
     )
 
 
+def checkpoint_files(checkpoint: Path) -> list[Path]:
+    """The files a landscape checkpointed to `checkpoint` may leave: the sample's (or the
+    enumeration's) and the extras'. The caller removes them once the landscape is written.
+    """
+    return [checkpoint, checkpoint.with_name(checkpoint.name.replace(".npz", ".extras.npz"))]
+
+
+@dataclass
+class _Part:
+    codes: np.ndarray  # (C,) integer codes
+    yaw: np.ndarray  # (C * repeats,) headings, run r of controller c at c * repeats + r
+    checkpoint: Path | None
+    settings: dict
+
+
+def _plan(morph, physics, periods, repeats, limit, extra, seed, config, checkpoint):
+    """(evaluator, parts, enumerated): what a landscape runs, in one or two checkpointed parts."""
+    if periods < 2:
+        raise ValueError("periods must be at least 2 (the first is dropped as the transient)")
+    k = int(morph.active.sum())
+    ev = Evaluator(morph, physics, periods, config)
+    settings = {
+        "robot": morph.name,
+        "morphology": _digest(json.dumps(morph.to_dict()).encode()),
+        "physics": physics,
+        "periods": periods,
+        "repeats": repeats,
+        "limit": limit,
+        "seed": seed,
+        "extras": len(extra),
+        "config": repr(ev.trial.config),
+    }
+    two_pi = 2 * math.pi
+    if 3**k <= limit:  # (the headings and settings of every landscape before the split)
+        codes = np.arange(3**k, dtype=np.int64)
+        yaw = np.random.default_rng(seed + 1).uniform(0, two_pi, len(codes) * repeats)
+        return ev, [_Part(codes, yaw.astype(np.float32), checkpoint, settings)], True
+    del settings["extras"]  # the sample does not depend on them
+    sample = sampled_codes(k, limit, seed)
+    yaw = np.random.default_rng(seed + 1).uniform(0, two_pi, len(sample) * repeats)
+    parts = [_Part(sample, yaw.astype(np.float32), checkpoint, dict(settings, part="sample"))]
+    extras = extra_codes(extra, sample)
+    if len(extras):  # each extra's headings depend on its code alone, not on the other extras
+        yaw = np.concatenate(
+            [np.random.default_rng([seed + 2, int(c)]).uniform(0, two_pi, repeats) for c in extras]
+        )
+        cp = checkpoint_files(checkpoint)[1] if checkpoint is not None else None
+        parts.append(_Part(extras, yaw.astype(np.float32), cp, dict(settings, part="extras")))
+    return ev, parts, False
+
+
+def _run_part(ev, part, repeats, batch, save_every_s, log):
+    """(velocities (C * repeats, periods), seconds of earlier calls, calls) of one part."""
+    k = int(ev.morph.active.sum())
+    codes = np.repeat(_digits(part.codes, k), repeats, axis=0)
+    if batch <= 0:
+        batch = min(len(codes), 64 if jax.default_backend() == "cpu" else 8192)
+    v = ev.velocities(codes, part.yaw, batch, part.checkpoint, part.settings, save_every_s, log)
+    return v, ev.earlier_s, ev.calls
+
+
+def precompute_sample(
+    morph: Morphology,
+    physics: str = "realistic",
+    periods: int = 3,
+    repeats: int = 2,
+    limit: int = 729,
+    batch: int = 0,
+    seed: int = 0,
+    config: TrialConfig | None = None,
+    checkpoint: Path | None = None,
+    save_every_s: float = 10.0,
+    log: Callable[[str], None] | None = None,
+) -> float:
+    """Run the sample of a sampled landscape into `checkpoint` and leave it there, complete, for
+    `compute_landscape` with the same settings (and any extras) to continue from. Returns the
+    seconds of every call that computed it.
+    """
+    if checkpoint is None:
+        raise ValueError("precompute_sample needs a checkpoint to leave the sample in")
+    start = time.perf_counter()
+    ev, parts, enumerated = _plan(morph, physics, periods, repeats, limit, (), seed, config,
+                                  checkpoint)  # fmt: skip
+    if enumerated:
+        raise ValueError(f"{morph.name}: all {3 ** int(morph.active.sum())} controllers fit the "
+                         f"limit of {limit}: there is no sample")  # fmt: skip
+    _, earlier, _ = _run_part(ev, parts[0], repeats, batch, save_every_s, log)
+    return earlier + time.perf_counter() - start
+
+
 def compute_landscape(
     morph: Morphology,
     physics: str = "realistic",
@@ -262,44 +378,30 @@ def compute_landscape(
     save_every_s: float = 10.0,
     log: Callable[[str], None] | None = None,
 ) -> Landscape:
-    """Evaluate every controller (or a sample) and mark the optimal set.
+    """Evaluate every controller (or a sample, then the extras it lacks) and mark the optimal set.
 
-    checkpoint: continue from this file when it holds a checkpoint of the same computation
-    (else CheckpointError), and save progress there every save_every_s; the caller removes it
-    once the landscape is written.
+    checkpoint: continue from this file (and its extras' twin, `checkpoint_files`) when it holds
+    a checkpoint of the same computation (else CheckpointError), and save progress there every
+    save_every_s; the caller removes them once the landscape is written.
     """
-    if periods < 2:
-        raise ValueError("periods must be at least 2 (the first is dropped as the transient)")
     start = time.perf_counter()
     k = int(morph.active.sum())
-    codes, enumerated = controller_space(k, limit, extra, seed)
-    rng = np.random.default_rng(seed + 1)
+    ev, parts, enumerated = _plan(morph, physics, periods, repeats, limit, extra, seed, config,
+                                  checkpoint)  # fmt: skip
+    runs = [_run_part(ev, part, repeats, batch, save_every_s, log) for part in parts]
+    codes = np.concatenate([part.codes for part in parts])
+    v = np.concatenate([r[0] for r in runs])
     n = len(codes)
-    all_codes = np.repeat(codes, repeats, axis=0)
-    yaw = rng.uniform(0, 2 * math.pi, len(all_codes)).astype(np.float32)
-    if batch <= 0:
-        batch = min(len(all_codes), 64 if jax.default_backend() == "cpu" else 8192)
-    ev = Evaluator(morph, physics, periods, config)
-    settings = {
-        "robot": morph.name,
-        "morphology": _digest(json.dumps(morph.to_dict()).encode()),
-        "physics": physics,
-        "periods": periods,
-        "repeats": repeats,
-        "limit": limit,
-        "seed": seed,
-        "extras": len(extra),
-        "config": repr(ev.trial.config),
-    }
-    v = ev.velocities(all_codes, yaw, batch, checkpoint, settings, save_every_s, log)
     v = v[:, 1:].reshape(n, repeats * (periods - 1))
+    order = np.argsort(codes, kind="stable")  # the sample and its extras in code order
+    codes, v = codes[order], v[order]
     mean, std = v.mean(axis=1), v.std(axis=1)
     best = mean.max()
     optimal = mean >= best * (1 - tolerance)
     return Landscape(
         morph.name,
         physics,
-        letters(codes),
+        letters(_digits(codes, k)),
         mean,
         std,
         optimal,
@@ -308,8 +410,8 @@ def compute_landscape(
         tolerance,
         periods,
         repeats,
-        ev.earlier_s + time.perf_counter() - start,
-        ev.calls,
+        sum(r[1] for r in runs) + time.perf_counter() - start,
+        max(r[2] for r in runs),
     )
 
 

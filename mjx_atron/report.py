@@ -424,6 +424,11 @@ def landscape_paths(sweep_dir: Path, robot: str, physics: str) -> tuple[Path, Pa
     return folder / f"{stem}.csv", folder / f"{stem}.json"
 
 
+def landscape_checkpoint(sweep_dir: Path, robot: str, physics: str) -> Path:
+    """Where a landscape being computed into sweep_dir/landscapes keeps its progress."""
+    return landscape_paths(sweep_dir, robot, physics)[0].with_suffix(".partial.npz")
+
+
 def write_landscape_cache(land: GroundTruth, csv_path: Path, json_path: Path, extra: dict):
     from mjx_atron.landscape import write_landscape_csv
 
@@ -478,19 +483,25 @@ def read_landscape_cache(csv_path: Path, json_path: Path, n_active: int) -> Grou
     )
 
 
+def _trial_config(config: dict):
+    """The TrialConfig of a landscape: the sweep's period, settle time and reward."""
+    from mjx_atron.trial import TrialConfig
+
+    return TrialConfig(
+        period_s=float(config.get("period_s", 7.0)),
+        settle_s=float(config.get("settle_s", 2.0)),
+        reward=str(config.get("reward", "3d")),
+    )
+
+
 def _compute_landscape(morph, physics, config: dict, limit, extra, periods, repeats,
                        checkpoint=None, log=None):  # fmt: skip
     """Run mjx_atron.landscape for one robot (imports jax; minutes on a CPU), continuing from
     and saving to `checkpoint` (landscape.CheckpointError when it belongs to other settings).
     """
     from mjx_atron import landscape as ls
-    from mjx_atron.trial import TrialConfig
 
-    trial_config = TrialConfig(
-        period_s=float(config.get("period_s", 7.0)),
-        settle_s=float(config.get("settle_s", 2.0)),
-        reward=str(config.get("reward", "3d")),
-    )
+    trial_config = _trial_config(config)
     land = ls.compute_landscape(
         morph,
         physics,
@@ -1938,11 +1949,11 @@ def _prepare_landscape(g: Group, sweep_dir: Path, cfg: dict, limit, periods, rep
 def _landscape_into_cache(morph, physics, cfg, limit, extra, periods, repeats, active, sweep_dir,
                           log):  # fmt: skip
     """Compute a landscape and cache it in sweep_dir/landscapes: (landscape or None, a note)."""
-    from mjx_atron.landscape import CheckpointError
+    from mjx_atron.landscape import CheckpointError, checkpoint_files
 
     csv_path, json_path = landscape_paths(sweep_dir, morph.name, physics)
     # An interrupted computation (a GPU call's time limit, say) continues from here next time.
-    partial = csv_path.with_suffix(".partial.npz")
+    partial = landscape_checkpoint(sweep_dir, morph.name, physics)
     try:
         partial.parent.mkdir(parents=True, exist_ok=True)
         checkpoint = partial
@@ -1954,7 +1965,8 @@ def _landscape_into_cache(morph, physics, cfg, limit, extra, periods, repeats, a
                                       checkpoint=checkpoint, log=log)  # fmt: skip
         except CheckpointError as e:
             log(f"{morph.name} ({physics}): {e}: starting it anew")
-            partial.unlink()
+            for f in checkpoint_files(partial):
+                f.unlink(missing_ok=True)
             land = _compute_landscape(morph, physics, cfg, limit, extra, periods, repeats,
                                       checkpoint=partial, log=log)  # fmt: skip
     except Exception as e:  # noqa: BLE001 - the report renders without a landscape, saying why
@@ -1971,12 +1983,36 @@ def _landscape_into_cache(morph, physics, cfg, limit, extra, periods, repeats, a
     }
     try:
         write_landscape_cache(land, csv_path, json_path, extra_meta)
-        partial.unlink(missing_ok=True)
+        for f in checkpoint_files(partial):
+            f.unlink(missing_ok=True)
         land.files = (csv_path, json_path)
         note += f" and cached in `{csv_path.relative_to(sweep_dir)}`"
     except OSError as e:
         note += f"; could not cache it ({e.strerror})"
     return land, note
+
+
+def _sample_into_checkpoint(morph, physics, cfg, limit, periods, repeats, sweep_dir, log) -> str:
+    """Compute the sample of a sampled landscape into its checkpoint in sweep_dir/landscapes,
+    where the report's landscape continues from it: a note saying what was done.
+    """
+    from mjx_atron import landscape as ls
+
+    partial = landscape_checkpoint(sweep_dir, morph.name, physics)
+    before = ls.checkpoint_progress(partial)
+    partial.parent.mkdir(parents=True, exist_ok=True)
+    args = dict(periods=periods, repeats=repeats, limit=limit, config=_trial_config(cfg), log=log)
+    try:
+        wall = ls.precompute_sample(morph, physics, checkpoint=partial, **args)
+    except ls.CheckpointError as e:
+        log(f"{morph.name} ({physics}): {e}: starting it anew")
+        for f in ls.checkpoint_files(partial):
+            f.unlink(missing_ok=True)
+        wall = ls.precompute_sample(morph, physics, checkpoint=partial, **args)
+        before = None
+    if before and before[0] == before[1]:  # (of these settings, or it would have been redone)
+        return f"its sample of {limit} is computed already (`{partial.name}`)"
+    return f"its sample of {limit} is computed ({wall:.0f} s of compute) in `{partial.name}`"
 
 
 def prepare_landscapes(
@@ -1990,9 +2026,11 @@ def prepare_landscapes(
     """Compute the ground truth of every group in a sweep folder's sweep.toml into its
     landscapes/ cache, whether the group has run yet or not, so that the report only reads it.
 
-    A group whose 3^k controllers exceed landscape_limit is left to the report, which samples
-    and adds the controllers its trials ended on. groups: those groups (ROBOT__PHYSICS) alone,
-    e.g. to use two CPU cores with two processes. Returns one line per group saying what was done.
+    A group whose 3^k controllers exceed landscape_limit gets its uniform sample of
+    landscape_limit controllers computed into the landscape's checkpoint: the report continues
+    from it, adding the controllers its trials ended on. groups: those groups (ROBOT__PHYSICS)
+    alone, e.g. to use two CPU cores with two processes. Returns one line per group saying what
+    was done.
     """
     from mjx_atron.model import PRESETS
     from mjx_atron.sweep import SweepError, load_sweep
@@ -2020,14 +2058,19 @@ def prepare_landscapes(
         if csv_path.is_file() and json_path.is_file():
             lines.append(f"{name}: cached already")
             continue
+        cfg = {"period_s": sweep.period_s, "settle_s": sweep.settle_s, "reward": sweep.reward,
+               "timestep": PRESETS[physics].timestep}  # fmt: skip
         if space > landscape_limit:
-            lines.append(f"{name}: 3^{len(active)} = {space} controllers > {landscape_limit}: left "
-                         "to the report (sampled, plus the trials' final controllers)")  # fmt: skip
+            log(f"computing the sample of the landscape of {morph.name} ({physics}): "
+                f"{landscape_limit} of {space} controllers x {landscape_repeats} repeats x "
+                f"{landscape_periods} periods ...")  # fmt: skip
+            note = _sample_into_checkpoint(morph, physics, cfg, landscape_limit, landscape_periods,
+                                           landscape_repeats, sweep_dir, log)  # fmt: skip
+            lines.append(f"{name}: 3^{len(active)} = {space} controllers > {landscape_limit}: "
+                         f"{note}; the report adds the controllers its trials end on")  # fmt: skip
             continue
         log(f"computing the landscape of {morph.name} ({physics}): all {space} controllers x "
             f"{landscape_repeats} repeats x {landscape_periods} periods ...")  # fmt: skip
-        cfg = {"period_s": sweep.period_s, "settle_s": sweep.settle_s, "reward": sweep.reward,
-               "timestep": PRESETS[physics].timestep}  # fmt: skip
         land, note = _landscape_into_cache(morph, physics, cfg, landscape_limit, [],
                                            landscape_periods, landscape_repeats, active,
                                            sweep_dir, log)  # fmt: skip

@@ -8,8 +8,12 @@ import pytest
 
 from mjx_atron.landscape import (
     CheckpointError,
+    checkpoint_files,
+    checkpoint_progress,
     compute_landscape,
     controller_space,
+    precompute_sample,
+    sampled_codes,
     write_landscape,
 )
 from mjx_atron.morphology import get_robot
@@ -71,3 +75,41 @@ def test_an_interrupted_landscape_continues_to_the_numbers_of_an_uninterrupted_o
     np.testing.assert_array_equal(resumed.mean_velocity, whole.mean_velocity)
     np.testing.assert_array_equal(resumed.std_velocity, whole.std_velocity)
     assert resumed.controllers == whole.controllers
+
+
+def test_a_sample_computed_before_its_extras_gives_the_landscape_computed_in_one_go(tmp_path):
+    """A sampled landscape's sample can run before the trials that name the extras (the
+    walker's, on a CPU, while its trials wait for a GPU): the landscape that then continues
+    from it with the extras has the numbers of one computed in one go.
+    """
+    morph, args = get_robot("two-wheeler"), dict(periods=2, repeats=1, batch=8, limit=10)
+    sample = set(letters_of(sampled_codes(3, 10)))
+    outside = sorted({"SRL", "RLS", "LLL", "SSS", "RRL"} - sample)[:2]
+    extra = outside + [sorted(sample)[0]]  # two the sample lacks, one it has
+    whole = compute_landscape(morph, "realistic", extra=extra, **args)
+    assert not whole.enumerated and len(outside) == 2
+    assert set(whole.controllers) == sample | set(outside) and len(whole.controllers) == 12
+    assert whole.controllers == sorted(whole.controllers, key=lambda c: ["SRL".index(a) for a in c])
+    partial = tmp_path / "land.partial.npz"
+    sample_only = tmp_path / "sample-only"
+    sample_only.mkdir()
+    precompute_sample(morph, "realistic", checkpoint=sample_only / "land.partial.npz", **args)
+    assert checkpoint_progress(sample_only / "land.partial.npz") == (10, 10)
+    assert not checkpoint_files(sample_only / "land.partial.npz")[1].exists()
+    (sample_only / "land.partial.npz").rename(partial)
+    lines = []
+    split = compute_landscape(morph, "realistic", extra=extra, **args, checkpoint=partial,
+                              log=lines.append)  # fmt: skip
+    assert lines[0].endswith("10 of 10 runs done")  # the sample was not run again
+    assert split.controllers == whole.controllers and split.calls == 2
+    np.testing.assert_array_equal(split.mean_velocity, whole.mean_velocity)
+    np.testing.assert_array_equal(split.std_velocity, whole.std_velocity)
+    assert [p.exists() for p in checkpoint_files(partial)] == [True, True]  # the caller's to remove
+    with pytest.raises(CheckpointError, match="repeats, runs differ"):
+        precompute_sample(morph, "realistic", checkpoint=partial, **dict(args, repeats=2))
+    with pytest.raises(ValueError, match="there is no sample"):
+        precompute_sample(morph, "realistic", checkpoint=partial, **dict(args, limit=27))
+
+
+def letters_of(codes):
+    return ["".join("SRL"[(int(c) // 3 ** (2 - i)) % 3] for i in range(3)) for c in codes]

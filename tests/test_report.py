@@ -461,6 +461,8 @@ def test_landscapes_only_computes_the_ground_truth_of_groups_not_run_yet(tmp_pat
     """
     from cli_helpers import assert_usage_error, cli
 
+    from mjx_atron.landscape import checkpoint_progress
+
     sweep_dir = tmp_path / "sweep"
     sweep_dir.mkdir()
     (sweep_dir / "sweep.toml").write_text(
@@ -468,21 +470,29 @@ def test_landscapes_only_computes_the_ground_truth_of_groups_not_run_yet(tmp_pat
         'robots = ["two-wheeler", "snake-4"]\nstrategies = ["normal"]\ntrials = 1\n'
     )
     write_json(sweep_dir / "sweep.json", {"format": "mjx-atron-sweep/1", "status": "running"})
-    r = cli("report", sweep_dir, "--landscapes-only", "--landscape-limit", "27", "--group",
-            "snake-4__realistic")  # fmt: skip
+    # snake-4's 81 controllers > 27: only its sample, in the checkpoint the report continues from
+    r = cli("report", sweep_dir, "--landscapes-only", "--landscape-limit", "27",
+            "--landscape-repeats", "1", "--group", "snake-4__realistic")  # fmt: skip
     assert r.returncode == 0, r.stderr
-    assert r.stdout.strip() == (
-        "snake-4__realistic: 3^4 = 81 controllers > 27: left to the report (sampled, plus the "
-        "trials' final controllers)"
-    )
-    assert not (sweep_dir / "landscapes").exists()  # the two-wheeler's is not computed
+    partial = report.landscape_checkpoint(sweep_dir, "snake-4", "realistic")
+    assert re.fullmatch(
+        r"snake-4__realistic: 3\^4 = 81 controllers > 27: its sample of 27 is computed \(\d+ s of "
+        r"compute\) in `landscape-snake-4-realistic.partial.npz`; the report adds the controllers "
+        r"its trials end on",
+        r.stdout.strip(),
+    ), r.stdout
+    assert checkpoint_progress(partial) == (27, 27)
+    assert sorted(p.name for p in (sweep_dir / "landscapes").iterdir()) == [partial.name]
     r = cli("report", sweep_dir, "--landscapes-only", "--group", "walker__realistic")
     assert_usage_error(r, "no group walker__realistic in")
     assert_usage_error(cli("report", sweep_dir, "--group", "snake-4__realistic"), "--group needs")
     r = cli("report", sweep_dir, "--landscapes-only", "--landscape-limit", "27",
             "--landscape-repeats", "1")  # fmt: skip
     assert r.returncode == 0, r.stderr
-    assert "snake-4__realistic: 3^4 = 81 controllers > 27: left to the report" in r.stdout
+    assert (
+        "snake-4__realistic: 3^4 = 81 controllers > 27: its sample of 27 is computed already"
+        in r.stdout
+    )
     csv_path, json_path = report.landscape_paths(sweep_dir, "two-wheeler", "realistic")
     land = report.read_landscape_cache(csv_path, json_path, 3)
     assert land.enumerated and len(land.controllers) == 27 and land.repeats == 1
@@ -490,6 +500,7 @@ def test_landscapes_only_computes_the_ground_truth_of_groups_not_run_yet(tmp_pat
     assert meta["morphology"] == get_robot("two-wheeler").to_dict()  # what run.json records
     assert meta["config"] == {"period_s": 0.5, "settle_s": 0.5, "reward": "3d", "timestep": 0.005}
     assert not report.landscape_paths(sweep_dir, "snake-4", "realistic")[0].exists()
+    assert checkpoint_progress(partial) == (27, 27)
     mtime = csv_path.stat().st_mtime_ns
     r = cli("report", sweep_dir, "--landscapes-only", "--landscape-limit", "27")
     assert "two-wheeler__realistic: cached already" in r.stdout and r.returncode == 0
