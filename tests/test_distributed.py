@@ -5,10 +5,10 @@ one-process reference in test_reliability.py). Real subprocesses and real files.
 
 import json
 
-import numpy as np
 from cli_helpers import ONE_DEVICE, RUN, assert_usage_error, cli, cluster
+from run_checks import assert_same_runs
 
-from mjx_atron.results import ARRAYS, load_run
+from mjx_atron.results import load_run
 
 SWEEP = """
 name = "tiny"
@@ -23,12 +23,6 @@ physics = ["realistic", "ussr2008"]
 strategies = ["random", "accelerated"]
 trials = 13
 """
-
-
-def assert_same(a, b):
-    for name in ARRAYS:
-        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
-    assert a.trials == b.trials
 
 
 def test_a_sweep_over_two_processes_gives_one_folder_with_the_numbers_of_one_process(tmp_path):
@@ -58,7 +52,7 @@ def test_a_sweep_over_two_processes_gives_one_folder_with_the_numbers_of_one_pro
         assert call["trial_periods"] == 26 * 6 and meta["untimed_trial_periods"] == 0
         assert call["wall_s"] > 0
         assert not (group.path / "parts").exists()
-        assert_same(load_run(one, robot="two-wheeler", physics=physics), group)
+        assert_same_runs(load_run(one, robot="two-wheeler", physics=physics), group, trials=True)
     # process 0 alone prints the summary
     assert "mean velocity" in results[0].stdout and "mean velocity" not in results[1].stdout
 

@@ -8,6 +8,7 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 import pytest
+from run_checks import assert_same_runs
 
 import mjx_atron
 from mjx_atron import learner
@@ -15,7 +16,7 @@ from mjx_atron.model import MOTOR_SPEED, build_mjcf, build_robot
 from mjx_atron.morphology import get_robot
 from mjx_atron.packed import PackedRobot, PackedTrial, pack_order
 from mjx_atron.reference import NativeSim, native_rollout
-from mjx_atron.results import ARRAYS, RunFolderError
+from mjx_atron.results import RunFolderError
 from mjx_atron.runner import stack_params, trial_key
 from mjx_atron.sweep import execute_sweep, pack_groups, parse_sweep
 from mjx_atron.trial import TrialConfig, strategy_params
@@ -189,12 +190,7 @@ def test_packed_sweep_writes_ordinary_group_folders_and_resumes_bit_identically(
         first, second = (c["trial_periods"] for c in meta["calls"])  # each call's share
         assert 0 < first < n * 6 and first + second == n * 6, meta["calls"]
     for group in ("two-wheeler__realistic", "snake-4__realistic"):
-        a, b = (
-            mjx_atron.load_run(ref / "groups" / group),
-            mjx_atron.load_run(out / "groups" / group),
-        )
-        for name in ARRAYS:
-            np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+        assert_same_runs(ref / "groups" / group, out / "groups" / group)
 
 
 def test_block_solve_factors_each_robot_apart():

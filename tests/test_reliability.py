@@ -13,18 +13,13 @@ import time
 import numpy as np
 import pytest
 from cli_helpers import ONE_DEVICE, ROOT, RUN, assert_usage_error, cli, cluster
+from run_checks import assert_same_runs
 
 from mjx_atron.cli import MAX_CPU_DEVICES
 from mjx_atron.results import ARRAYS, load_run
 from mjx_atron.run import Bar, execute_group
 from mjx_atron.runner import TrialSpec
 from mjx_atron.trial import TrialConfig
-
-
-def assert_same_run(a, b):
-    ra, rb = load_run(a), load_run(b)
-    for name in ARRAYS:
-        np.testing.assert_array_equal(getattr(ra, name), getattr(rb, name), err_msg=name)
 
 
 @pytest.fixture(scope="module")
@@ -91,7 +86,7 @@ def test_sigkill_at_random_moments_then_resume_gives_the_same_results(reference,
     assert len(set(seen)) >= 3 and any(0 < n < total for n in seen), seen
     meta = json.loads((out / "run.json").read_text())
     assert meta["status"] == "complete" and not (out / "chunks").exists()
-    assert_same_run(ref, out)
+    assert_same_runs(ref, out)
 
 
 def test_sigterm_stops_after_the_chunk_in_flight_then_resume_completes(reference, tmp_path):
@@ -113,7 +108,7 @@ def test_sigterm_stops_after_the_chunk_in_flight_then_resume_completes(reference
     assert "resumes" not in started
     r = cli(*RUN, "--out", out, "--resume")
     assert r.returncode == 0, r.stderr
-    assert_same_run(ref, out)
+    assert_same_runs(ref, out)
     meta = json.loads((out / "run.json").read_text())  # the start's machine, and the resume's
     assert meta["environment"] == started["environment"]
     (resumed,) = meta["resumes"]
@@ -138,9 +133,8 @@ def test_a_run_over_two_processes_gives_the_run_folder_of_one_process(reference,
     results = cluster([*RUN, "--out", two], 2)
     for r in results:
         assert r.returncode == 0, r.stderr
-    assert_same_run(one, two)
+    assert_same_runs(one, two, trials=True)
     run = load_run(two)
-    assert run.trials == load_run(one).trials
     assert run.meta["status"] == "complete" and run.meta["processes"] == 2
     assert not (two / "parts").exists()
     timing = run.meta["timing"]
@@ -201,7 +195,7 @@ def test_force_replaces_a_run_folder(reference, tmp_path):
     assert r.returncode == 0, r.stderr
     r = cli(*RUN, "--out", out, "--force")
     assert r.returncode == 0, r.stderr
-    assert_same_run(ref, out)
+    assert_same_runs(ref, out)
 
 
 def _limit_file_size():
@@ -221,7 +215,7 @@ def test_full_disk_is_a_one_line_error_and_keeps_what_was_written(reference, tmp
     assert json.loads((out / "run.json").read_text())["status"] == "running"
     r = cli(*RUN, "--out", out, "--resume")  # room again: it finishes, as if never stopped
     assert r.returncode == 0, r.stderr
-    assert_same_run(ref, out)
+    assert_same_runs(ref, out)
 
 
 def test_a_sweep_folder_write_that_fails_is_a_one_line_error(tmp_path):
@@ -293,7 +287,7 @@ def test_results_do_not_depend_on_the_number_of_devices(reference, tmp_path):
         assert names.count("jit_init") == 1 and names.count("jit_chunk") == 1, names
         meta = json.loads((out / "run.json").read_text())
         assert meta["environment"]["device_count"] == devices  # 4 blocks dealt out to them
-        assert_same_run(ref, out)
+        assert_same_runs(ref, out)
     assert json.loads((ref / "run.json").read_text())["environment"]["device_count"] == 1
 
 
@@ -356,7 +350,7 @@ def test_a_killed_sweep_resumes_keeping_its_complete_groups(tmp_path):
     (resumed,) = json.loads((out / "sweep.json").read_text())["resumes"]
     assert "--resume" in resumed["command"] and resumed["environment"]["platform"] == "cpu"
     for group in json.loads((ref / "sweep.json").read_text())["groups"]:
-        assert_same_run(ref / "groups" / group, out / "groups" / group)
+        assert_same_runs(ref / "groups" / group, out / "groups" / group)
 
 
 def test_a_killed_landscape_resumes_to_the_uninterrupted_one(tmp_path):
