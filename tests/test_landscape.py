@@ -12,6 +12,7 @@ from mjx_atron.landscape import (
     checkpoint_progress,
     compute_landscape,
     controller_space,
+    letters,
     precompute_sample,
     sampled_codes,
     write_landscape,
@@ -89,7 +90,7 @@ def test_a_sample_computed_before_its_extras_gives_the_landscape_computed_in_one
     whole = compute_landscape(morph, "realistic", extra=extra, **args)
     assert not whole.enumerated and len(outside) == 2
     assert set(whole.controllers) == sample | set(outside) and len(whole.controllers) == 12
-    assert whole.controllers == sorted(whole.controllers, key=lambda c: ["SRL".index(a) for a in c])
+    assert whole.controllers == letters(controller_space(3, 10, extra)[0])  # in code order
     partial = tmp_path / "land.partial.npz"
     sample_only = tmp_path / "sample-only"
     sample_only.mkdir()
