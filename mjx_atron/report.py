@@ -1960,15 +1960,11 @@ def _landscape_into_cache(morph, physics, cfg, limit, extra, periods, repeats, a
     except OSError:
         checkpoint = None  # a read-only folder: computed all the same, and not cached (below)
     try:
-        try:
-            land = _compute_landscape(morph, physics, cfg, limit, extra, periods, repeats,
-                                      checkpoint=checkpoint, log=log)  # fmt: skip
-        except CheckpointError as e:
-            log(f"{morph.name} ({physics}): {e}: starting it anew")
-            for f in checkpoint_files(partial):
-                f.unlink(missing_ok=True)
-            land = _compute_landscape(morph, physics, cfg, limit, extra, periods, repeats,
-                                      checkpoint=partial, log=log)  # fmt: skip
+        land = _compute_landscape(morph, physics, cfg, limit, extra, periods, repeats,
+                                  checkpoint=checkpoint, log=log)  # fmt: skip
+    except CheckpointError as e:  # hours of compute, maybe: kept, never overwritten unasked
+        log(f"{morph.name} ({physics}): {e}")
+        return None, f"could not be computed: {e}; {_stale_checkpoint_hint(partial)}"
     except Exception as e:  # noqa: BLE001 - the report renders without a landscape, saying why
         log(f"{morph.name} ({physics}): landscape failed: {e}")
         return None, f"could not be computed: {type(e).__name__}: {e}"
@@ -1992,6 +1988,15 @@ def _landscape_into_cache(morph, physics, cfg, limit, extra, periods, repeats, a
     return land, note
 
 
+def _stale_checkpoint_hint(partial: Path) -> str:
+    from mjx_atron.landscape import checkpoint_files
+
+    extras = checkpoint_files(partial)[1]
+    also = f" and `{extras.name}` beside it" if extras.exists() else ""
+    return (f"it is kept: rerun with its settings (e.g. `--landscape-limit`) to continue it, or "
+            f"remove it{also} to start anew")  # fmt: skip
+
+
 def _sample_into_checkpoint(morph, physics, cfg, limit, periods, repeats, sweep_dir, log) -> str:
     """Compute the sample of a sampled landscape into its checkpoint in sweep_dir/landscapes,
     where the report's landscape continues from it: a note saying what was done.
@@ -2005,12 +2010,8 @@ def _sample_into_checkpoint(morph, physics, cfg, limit, periods, repeats, sweep_
     try:
         wall = ls.precompute_sample(morph, physics, checkpoint=partial, **args)
     except ls.CheckpointError as e:
-        log(f"{morph.name} ({physics}): {e}: starting it anew")
-        for f in ls.checkpoint_files(partial):
-            f.unlink(missing_ok=True)
-        wall = ls.precompute_sample(morph, physics, checkpoint=partial, **args)
-        before = None
-    if before and before[0] == before[1]:  # (of these settings, or it would have been redone)
+        raise ReportError(f"{e}; {_stale_checkpoint_hint(partial)}") from None
+    if before and before[0] == before[1]:  # (of these settings, or it would have raised)
         return f"its sample of {limit} is computed already (`{partial.name}`)"
     return f"its sample of {limit} is computed ({wall:.0f} s of compute) in `{partial.name}`"
 

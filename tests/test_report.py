@@ -483,6 +483,15 @@ def test_landscapes_only_computes_the_ground_truth_of_groups_not_run_yet(tmp_pat
     ), r.stdout
     assert checkpoint_progress(partial) == (27, 27)
     assert sorted(p.name for p in (sweep_dir / "landscapes").iterdir()) == [partial.name]
+    kept = partial.read_bytes()  # other settings: a usage error, and the sample is kept
+    r = cli("report", sweep_dir, "--landscapes-only", "--landscape-limit", "27", "--group",
+            "snake-4__realistic")  # fmt: skip
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    error = r.stderr.strip().splitlines()[-1]  # after the progress line saying what it computes
+    assert error.startswith(f"error: the landscape checkpoint {partial} was started with other "
+                            "settings (repeats, runs differ: it has repeats=1); it is kept: "
+                            "rerun with its settings")  # fmt: skip
+    assert partial.read_bytes() == kept
     r = cli("report", sweep_dir, "--landscapes-only", "--group", "walker__realistic")
     assert_usage_error(r, "no group walker__realistic in")
     assert_usage_error(cli("report", sweep_dir, "--group", "snake-4__realistic"), "--group needs")
@@ -502,8 +511,9 @@ def test_landscapes_only_computes_the_ground_truth_of_groups_not_run_yet(tmp_pat
     assert not report.landscape_paths(sweep_dir, "snake-4", "realistic")[0].exists()
     assert checkpoint_progress(partial) == (27, 27)
     mtime = csv_path.stat().st_mtime_ns
-    r = cli("report", sweep_dir, "--landscapes-only", "--landscape-limit", "27")
-    assert "two-wheeler__realistic: cached already" in r.stdout and r.returncode == 0
+    r = cli("report", sweep_dir, "--landscapes-only", "--landscape-limit", "27",
+            "--landscape-repeats", "1")  # fmt: skip
+    assert "two-wheeler__realistic: cached already" in r.stdout and r.returncode == 0, r.stderr
     assert csv_path.stat().st_mtime_ns == mtime
     assert_usage_error(cli("report", sweep_dir, "--landscapes-only", "--out", tmp_path / "r"),
                        "--landscapes-only")  # fmt: skip
@@ -623,3 +633,25 @@ def test_the_source_digest_names_the_code_that_ran(tmp_path):
     env = results.environment()
     assert env["source_digest"] == results.source_digest()
     assert isinstance(env["git_dirty"], bool)
+
+
+def test_a_landscape_checkpoint_of_other_settings_is_kept_and_the_report_says_why(tmp_path):
+    """A report that finds a checkpoint started with other settings (another --landscape-limit,
+    say: hours of compute) renders without that landscape and leaves the file as it was.
+    """
+    from mjx_atron.landscape import _save_checkpoint
+
+    sweep_dir = tmp_path / "sweep"
+    partial = report.landscape_checkpoint(sweep_dir, "two-wheeler", "realistic")
+    partial.parent.mkdir(parents=True)
+    _save_checkpoint(partial, {"limit": 6561}, np.zeros((54, 3), np.float32), 20, 8, 9.0, 1)
+    kept, lines = partial.read_bytes(), []
+    morph = get_robot("two-wheeler")
+    cfg = {"period_s": 0.5, "settle_s": 0.5, "reward": "3d"}
+    land, note = report._landscape_into_cache(
+        morph, "realistic", cfg, 729, [], 3, 2, morph.active_names, sweep_dir, lines.append
+    )
+    assert land is None and note.startswith("could not be computed: the landscape checkpoint")
+    assert "was started with other settings" in note and note.endswith("remove it to start anew")
+    assert partial.read_bytes() == kept and lines
+    assert not report.landscape_paths(sweep_dir, "two-wheeler", "realistic")[0].exists()
