@@ -28,6 +28,15 @@ if [ -f runs/.paper-gpu-local ] && [ -d runs/paper-gpu ]; then
     echo "continuing runs/paper-gpu left by the last call on this machine"
 elif [ -f "$tgz" ]; then rm -rf runs/paper-gpu && tar xzf "$tgz" -C runs; fi
 rm -f runs/.paper-gpu-local
+# Landscape checkpoints computed on a CPU beside the run (the walker's samples, `report
+# --landscapes-only`) are committed apart, in docs/paper-gpu/landscapes: into the folder, where
+# the report continues them, unless that landscape is there already (finished or further on).
+for cp in docs/paper-gpu/landscapes/*.partial.npz; do
+    [ -f "$cp" ] && [ -d runs/paper-gpu ] || continue
+    name=$(basename "$cp")
+    [ -f "runs/paper-gpu/landscapes/${name%.partial.npz}.csv" ] && continue
+    mkdir -p runs/paper-gpu/landscapes && cp -n "$cp" runs/paper-gpu/landscapes/
+done
 resume=()
 if [ -d runs/paper-gpu ]; then resume=(--resume); fi
 # A call cut off by the device's time limit brings back what is under OUT, so snapshots of the
