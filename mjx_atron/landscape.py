@@ -176,6 +176,7 @@ class Evaluator:
         self.periods = periods
         self.active = np.flatnonzero(morph.active)
         self.earlier_s, self.calls = 0.0, 1  # of the last velocities(), see there
+        self.batch = 0  # the batch size the last velocities() ran in
         trial = self.trial
         qpos0 = jnp.asarray(trial.robot.mj_model.qpos0)
 
@@ -230,6 +231,7 @@ class Evaluator:
                 self.calls = calls + 1
                 if log:
                     log(f"continuing from {checkpoint.name}: {start:,} of {n:,} runs done")
+        self.batch = batch
         t0, saved, first = time.perf_counter(), -math.inf, None  # the first batch is saved
         for s in range(start, n, batch):
             a, y = actions[s : s + batch], yaw[s : s + batch]
@@ -388,7 +390,9 @@ def compute_landscape(
     k = int(morph.active.sum())
     ev, parts, enumerated = _plan(morph, physics, periods, repeats, limit, extra, seed, config,
                                   checkpoint)  # fmt: skip
-    runs = [_run_part(ev, part, repeats, batch, save_every_s, log) for part in parts]
+    runs = [_run_part(ev, parts[0], repeats, batch, save_every_s, log)]
+    for part in parts[1:]:  # in the sample's batches (the checkpoint's, if it had one): one program
+        runs.append(_run_part(ev, part, repeats, ev.batch, save_every_s, log))
     codes = np.concatenate([part.codes for part in parts])
     v = np.concatenate([r[0] for r in runs])
     n = len(codes)

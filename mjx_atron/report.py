@@ -1911,18 +1911,6 @@ def write_report(
 
 def _prepare_landscape(g: Group, sweep_dir: Path, cfg: dict, limit, periods, repeats, log):
     csv_path, json_path = landscape_paths(sweep_dir, g.robot, g.physics)
-    if csv_path.is_file() and json_path.is_file():
-        try:
-            land = read_landscape_cache(csv_path, json_path, g.k)
-            meta = json.loads(json_path.read_text())
-            if "morphology" in meta and meta["morphology"] != g.morph.to_dict():
-                raise ValueError("it was computed for a different morphology")
-            g.land = land
-            g.land_note = f"read from the cache `{csv_path.relative_to(sweep_dir)}`"
-            return
-        except (ValueError, KeyError, OSError) as e:
-            g.land_note = f"the cached landscape was not used ({e}); recomputed. "
-            log(f"{g.name}: cached landscape not used: {e}")
     # the controllers the trials ended on: added to a sampled landscape
     extra = []
     if g.k and g.n_periods:
@@ -1933,6 +1921,22 @@ def _prepare_landscape(g: Group, sweep_dir: Path, cfg: dict, limit, periods, rep
                 last = an.censor_blips(codes[i, start:], MAX_BLIP)[-1]
                 extra.append(an.code_to_letters(int(last), g.k))
     extra = sorted(set(extra))
+    if csv_path.is_file() and json_path.is_file():
+        try:
+            land = read_landscape_cache(csv_path, json_path, g.k)
+            meta = json.loads(json_path.read_text())
+            if "morphology" in meta and meta["morphology"] != g.morph.to_dict():
+                raise ValueError("it was computed for a different morphology")
+            lacks = [] if land.enumerated else sorted(set(extra) - set(land.controllers))
+            if lacks:  # (an earlier report's trials had not ended there yet)
+                raise ValueError(f"it lacks {len(lacks)} controller(s) the trials ended on, "
+                                 f"e.g. {lacks[0]}")  # fmt: skip
+            g.land = land
+            g.land_note = f"read from the cache `{csv_path.relative_to(sweep_dir)}`"
+            return
+        except (ValueError, KeyError, OSError) as e:
+            g.land_note = f"the cached landscape was not used ({e}); recomputed. "
+            log(f"{g.name}: cached landscape not used: {e}")
     space = 3**g.k
     what = f"all {space}" if space <= limit else f"{limit} sampled + {len(extra)} final"
     log(
@@ -1979,7 +1983,9 @@ def _landscape_into_cache(morph, physics, cfg, limit, extra, periods, repeats, a
     }
     try:
         write_landscape_cache(land, csv_path, json_path, extra_meta)
-        for f in checkpoint_files(partial):
+        # A sampled one keeps its sample's checkpoint: trials that end on controllers it lacks
+        # (a report of an unfinished sweep was cached) add just those later.
+        for f in checkpoint_files(partial)[0 if land.enumerated else 1 :]:
             f.unlink(missing_ok=True)
         land.files = (csv_path, json_path)
         note += f" and cached in `{csv_path.relative_to(sweep_dir)}`"

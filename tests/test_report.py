@@ -655,3 +655,76 @@ def test_a_landscape_checkpoint_of_other_settings_is_kept_and_the_report_says_wh
     assert "was started with other settings" in note and note.endswith("remove it to start anew")
     assert partial.read_bytes() == kept and lines
     assert not report.landscape_paths(sweep_dir, "two-wheeler", "realistic")[0].exists()
+
+
+def test_a_cached_sampled_landscape_lacking_a_trials_final_controller_is_recomputed(tmp_path):
+    """A sampled landscape cached by a report of an unfinished sweep lacks controllers that
+    later trials end on: the next report does not use it as it is, but recomputes it with every
+    final controller (continuing from the sample's checkpoint, kept beside the cache).
+    """
+    sweep_dir, _ = make_sweep(tmp_path)
+    wheel = {c: 0.01 for c in ("SLR", "SRL", "RSS", "RRR")}  # all but RRR: where trials end
+    _write_landscape(sweep_dir, "two-wheeler", "realistic", wheel, WHEEL_OPT)
+    csv_path, json_path = report.landscape_paths(sweep_dir, "two-wheeler", "realistic")
+    meta = json.loads(json_path.read_text())
+    meta.update(method="sampled uniformly, plus extras", controller_space=27)
+    json_path.write_text(json.dumps(meta))
+    seen = {}
+
+    def record(morph, physics, config, limit, extra, periods, repeats, **kw):
+        seen[(morph.name, physics)] = extra
+        raise RuntimeError("no physics in this test")
+
+    old, report._compute_landscape = report._compute_landscape, record
+    try:
+        out = report.write_report(sweep_dir, tmp_path / "r", landscape_limit=10, log=lambda m: None)
+    finally:
+        report._compute_landscape = old
+    assert seen == {}  # the cache holds every controller the trials ended on
+    rows = [ln for ln in csv_path.read_text().splitlines()[1:] if not ln.startswith("SRL")]
+    csv_path.write_text("controller,mean_velocity,std_velocity,optimal\n" + "\n".join(rows) + "\n")
+    report._compute_landscape = record
+    try:
+        out = report.write_report(
+            sweep_dir, tmp_path / "r2", landscape_limit=10, log=lambda m: None
+        )
+    finally:
+        report._compute_landscape = old
+    assert list(seen) == [("two-wheeler", "realistic")] and "SRL" in seen[list(seen)[0]]
+    md = (out / "report.md").read_text()
+    assert "it lacks 1 controller(s) the trials ended on, e.g. SRL" in md
+
+
+def test_a_sampled_landscape_keeps_its_sample_and_adds_later_extras_with_the_same_numbers(
+    tmp_path,
+):
+    """In the sweep folder's cache a sampled landscape keeps its sample's checkpoint (its
+    extras' is removed): computed again with more extras, it runs only those, and the extras
+    both computations share get the same numbers (each one's headings come from its own code).
+    """
+    from mjx_atron.landscape import checkpoint_files, checkpoint_progress, sampled_codes
+
+    morph = get_robot("two-wheeler")
+    sample = {code_to_letters(int(c), 3) for c in sampled_codes(3, 10)}
+    outside = sorted({code_to_letters(c, 3) for c in range(27)} - sample)
+    sweep_dir, lines = tmp_path / "sweep", []
+
+    def landscape(extra):
+        cfg = {"period_s": 0.5, "settle_s": 0.5}
+        land, _ = report._landscape_into_cache(
+            morph, "realistic", cfg, 10, extra, 3, 1, morph.active_names, sweep_dir, lines.append
+        )
+        return land
+
+    first = landscape(outside[:1])
+    partial = report.landscape_checkpoint(sweep_dir, "two-wheeler", "realistic")
+    assert len(first.controllers) == 11 and set(first.controllers) == sample | {outside[0]}
+    assert checkpoint_progress(partial) == (10, 10)
+    assert not checkpoint_files(partial)[1].exists()
+    lines.clear()
+    second = landscape(outside[:2])
+    assert any(ln.endswith("10 of 10 runs done") for ln in lines), lines
+    assert len(second.controllers) == 12 and second.calls == 2
+    v1 = dict(zip(first.controllers, first.mean_velocity, strict=True))
+    v2 = dict(zip(second.controllers, second.mean_velocity, strict=True))
+    assert all(v1[c] == v2[c] for c in v1), (v1, v2)
