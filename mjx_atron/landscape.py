@@ -34,6 +34,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from mjx_atron.analysis import codes_to_digits, letters_to_code
 from mjx_atron.learner import ACTION_LETTERS
 from mjx_atron.mjx_import import mjx
 from mjx_atron.model import build_robot
@@ -79,13 +80,8 @@ def letters(codes: np.ndarray) -> list[str]:
 
 
 def _digits(codes, n_active: int) -> np.ndarray:
-    codes = np.asarray(codes, np.int64)
-    return ((codes[:, None] // 3 ** np.arange(n_active - 1, -1, -1)[None, :]) % 3).astype(np.int32)
-
-
-def _code(letters_: str) -> int:
-    n = len(letters_)
-    return int(sum(ACTION_LETTERS.index(c) * 3 ** (n - 1 - i) for i, c in enumerate(letters_)))
+    """(C, n_active) int32 actions of integer codes (the dtype the checkpoint digests)."""
+    return codes_to_digits(codes, n_active).astype(np.int32)
 
 
 def sampled_codes(n_active: int, limit: int, seed: int = 0) -> np.ndarray:
@@ -96,7 +92,7 @@ def sampled_codes(n_active: int, limit: int, seed: int = 0) -> np.ndarray:
 
 def extra_codes(extra, sample: np.ndarray) -> np.ndarray:
     """The integer codes of the controllers named in `extra` that `sample` lacks, sorted."""
-    return np.array(sorted({_code(e) for e in extra} - set(sample.tolist())), np.int64)
+    return np.array(sorted({letters_to_code(e) for e in extra} - set(sample.tolist())), np.int64)
 
 
 def controller_space(n_active: int, limit: int, extra=(), seed: int = 0):

@@ -6,6 +6,7 @@ import time
 import numpy as np
 import pytest
 
+from mjx_atron.analysis import code_to_letters
 from mjx_atron.landscape import (
     CheckpointError,
     checkpoint_files,
@@ -84,7 +85,7 @@ def test_a_sample_computed_before_its_extras_gives_the_landscape_computed_in_one
     from it with the extras has the numbers of one computed in one go.
     """
     morph, args = get_robot("two-wheeler"), dict(periods=2, repeats=1, batch=8, limit=10)
-    sample = set(letters_of(sampled_codes(3, 10)))
+    sample = set(code_to_letters(sampled_codes(3, 10), 3))
     outside = sorted({"SRL", "RLS", "LLL", "SSS", "RRL"} - sample)[:2]
     extra = outside + [sorted(sample)[0]]  # two the sample lacks, one it has
     whole = compute_landscape(morph, "realistic", extra=extra, **args)
@@ -110,7 +111,3 @@ def test_a_sample_computed_before_its_extras_gives_the_landscape_computed_in_one
         precompute_sample(morph, "realistic", checkpoint=partial, **dict(args, repeats=2))
     with pytest.raises(ValueError, match="there is no sample"):
         precompute_sample(morph, "realistic", checkpoint=partial, **dict(args, limit=27))
-
-
-def letters_of(codes):
-    return ["".join("SRL"[(int(c) // 3 ** (2 - i)) % 3] for i in range(3)) for c in codes]
