@@ -108,7 +108,8 @@ def add_study_commands(sub, positive, float_in) -> None:
         default=729,
         metavar="N",
         help="ground truth: enumerate a robot's controllers when 3^k <= N, else sample N plus "
-        "those trials ended on (default 729; on a GPU 6561 enumerates the quadrupedal's)",
+        "those trials ended on (default 729; on a GPU 6561 enumerates the quadrupedal's); a "
+        "landscape cached with other settings is read, and the report says how it differs",
     )
     rep.add_argument(
         "--landscape-repeats",

@@ -1933,6 +1933,12 @@ def _prepare_landscape(g: Group, sweep_dir: Path, cfg: dict, limit, periods, rep
                                  f"e.g. {lacks[0]}")  # fmt: skip
             g.land = land
             g.land_note = f"read from the cache `{csv_path.relative_to(sweep_dir)}`"
+            other = _cache_settings_differ(land, g.k, limit, periods, repeats)
+            if other:  # hours of compute, maybe: used and said so, never replaced unasked
+                g.land_note += (f"; it was computed with other settings ({other}): remove "
+                                f"`{csv_path.name}` and `{json_path.name}` to compute it with "
+                                f"these")  # fmt: skip
+                log(f"{g.name}: the cached landscape was computed with other settings: {other}")
             return
         except (ValueError, KeyError, OSError) as e:
             g.land_note = f"the cached landscape was not used ({e}); recomputed. "
@@ -1948,6 +1954,22 @@ def _prepare_landscape(g: Group, sweep_dir: Path, cfg: dict, limit, periods, rep
     )
     g.land = land
     g.land_note += note
+
+
+def _cache_settings_differ(land: GroundTruth, k: int, limit, periods, repeats) -> str:
+    """How a cached landscape's settings differ from those asked ('' where they do not)."""
+    from mjx_atron.landscape import sampled_codes
+
+    out = []
+    if (land.periods, land.repeats) != (periods, repeats):
+        out.append(f"{land.periods} periods x {land.repeats} repeats, not {periods} x {repeats}")
+    if not land.enumerated and 3**k <= limit:
+        out.append(f"a sample of the {3**k} controllers, not all of them")
+    elif not land.enumerated:
+        have = {an.letters_to_code(c) for c in land.controllers}
+        if not set(sampled_codes(k, limit).tolist()) <= have:
+            out.append(f"not the sample of {limit} that --landscape-limit {limit} draws")
+    return "; ".join(out)
 
 
 def _landscape_into_cache(morph, physics, cfg, limit, extra, periods, repeats, active, sweep_dir,

@@ -728,3 +728,49 @@ def test_a_sampled_landscape_keeps_its_sample_and_adds_later_extras_with_the_sam
     v1 = dict(zip(first.controllers, first.mean_velocity, strict=True))
     v2 = dict(zip(second.controllers, second.mean_velocity, strict=True))
     assert all(v1[c] == v2[c] for c in v1), (v1, v2)
+
+
+def test_a_cached_landscape_of_other_settings_is_used_and_the_report_says_so(tmp_path):
+    """The cache wins over --landscape-periods/-repeats/-limit (a walker's sample is hours of
+    compute): it is read, never replaced unasked, and the report and log say how it differs.
+    """
+    sweep_dir, _ = make_sweep(tmp_path)
+    csv_path, json_path = report.landscape_paths(sweep_dir, "two-wheeler", "realistic")
+    meta = json.loads(json_path.read_text())
+    meta.update(periods=5, method="sampled uniformly, plus extras")
+    json_path.write_text(json.dumps(meta))
+    before, lines = csv_path.read_bytes(), []
+
+    def no_physics(*a, **k):
+        raise AssertionError("a cached landscape is not recomputed")
+
+    old, report._compute_landscape = report._compute_landscape, no_physics
+    try:
+        out = report.write_report(sweep_dir, tmp_path / "r", log=lines.append)
+    finally:
+        report._compute_landscape = old
+    notes = json.loads((out / "summary.json").read_text())["landscape_notes"]
+    note = notes["two-wheeler__realistic"]
+    assert "5 periods x 2 repeats, not 3 x 2" in note
+    assert "a sample of the 27 controllers, not all of them" in note
+    assert f"remove `{csv_path.name}` and `{json_path.name}`" in note
+    assert "other settings" not in notes.get("quadrupedal-4active__realistic", "")
+    assert any("two-wheeler__realistic: the cached landscape" in m for m in lines)
+    assert csv_path.read_bytes() == before
+
+
+def test_a_cached_sample_is_checked_against_the_sample_the_limit_draws():
+    from mjx_atron.landscape import sampled_codes
+
+    codes = sampled_codes(5, 40)
+    land = report.GroundTruth(
+        robot="r", physics="realistic", controllers=[code_to_letters(int(c), 5) for c in codes],
+        mean_velocity=np.zeros(40), std_velocity=np.zeros(40), optimal=np.zeros(40, bool),
+        enumerated=False, space=243, tolerance=0.1, periods=3, repeats=2, wall_s=0.0,
+        origin="cached",
+    )  # fmt: skip
+    assert report._cache_settings_differ(land, 5, 40, 3, 2) == ""
+    assert "not the sample of 41" in report._cache_settings_differ(land, 5, 41, 3, 2)
+    assert "not all of them" in report._cache_settings_differ(land, 5, 243, 3, 2)
+    land.enumerated = True
+    assert report._cache_settings_differ(land, 5, 41, 3, 2) == ""
