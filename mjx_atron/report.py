@@ -1933,7 +1933,9 @@ def _prepare_landscape(g: Group, sweep_dir: Path, cfg: dict, limit, periods, rep
                                  f"e.g. {lacks[0]}")  # fmt: skip
             g.land = land
             g.land_note = f"read from the cache `{csv_path.relative_to(sweep_dir)}`"
-            other = _cache_settings_differ(land, g.k, limit, periods, repeats)
+            other = _cache_settings_differ(
+                land, g.k, limit, periods, repeats, meta.get("sample_size")
+            )
             if other:  # hours of compute, maybe: used and said so, never replaced unasked
                 g.land_note += (f"; it was computed with other settings ({other}): remove "
                                 f"`{csv_path.name}` and `{json_path.name}` to compute it with "
@@ -1956,16 +1958,24 @@ def _prepare_landscape(g: Group, sweep_dir: Path, cfg: dict, limit, periods, rep
     g.land_note += note
 
 
-def _cache_settings_differ(land: GroundTruth, k: int, limit, periods, repeats) -> str:
-    """How a cached landscape's settings differ from those asked ('' where they do not)."""
+def _cache_settings_differ(land: GroundTruth, k: int, limit, periods, repeats,
+                           sample_size=None) -> str:  # fmt: skip
+    """How a cached landscape falls short of, or differs from, the settings asked ('' where it
+    does not): more repeats or a larger sample than asked are not flagged.
+    """
     from mjx_atron.landscape import sampled_codes
 
     out = []
-    if (land.periods, land.repeats) != (periods, repeats):
-        out.append(f"{land.periods} periods x {land.repeats} repeats, not {periods} x {repeats}")
+    if land.periods != periods:
+        out.append(f"{land.periods} periods a run, not {periods}")
+    if land.repeats < repeats:
+        out.append(f"{land.repeats} repeats, fewer than the {repeats} asked")
     if not land.enumerated and 3**k <= limit:
         out.append(f"a sample of the {3**k} controllers, not all of them")
-    elif not land.enumerated:
+    elif not land.enumerated and sample_size is not None:
+        if int(sample_size) < limit:
+            out.append(f"a sample of {sample_size} controllers, fewer than the {limit} asked")
+    elif not land.enumerated:  # a cache from before sample_size was recorded
         have = {an.letters_to_code(c) for c in land.controllers}
         if not set(sampled_codes(k, limit).tolist()) <= have:
             out.append(f"not the sample of {limit} that --landscape-limit {limit} draws")
@@ -2000,6 +2010,7 @@ def _landscape_into_cache(morph, physics, cfg, limit, extra, periods, repeats, a
     extra_meta = {
         "active_modules": active,
         "extras": extra if not land.enumerated else [],
+        "sample_size": None if land.enumerated else limit,
         "config": {k: cfg.get(k) for k in ("period_s", "settle_s", "reward", "timestep")},
         "morphology": morph.to_dict(),
     }

@@ -721,6 +721,8 @@ def test_a_sampled_landscape_keeps_its_sample_and_adds_later_extras_with_the_sam
     assert len(first.controllers) == 11 and set(first.controllers) == sample | {outside[0]}
     assert checkpoint_progress(partial) == (10, 10)
     assert not checkpoint_files(partial)[1].exists()
+    json_path = report.landscape_paths(sweep_dir, "two-wheeler", "realistic")[1]
+    assert json.loads(json_path.read_text())["sample_size"] == 10
     lines.clear()
     second = landscape(outside[:2])
     assert any(ln.endswith("10 of 10 runs done") for ln in lines), lines
@@ -737,7 +739,7 @@ def test_a_cached_landscape_of_other_settings_is_used_and_the_report_says_so(tmp
     sweep_dir, _ = make_sweep(tmp_path)
     csv_path, json_path = report.landscape_paths(sweep_dir, "two-wheeler", "realistic")
     meta = json.loads(json_path.read_text())
-    meta.update(periods=5, method="sampled uniformly, plus extras")
+    meta.update(periods=5, repeats=1, method="sampled uniformly, plus extras")
     json_path.write_text(json.dumps(meta))
     before, lines = csv_path.read_bytes(), []
 
@@ -751,7 +753,7 @@ def test_a_cached_landscape_of_other_settings_is_used_and_the_report_says_so(tmp
         report._compute_landscape = old
     notes = json.loads((out / "summary.json").read_text())["landscape_notes"]
     note = notes["two-wheeler__realistic"]
-    assert "5 periods x 2 repeats, not 3 x 2" in note
+    assert "5 periods a run, not 3; 1 repeats, fewer than the 2 asked" in note
     assert "a sample of the 27 controllers, not all of them" in note
     assert f"remove `{csv_path.name}` and `{json_path.name}`" in note
     assert "other settings" not in notes.get("quadrupedal-4active__realistic", "")
@@ -769,8 +771,14 @@ def test_a_cached_sample_is_checked_against_the_sample_the_limit_draws():
         enumerated=False, space=243, tolerance=0.1, periods=3, repeats=2, wall_s=0.0,
         origin="cached",
     )  # fmt: skip
-    assert report._cache_settings_differ(land, 5, 40, 3, 2) == ""
-    assert "not the sample of 41" in report._cache_settings_differ(land, 5, 41, 3, 2)
-    assert "not all of them" in report._cache_settings_differ(land, 5, 243, 3, 2)
+    differ = report._cache_settings_differ
+    assert differ(land, 5, 40, 3, 2) == "" and differ(land, 5, 40, 3, 1) == ""  # more repeats
+    assert "not the sample of 41" in differ(land, 5, 41, 3, 2)
+    assert differ(land, 5, 30, 3, 2, sample_size=40) == ""  # a larger sample than asked
+    assert differ(land, 5, 41, 3, 2, sample_size=40) == (
+        "a sample of 40 controllers, fewer than the 41 asked"
+    )
+    assert "not all of them" in differ(land, 5, 243, 3, 2)
     land.enumerated = True
-    assert report._cache_settings_differ(land, 5, 41, 3, 2) == ""
+    assert differ(land, 5, 41, 3, 2) == ""
+    assert differ(land, 5, 41, 3, 3) == "2 repeats, fewer than the 3 asked"
