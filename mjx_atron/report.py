@@ -1970,14 +1970,14 @@ def _cache_settings_differ(land: GroundTruth, k: int, limit, periods, repeats,
         out.append(f"{land.periods} periods a run, not {periods}")
     if land.repeats < repeats:
         out.append(f"{land.repeats} repeats, fewer than the {repeats} asked")
-    if not land.enumerated and 3**k <= limit:
-        out.append(f"a sample of the {3**k} controllers, not all of them")
-    elif not land.enumerated and sample_size is not None:
-        if int(sample_size) < limit:
-            out.append(f"a sample of {sample_size} controllers, fewer than the {limit} asked")
-    elif not land.enumerated:  # a cache from before sample_size was recorded
-        have = {an.letters_to_code(c) for c in land.controllers}
-        if not set(sampled_codes(k, limit).tolist()) <= have:
+    if not land.enumerated:
+        if 3**k <= limit:
+            out.append(f"a sample of the {3**k} controllers, not all of them")
+        elif sample_size is not None:
+            if int(sample_size) < limit:
+                out.append(f"a sample of {sample_size} controllers, fewer than the {limit} asked")
+        elif not set(sampled_codes(k, limit).tolist()) <= set(land.codes.tolist()):
+            # a cache from before sample_size was recorded
             out.append(f"not the sample of {limit} that --landscape-limit {limit} draws")
     return "; ".join(out)
 

@@ -733,8 +733,9 @@ def test_a_sampled_landscape_keeps_its_sample_and_adds_later_extras_with_the_sam
 
 
 def test_a_cached_landscape_of_other_settings_is_used_and_the_report_says_so(tmp_path):
-    """The cache wins over --landscape-periods/-repeats/-limit (a walker's sample is hours of
-    compute): it is read, never replaced unasked, and the report and log say how it differs.
+    """The cache wins over landscape_periods, --landscape-repeats and --landscape-limit (a
+    walker's sample is hours of compute): it is read, never replaced unasked, and the report and
+    log say how it falls short.
     """
     sweep_dir, _ = make_sweep(tmp_path)
     csv_path, json_path = report.landscape_paths(sweep_dir, "two-wheeler", "realistic")
