@@ -145,7 +145,7 @@ def execute_group_parts(out, morph, physics, config, specs, n_periods, chunk_per
     part = _part(out, me)
     if mine and not run_complete(part):
         execute_group(part, morph, physics, config, [specs[t] for t in mine], n_periods,
-                      chunk_periods, meta, bar, resume=(part / "run.json").is_file(),
+                      chunk_periods, meta, bar, resume=resume,
                       lanes=lanes, size_to_memory=False)  # fmt: skip
     barrier("parts complete")
     if me == 0:

@@ -268,6 +268,7 @@ def execute_pack(
 
     from mjx_atron.model import build_robot
     from mjx_atron.results import (
+        MANIFEST,
         RunFolderError,
         RunWriter,
         create_run_folder,
@@ -328,7 +329,16 @@ def execute_pack(
     recorded = [resume_check(Path(o), m) if resume else None for o, m in
                 zip(outs, metas, strict=True)]  # fmt: skip
     started = [r for r in recorded if r is not None]
-    if started and len(started) != len(outs):
+    # Killed while its members' folders were being started (before any chunk, so before any
+    # manifest.json): the others start now, in the lanes the started ones recorded.
+    if (
+        started
+        and len(started) != len(outs)
+        and (
+            any((Path(o) / MANIFEST).is_file() for o in outs)
+            or len({r["lanes"] for r in started}) > 1
+        )
+    ):
         raise RunFolderError(f"{outs[0]}: only some members of its pack were started; cannot "
                              "resume the pack")  # fmt: skip
     if started:

@@ -185,12 +185,27 @@ def run_complete(folder: Path) -> bool:
         return False
 
 
-def create_run_folder(path: Path, allow_empty: bool = False) -> Path:
-    """Make a new, empty run folder; refuse to touch one that exists (an empty one is taken
-    with allow_empty: a run killed before it wrote anything).
+# What a new run folder holds before its run.json: RunWriter writes trials.csv and modules.csv
+# (each through a hidden .tmp file) first, so a kill in between leaves a subset of these.
+_BEFORE_RUN_JSON = {
+    name for f in ("trials.csv", "modules.csv", "run.json") for name in (f, f".{f}.tmp")
+} - {"run.json"}
+
+
+def unstarted_run_folder(path: Path) -> bool:
+    """Whether path is a run folder killed before it wrote its run.json: empty, or holding only
+    what a new run writes before it (nothing a resume could continue from).
     """
     path = Path(path)
-    if allow_empty and path.is_dir() and not any(path.iterdir()):
+    return path.is_dir() and {f.name for f in path.iterdir()} <= _BEFORE_RUN_JSON
+
+
+def create_run_folder(path: Path, allow_empty: bool = False) -> Path:
+    """Make a new, empty run folder; refuse to touch one that exists (with allow_empty, one
+    killed before its run.json is taken: see unstarted_run_folder).
+    """
+    path = Path(path)
+    if allow_empty and unstarted_run_folder(path):
         return path
     if path.exists():
         raise RunFolderError(f"output folder {path} already exists; choose a new --out")

@@ -316,11 +316,11 @@ def resume_check(out: Path, meta: dict) -> dict | None:
     """
     import json
 
-    from mjx_atron.results import RunFolderError
+    from mjx_atron.results import RunFolderError, unstarted_run_folder
 
     path = Path(out) / "run.json"
     if not path.is_file():
-        if Path(out).exists() and any(Path(out).iterdir()):
+        if Path(out).exists() and not unstarted_run_folder(out):
             raise RunFolderError(f"{out} is not a run folder (no run.json); cannot --resume it")
         return None
     recorded = json.loads(path.read_text())

@@ -492,7 +492,7 @@ def execute_sweep(
                     sweep.chunk_periods,
                     meta,
                     bar,
-                    resume=resume and (folder / "run.json").is_file(),
+                    resume=resume,
                     lanes=lanes,
                 )
                 ran = True

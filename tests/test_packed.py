@@ -192,6 +192,30 @@ def test_packed_sweep_writes_ordinary_group_folders_and_resumes_bit_identically(
     for group in ("two-wheeler__realistic", "snake-4__realistic"):
         assert_same_runs(ref / "groups" / group, out / "groups" / group)
 
+    # stopped while the pack's folders were being started: the first member has its run.json,
+    # the second's folder is still empty; resume starts it in the first one's lanes
+    import mjx_atron.results as results_mod
+
+    out = tmp_path / "out-starting"
+    real_init, made = results_mod.RunWriter.__init__, []
+
+    def second_dies(self, *args, **kwargs):
+        if made:
+            raise KeyboardInterrupt
+        made.append(real_init(self, *args, **kwargs))
+
+    results_mod.RunWriter.__init__ = second_dies
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            execute_sweep(sweep, out, "# pk\n", progress=False, pack=2)
+    finally:
+        results_mod.RunWriter.__init__ = real_init
+    first, second = (out / "groups" / g for g in ("two-wheeler__realistic", "snake-4__realistic"))
+    assert (first / "run.json").is_file() and list(second.iterdir()) == []
+    execute_sweep(sweep, out, "# pk\n", progress=False, resume=True, pack=2)
+    for group in ("two-wheeler__realistic", "snake-4__realistic"):
+        assert_same_runs(ref / "groups" / group, out / "groups" / group)
+
 
 def test_block_solve_factors_each_robot_apart():
     """With block_solve the world's factorizations are per robot: the traced step holds

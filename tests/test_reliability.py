@@ -5,6 +5,7 @@ count, and output folders that are never lost: real subprocesses and real files.
 import json
 import os
 import resource
+import shutil
 import signal
 import subprocess
 import sys
@@ -341,6 +342,13 @@ def test_a_killed_sweep_resumes_keeping_its_complete_groups(tmp_path):
     manifest = json.loads((out / "sweep.json").read_text())
     manifest["groups"][kept]["status"] = "pending"
     (out / "sweep.json").write_text(json.dumps(manifest))
+    # and the next group as if the kill had come just after its folder was made, before its
+    # run.json (a window the kill above can land in): resume starts that group afresh
+    (other,) = set(manifest["groups"]) - {kept}
+    shutil.rmtree(out / "groups" / other, ignore_errors=True)
+    (out / "groups" / other).mkdir()
+    shutil.copy(ref / "groups" / other / "trials.csv", out / "groups" / other)
+    (out / "groups" / other / ".modules.csv.tmp").write_text("index,na")
     sweep.write_text(SWEEP.replace("seed = 5", "seed = 6"))
     assert_usage_error(cli("sweep", sweep, "--out", out, "--resume"), "different sweep file")
     sweep.write_text(SWEEP)
