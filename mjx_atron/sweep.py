@@ -327,6 +327,14 @@ def pack_groups(sweep: Sweep, size: int) -> dict[str, list[list[str]]]:
     return out
 
 
+def _unstarted_sweep_folder(out: Path) -> bool:
+    """Whether out is a sweep folder killed before it wrote its sweep.json (it holds only what
+    _start_folder writes first): a resume starts it afresh.
+    """
+    before = {"sweep.toml", "cells.csv", ".cells.csv.tmp", ".sweep.json.tmp"}
+    return out.is_dir() and {f.name for f in out.iterdir()} <= before
+
+
 def _start_folder(out: Path, source_text: str, sweep: Sweep) -> None:
     """The new sweep folder's sweep.toml and cells.csv; if they cannot be written, the folder
     is taken away again (it holds nothing else), so the same command can simply be rerun.
@@ -394,10 +402,11 @@ def execute_sweep(
         if (recorded.get("pack") or 0) != pack:
             was = f"with --pack {recorded['pack']}" if recorded.get("pack") else "without --pack"
             raise RunFolderError(f"{out} was started {was}; resume it the same way")
-    elif resume and out.exists() and any(out.iterdir()):
+    elif resume and out.exists() and any(out.iterdir()) and not _unstarted_sweep_folder(out):
         raise RunFolderError(f"{out} is not a sweep folder (no sweep.json); cannot --resume it")
     elif lead:
-        out = create_run_folder(out, allow_empty=resume)
+        if not (resume and _unstarted_sweep_folder(out)):  # (one killed before its sweep.json)
+            out = create_run_folder(out, allow_empty=resume)
         _start_folder(out, source_text, sweep)
     manifest = recorded or {
         "format": FORMAT,

@@ -359,6 +359,15 @@ def test_a_killed_sweep_resumes_keeping_its_complete_groups(tmp_path):
     assert "--resume" in resumed["command"] and resumed["environment"]["platform"] == "cpu"
     for group in json.loads((ref / "sweep.json").read_text())["groups"]:
         assert_same_runs(ref / "groups" / group, out / "groups" / group)
+    # killed before even its sweep.json was written (sweep.toml and cells.csv come first)
+    early = tmp_path / "early"
+    early.mkdir()
+    for name in ("sweep.toml", "cells.csv"):
+        shutil.copy(ref / name, early)
+    r = cli("sweep", sweep, "--out", early, "--resume", "--quiet")
+    assert r.returncode == 0, r.stderr
+    for group in json.loads((ref / "sweep.json").read_text())["groups"]:
+        assert_same_runs(ref / "groups" / group, early / "groups" / group)
 
 
 def test_a_killed_landscape_resumes_to_the_uninterrupted_one(tmp_path):
