@@ -208,8 +208,12 @@ def prepare_output(args, usage_error) -> None:
         raise usage_error(
             f"output folder {out} already exists; choose a new --out, or --resume / --force"
         )
+    from mjx_atron.results import unstarted_run_folder
+    from mjx_atron.sweep import unstarted_sweep_folder
+
     ours = (out / "run.json").is_file() or (out / "sweep.json").is_file()
-    if not out.is_dir() or not (ours or not any(out.iterdir())):
+    ours = ours or unstarted_run_folder(out) or unstarted_sweep_folder(out)  # (killed early)
+    if not out.is_dir() or not ours:
         raise usage_error(f"--force: {out} is not a run or sweep folder; not deleting it")
     distributed.barrier("output checked")
     if distributed.is_leader():

@@ -327,7 +327,7 @@ def pack_groups(sweep: Sweep, size: int) -> dict[str, list[list[str]]]:
     return out
 
 
-def _unstarted_sweep_folder(out: Path) -> bool:
+def unstarted_sweep_folder(out: Path) -> bool:
     """Whether out is a sweep folder killed before it wrote its sweep.json (it holds only what
     _start_folder writes first): a resume starts it afresh.
     """
@@ -402,10 +402,10 @@ def execute_sweep(
         if (recorded.get("pack") or 0) != pack:
             was = f"with --pack {recorded['pack']}" if recorded.get("pack") else "without --pack"
             raise RunFolderError(f"{out} was started {was}; resume it the same way")
-    elif resume and out.exists() and any(out.iterdir()) and not _unstarted_sweep_folder(out):
+    elif resume and out.exists() and any(out.iterdir()) and not unstarted_sweep_folder(out):
         raise RunFolderError(f"{out} is not a sweep folder (no sweep.json); cannot --resume it")
     elif lead:
-        if not (resume and _unstarted_sweep_folder(out)):  # (one killed before its sweep.json)
+        if not (resume and unstarted_sweep_folder(out)):  # (one killed before its sweep.json)
             out = create_run_folder(out, allow_empty=resume)
         _start_folder(out, source_text, sweep)
     manifest = recorded or {

@@ -197,6 +197,13 @@ def test_force_replaces_a_run_folder(reference, tmp_path):
     r = cli(*RUN, "--out", out, "--force")
     assert r.returncode == 0, r.stderr
     assert_same_runs(ref, out)
+    # one killed before its run.json (only trials.csv there) is a run folder to --force too
+    early = tmp_path / "early"
+    early.mkdir()
+    shutil.copy(ref / "trials.csv", early)
+    r = cli(*RUN, "--out", early, "--force")
+    assert r.returncode == 0, r.stderr
+    assert_same_runs(ref, early)
 
 
 def _limit_file_size():
