@@ -211,8 +211,12 @@ def prepare_output(args, usage_error) -> None:
     from mjx_atron.results import unstarted_run_folder
     from mjx_atron.sweep import unstarted_sweep_folder
 
-    ours = (out / "run.json").is_file() or (out / "sweep.json").is_file()
-    ours = ours or unstarted_run_folder(out) or unstarted_sweep_folder(out)  # (killed early)
+    ours = (
+        (out / "run.json").is_file()
+        or (out / "sweep.json").is_file()
+        or unstarted_run_folder(out)
+        or unstarted_sweep_folder(out)
+    )  # (or killed early)
     if not out.is_dir() or not ours:
         raise usage_error(f"--force: {out} is not a run or sweep folder; not deleting it")
     distributed.barrier("output checked")

@@ -185,19 +185,18 @@ def run_complete(folder: Path) -> bool:
         return False
 
 
-# What a new run folder holds before its run.json: RunWriter writes trials.csv and modules.csv
-# (each through a hidden .tmp file) first, so a kill in between leaves a subset of these.
-_BEFORE_RUN_JSON = {
-    name for f in ("trials.csv", "modules.csv", "run.json") for name in (f, f".{f}.tmp")
-} - {"run.json"}
+def folder_holds_only(path: Path, names: set[str]) -> bool:
+    """Whether path is a folder whose files are all among names (an empty one too)."""
+    path = Path(path)
+    return path.is_dir() and {f.name for f in path.iterdir()} <= names
 
 
 def unstarted_run_folder(path: Path) -> bool:
     """Whether path is a run folder killed before it wrote its run.json: empty, or holding only
-    what a new run writes before it (nothing a resume could continue from).
+    what RunWriter writes before it, each through a hidden .tmp file (nothing to resume from).
     """
-    path = Path(path)
-    return path.is_dir() and {f.name for f in path.iterdir()} <= _BEFORE_RUN_JSON
+    names = {"trials.csv", ".trials.csv.tmp", "modules.csv", ".modules.csv.tmp", ".run.json.tmp"}
+    return folder_holds_only(path, names)
 
 
 def create_run_folder(path: Path, allow_empty: bool = False) -> Path:

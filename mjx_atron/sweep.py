@@ -331,8 +331,9 @@ def unstarted_sweep_folder(out: Path) -> bool:
     """Whether out is a sweep folder killed before it wrote its sweep.json (it holds only what
     _start_folder writes first): a resume starts it afresh.
     """
-    before = {"sweep.toml", "cells.csv", ".cells.csv.tmp", ".sweep.json.tmp"}
-    return out.is_dir() and {f.name for f in out.iterdir()} <= before
+    from mjx_atron.results import folder_holds_only
+
+    return folder_holds_only(out, {"sweep.toml", "cells.csv", ".cells.csv.tmp", ".sweep.json.tmp"})
 
 
 def _start_folder(out: Path, source_text: str, sweep: Sweep) -> None:
@@ -402,11 +403,11 @@ def execute_sweep(
         if (recorded.get("pack") or 0) != pack:
             was = f"with --pack {recorded['pack']}" if recorded.get("pack") else "without --pack"
             raise RunFolderError(f"{out} was started {was}; resume it the same way")
-    elif resume and out.exists() and any(out.iterdir()) and not unstarted_sweep_folder(out):
+    elif resume and out.exists() and not unstarted_sweep_folder(out):
         raise RunFolderError(f"{out} is not a sweep folder (no sweep.json); cannot --resume it")
     elif lead:
-        if not (resume and unstarted_sweep_folder(out)):  # (one killed before its sweep.json)
-            out = create_run_folder(out, allow_empty=resume)
+        if not (resume and out.exists()):  # (an existing one here: killed before its sweep.json)
+            out = create_run_folder(out)
         _start_folder(out, source_text, sweep)
     manifest = recorded or {
         "format": FORMAT,

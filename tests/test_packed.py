@@ -132,7 +132,9 @@ SWEEP = {
 }
 
 
-def test_packed_sweep_writes_ordinary_group_folders_and_resumes_bit_identically(tmp_path):
+def test_packed_sweep_writes_ordinary_group_folders_and_resumes_bit_identically(
+    tmp_path, monkeypatch
+):
     sweep = parse_sweep(SWEEP, "pk.toml")
     assert pack_groups(sweep, 4) == {
         "realistic": [["two-wheeler__realistic", "snake-4__realistic"]]
@@ -163,12 +165,10 @@ def test_packed_sweep_writes_ordinary_group_folders_and_resumes_bit_identically(
         if len(calls) == 1:
             raise KeyboardInterrupt
 
-    packed_mod.PackWriter.add_chunk = add_then_die
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            execute_sweep(sweep, out, "# pk\n", progress=False, pack=2)
-    finally:
-        packed_mod.PackWriter.add_chunk = real_add
+    monkeypatch.setattr(packed_mod.PackWriter, "add_chunk", add_then_die)
+    with pytest.raises(KeyboardInterrupt):
+        execute_sweep(sweep, out, "# pk\n", progress=False, pack=2)
+    monkeypatch.undo()
     with pytest.raises(RunFolderError, match="--pack"):
         execute_sweep(sweep, out, "# pk\n", progress=False, resume=True)
     before = (out / "sweep.json").read_text()
@@ -204,12 +204,10 @@ def test_packed_sweep_writes_ordinary_group_folders_and_resumes_bit_identically(
             raise KeyboardInterrupt
         made.append(real_init(self, *args, **kwargs))
 
-    results_mod.RunWriter.__init__ = second_dies
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            execute_sweep(sweep, out, "# pk\n", progress=False, pack=2)
-    finally:
-        results_mod.RunWriter.__init__ = real_init
+    monkeypatch.setattr(results_mod.RunWriter, "__init__", second_dies)
+    with pytest.raises(KeyboardInterrupt):
+        execute_sweep(sweep, out, "# pk\n", progress=False, pack=2)
+    monkeypatch.undo()
     first, second = (out / "groups" / g for g in ("two-wheeler__realistic", "snake-4__realistic"))
     assert (first / "run.json").is_file() and list(second.iterdir()) == []
     execute_sweep(sweep, out, "# pk\n", progress=False, resume=True, pack=2)
