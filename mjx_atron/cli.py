@@ -412,24 +412,31 @@ def use_every_cpu_core() -> None:
         os.environ["XLA_FLAGS"] = f"{flags} --xla_force_host_platform_device_count={n}".strip()
 
 
-def main(argv=None) -> int:
-    from mjx_atron.morphology import MorphologyError
-    from mjx_atron.report import ReportError
-    from mjx_atron.results import RunFolderError
-    from mjx_atron.sweep import SweepError
+# The library's bad-input errors, by module: one of them can only be raised once its module is
+# imported, so a bad flag is reported before jax, scipy and mujoco load (0.2 s, not 2.5).
+USAGE_ERRORS = {
+    "mjx_atron.morphology": "MorphologyError",
+    "mjx_atron.report": "ReportError",
+    "mjx_atron.results": "RunFolderError",
+    "mjx_atron.sweep": "SweepError",
+}
 
-    use_every_cpu_core()
-    enable_compilation_cache()
+
+def usage_error_types() -> tuple[type[Exception], ...]:
+    loaded = (getattr(sys.modules[m], name) for m, name in USAGE_ERRORS.items() if m in sys.modules)
+    return (UsageError, *loaded)
+
+
+def main(argv=None) -> int:
     try:
         args = build_parser().parse_args(argv)
+        use_every_cpu_core()
+        enable_compilation_cache()
         if args.command in DRAWING_COMMANDS:
             # offscreen OpenGL, chosen before mujoco is imported; other commands leave it alone,
             # so they run on hosts without EGL (mujoco imports its EGL bindings when asked to)
             os.environ.setdefault("MUJOCO_GL", "egl")
         return COMMANDS[args.command](args)
-    except (UsageError, MorphologyError, RunFolderError, SweepError, ReportError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return EXIT_USAGE
     except stopping.StopRequested as e:
         print(f"{e}; what was written so far is kept (continue with --resume)", file=sys.stderr)
         return stopping.EXIT_CODE
@@ -438,6 +445,11 @@ def main(argv=None) -> int:
             "interrupted; what was written so far is kept (continue with --resume)", file=sys.stderr
         )
         return 130
+    except Exception as e:
+        if not isinstance(e, usage_error_types()):
+            raise
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_USAGE
 
 
 if __name__ == "__main__":
