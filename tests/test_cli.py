@@ -1,11 +1,14 @@
 """The mjx-atron command as a user runs it: real subprocesses, real files."""
 
 import json
+import os
+import subprocess
+import sys
 
 import mujoco
 import numpy as np
 import pytest
-from cli_helpers import assert_usage_error, cli
+from cli_helpers import ROOT, assert_usage_error, cli
 from PIL import Image
 
 import mjx_atron
@@ -69,6 +72,21 @@ def test_run_rejects_bad_input_in_one_line(tmp_path, args, words):
     r = cli("run", *args, "--out", out, cwd=tmp_path)
     assert_usage_error(r, *words)
     assert not out.exists()
+
+
+def test_a_bad_flag_is_reported_before_jax_loads():
+    """A bad flag is reported before the library is imported: one line at once, not seconds."""
+    code = (
+        "import sys; from mjx_atron.cli import main; rc = main(['run', '--trials', 'x', '--out', "
+        "'o']); print(rc, sorted(m for m in ('jax', 'mujoco', 'scipy') if m in sys.modules))"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
+                       env=dict(os.environ, PYTHONPATH=str(ROOT)), timeout=60)  # fmt: skip
+    assert r.stdout.strip() == "2 []", (r.stdout, r.stderr)
+    assert (
+        r.stderr.strip()
+        == "error: mjx-atron run: argument --trials: trials must be a number, not 'x'"
+    )
 
 
 def test_run_rejects_invalid_morphology_file_naming_the_module(tmp_path):
