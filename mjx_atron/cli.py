@@ -413,7 +413,7 @@ def use_every_cpu_core() -> None:
 
 
 # The library's bad-input errors, by module: one of them can only be raised once its module is
-# imported, so a bad flag is reported before jax, scipy and mujoco load (0.2 s, not 2.5).
+# imported, so a bad flag is reported before jax, scipy and mujoco load (0.08 s, not 2.5).
 USAGE_ERRORS = {
     "mjx_atron.morphology": "MorphologyError",
     "mjx_atron.report": "ReportError",
