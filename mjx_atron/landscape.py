@@ -34,6 +34,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from mjx_atron import programs
 from mjx_atron.analysis import codes_to_digits, letters_to_code
 from mjx_atron.learner import ACTION_LETTERS
 from mjx_atron.mjx_import import mjx
@@ -195,7 +196,19 @@ class Evaluator:
             _, v = jax.lax.scan(period, d, None, periods)
             return v
 
-        self._fn = jax.jit(jax.vmap(one))
+        self._one = jax.vmap(one)
+        self._fn = jax.jit(self._one)
+        self._programs: dict[int, object] = {}  # by batch size, where exported (programs.py)
+
+    def _run(self, a: np.ndarray, y: np.ndarray) -> np.ndarray:
+        a, y = jnp.asarray(a), jnp.asarray(y)
+        if not programs.exported_on(jax.default_backend()):
+            return np.asarray(self._fn(a, y))
+        if len(a) not in self._programs:
+            identity = f"{self.trial.fingerprint()}|{self.periods}"
+            exp = programs.exported("landscape", identity, self._one, (a, y))
+            self._programs[len(a)] = exp.compile(a, y)
+        return np.asarray(self._programs[len(a)](a, y))
 
     def velocities(
         self,
@@ -235,7 +248,7 @@ class Evaluator:
             if k < batch:  # pad the last batch so every call uses one compiled shape
                 a = np.concatenate([a, np.repeat(a[-1:], batch - k, 0)])
                 y = np.concatenate([y, np.repeat(y[-1:], batch - k, 0)])
-            out[s : s + k] = np.asarray(self._fn(jnp.asarray(a), jnp.asarray(y)))[:k]
+            out[s : s + k] = self._run(a, y)[:k]
             now, done = time.perf_counter(), s + k
             if checkpoint is not None and (now - saved >= save_every_s or done == n):
                 try:

@@ -162,6 +162,10 @@ class PackedTrial:
         self._ranges = robot.module_ranges
         self._roots = jnp.asarray(robot.root_bodies)
 
+    def fingerprint(self) -> str:
+        """Everything the world's programs are traced from besides the code (programs.py)."""
+        return repr((type(self).__name__, self.robot, self.config, self.block_solve))
+
     def _solving(self):
         """The context the world's physics is traced in (block-wise factorizations or not)."""
         if self.block_solve:

@@ -106,6 +106,10 @@ class Trial:
             robot.mj_model.body_rootid[robot.mj_model.geom_bodyid[robot.hemisphere_geoms]]
         )
 
+    def fingerprint(self) -> str:
+        """Everything the trial's programs are traced from besides the code (programs.py)."""
+        return repr((type(self).__name__, self.robot, self.config))
+
     # -- physics -----------------------------------------------------------------------------
 
     def linear_damping(self, d: mjx.Data) -> jax.Array:
