@@ -93,6 +93,7 @@ def program_key(name: str, identity: str, leaves, in_tree, donate) -> str:
 class Exported:
     """A program exported with flat arguments, and the pytree structure around it."""
 
+    name: str
     exported: export.Exported
     in_tree: object
     out_tree: object
@@ -108,7 +109,13 @@ class Exported:
         leaves, tree = jax.tree.flatten(args)
         if tree != self.in_tree:
             raise ValueError(f"arguments of another structure than the program's: {tree}")
-        call = jax.jit(self.exported.call, donate_argnums=self.donate_leaves)
+
+        def call(*flat):
+            return self.exported.call(*flat)
+
+        # named after the program: jax's cache files are then jit_trial_init-..., not jit_call-...
+        call.__name__ = call.__qualname__ = self.name.replace("-", "_")
+        call = jax.jit(call, donate_argnums=self.donate_leaves)
         return CompiledProgram(call.lower(*leaves).compile(), self.out_tree)
 
 
@@ -140,9 +147,9 @@ def exported(name: str, identity: str, fn, args, donate_argnums=()) -> Exported:
         return _memory[key]
     where = folder()
     path = where / f"{name}-{key}{SUFFIX}" if where else None
-    program = _load(path, key, in_tree, donate) if path else None
+    program = _load(name, path, key, in_tree, donate) if path else None
     if program is None:
-        program = _export(fn, specs, in_tree, donate, key, path)
+        program = _export(name, fn, specs, in_tree, donate, key, path)
     _memory[key] = program
     return program
 
@@ -152,18 +159,18 @@ def _leaf_range(args, argnum: int) -> range:
     return range(start, start + len(jax.tree.leaves(args[argnum])))
 
 
-def _load(path: Path, key: str, in_tree, donate) -> Exported | None:
+def _load(name: str, path: Path, key: str, in_tree, donate) -> Exported | None:
     try:
         record = pickle.loads(path.read_bytes())
         if record["format"] != FORMAT or record["key"] != key or record["in_tree"] != in_tree:
             return None
         exp = export.deserialize(bytearray(record["exported"]))
-        return Exported(exp, in_tree, record["out_tree"], donate, loaded=True)
+        return Exported(name, exp, in_tree, record["out_tree"], donate, loaded=True)
     except Exception:  # missing, truncated, written by another version: trace it again
         return None
 
 
-def _export(fn, specs, in_tree, donate, key, path: Path | None) -> Exported:
+def _export(name: str, fn, specs, in_tree, donate, key, path: Path | None) -> Exported:
     traced = {}
 
     def flat(*leaves):
@@ -177,7 +184,7 @@ def _export(fn, specs, in_tree, donate, key, path: Path | None) -> Exported:
     if path is not None:
         _save(path, pickle.dumps(record))
     # run what a later process will load: the program deserialized from its bytes
-    return Exported(export.deserialize(data), in_tree, out_tree, donate, loaded=False)
+    return Exported(name, export.deserialize(data), in_tree, out_tree, donate, loaded=False)
 
 
 def _save(path: Path, payload: bytes) -> None:

@@ -292,7 +292,8 @@ def test_results_do_not_depend_on_the_number_of_devices(reference, tmp_path):
                 MJX_ATRON_CACHE_DIR=str(cache))  # fmt: skip
         assert r.returncode == 0, r.stderr
         names = programs()
-        assert names.count("jit_init") == 1 and names.count("jit_chunk") == 1, names
+        # one XLA executable per program (the exported programs are in cache/exported)
+        assert names.count("jit_trial_init") == 1 and names.count("jit_trial_chunk") == 1, names
         meta = json.loads((out / "run.json").read_text())
         assert meta["environment"]["device_count"] == devices  # 4 blocks dealt out to them
         assert_same_runs(ref, out)
