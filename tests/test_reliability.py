@@ -292,8 +292,11 @@ def test_results_do_not_depend_on_the_number_of_devices(reference, tmp_path):
                 MJX_ATRON_CACHE_DIR=str(cache))  # fmt: skip
         assert r.returncode == 0, r.stderr
         names = programs()
-        # one XLA executable per program (the exported programs are in cache/exported)
+        # one XLA executable per program, and one exported program each (programs.py): the
+        # second command, another process with 4 devices, loads the files of the first
         assert names.count("jit_trial_init") == 1 and names.count("jit_trial_chunk") == 1, names
+        exported = sorted(f.name.rsplit("-", 1)[0] for f in (cache / "exported").iterdir())
+        assert exported == ["trial-chunk", "trial-init"], exported
         meta = json.loads((out / "run.json").read_text())
         assert meta["environment"]["device_count"] == devices  # 4 blocks dealt out to them
         assert_same_runs(ref, out)
