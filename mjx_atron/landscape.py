@@ -197,17 +197,15 @@ class Evaluator:
             return v
 
         self._one = jax.vmap(one)
-        self._fn = jax.jit(self._one)
-        self._programs: dict[int, object] = {}  # by batch size, where exported (programs.py)
+        self._programs: dict[int, object] = {}  # compiled, by batch size (programs.py)
 
     def _run(self, a: np.ndarray, y: np.ndarray) -> np.ndarray:
         a, y = jnp.asarray(a), jnp.asarray(y)
-        if not programs.exported_on(jax.default_backend()):
-            return np.asarray(self._fn(a, y))
         if len(a) not in self._programs:
             identity = f"{self.trial.fingerprint()}|{self.periods}"
-            exp = programs.exported("landscape", identity, self._one, (a, y))
-            self._programs[len(a)] = exp.compile(a, y)
+            export = programs.exported_on(jax.default_backend())
+            self._programs[len(a)], _ = programs.compiled("landscape", identity, self._one,
+                                                          (a, y), export=export)  # fmt: skip
         return np.asarray(self._programs[len(a)](a, y))
 
     def velocities(

@@ -135,6 +135,21 @@ class CompiledProgram:
 _memory: dict[str, Exported] = {}  # this process's programs, by key
 
 
+def compiled(name: str, identity: str, fn, args, donate_argnums=(), export: bool = True):
+    """(program, output specs) of fn(*args), compiled for the devices of args: through export
+    (`exported`) when `export`, else traced by jax.jit as usual. The one place a caller's
+    programs take one road or the other (callers pass `exported_on(their platform)`).
+
+    identity: what, besides the arguments' shapes, fixes the program fn traces to (a robot and
+    config's fingerprint, a chunk length), so that two programs never share a file.
+    """
+    if export:
+        exp = exported(name, identity, fn, args, donate_argnums)
+        return exp.compile(*args), exp.out_specs()
+    jitted = jax.jit(fn, donate_argnums=donate_argnums)
+    return jitted.lower(*args).compile(), jax.eval_shape(fn, *args)
+
+
 def exported(name: str, identity: str, fn, args, donate_argnums=()) -> Exported:
     """fn(*args) exported (args: arrays or ShapeDtypeStructs), from the cache folder if it holds
     the program, else traced, saved there (if writable) and read back from the saved bytes.

@@ -175,8 +175,6 @@ class BatchRunner:
             return jax.lax.scan(lambda s, _: trial.step(s, params), state, None, chunk_periods)
 
         self._init_fn, self._chunk_fn = jax.vmap(trial.init), jax.vmap(chunk)
-        self._init = jax.jit(self._init_fn)
-        self._chunk = jax.jit(self._chunk_fn, donate_argnums=0)
         self.exported = programs.exported_on(self.devices[0].platform)
         self._compiled: dict[int, tuple] = {}
         self.compile_s = 0.0
@@ -192,19 +190,14 @@ class BatchRunner:
             t = time.perf_counter()
             sharding = jax.sharding.SingleDeviceSharding(self.devices[device])
             on_device = lambda x: jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=sharding)  # noqa: E731
-            if self.exported:  # loaded from the cache folder, or traced once and saved there
-                identity = self.trial.fingerprint()
-                exp_init = programs.exported("trial-init", identity, self._init_fn, (keys, params))
-                state = jax.tree.map(on_device, exp_init.out_specs())
-                exp_chunk = programs.exported(
-                    "trial-chunk", f"{identity}|{self.chunk_periods}", self._chunk_fn,
-                    (state, params), donate_argnums=(0,),
-                )  # fmt: skip
-                init, chunk = exp_init.compile(keys, params), exp_chunk.compile(state, params)
-            else:
-                init = self._init.lower(keys, params).compile()
-                state = jax.tree.map(on_device, jax.eval_shape(self._init, keys, params))
-                chunk = self._chunk.lower(state, params).compile()
+            identity = self.trial.fingerprint()
+            init, state = programs.compiled("trial-init", identity, self._init_fn, (keys, params),
+                                            export=self.exported)  # fmt: skip
+            state = jax.tree.map(on_device, state)
+            chunk, _ = programs.compiled(
+                "trial-chunk", f"{identity}|{self.chunk_periods}", self._chunk_fn, (state, params),
+                donate_argnums=(0,), export=self.exported,
+            )  # fmt: skip
             self._compiled[device] = (init, chunk, state)
             self.compile_s += time.perf_counter() - t
         return self._compiled[device]
