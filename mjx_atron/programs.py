@@ -135,7 +135,7 @@ class CompiledProgram:
 _memory: dict[str, Exported] = {}  # this process's programs, by key
 
 
-def compiled(name: str, identity: str, fn, args, donate_argnums=(), export: bool = True):
+def compiled(name: str, identity: str, fn, args, donate_argnums=(), *, export: bool):
     """(program, output specs) of fn(*args), compiled for the devices of args: through export
     (`exported`) when `export`, else traced by jax.jit as usual. The one place a caller's
     programs take one road or the other (callers pass `exported_on(their platform)`).
@@ -146,8 +146,8 @@ def compiled(name: str, identity: str, fn, args, donate_argnums=(), export: bool
     if export:
         exp = exported(name, identity, fn, args, donate_argnums)
         return exp.compile(*args), exp.out_specs()
-    jitted = jax.jit(fn, donate_argnums=donate_argnums)
-    return jitted.lower(*args).compile(), jax.eval_shape(fn, *args)
+    program = jax.jit(fn, donate_argnums=donate_argnums).lower(*args).compile()
+    return program, program.out_info  # (the lowering's outputs: no second trace of fn)
 
 
 def exported(name: str, identity: str, fn, args, donate_argnums=()) -> Exported:
