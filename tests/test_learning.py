@@ -13,15 +13,17 @@ from mjx_atron.runner import BatchRunner, plan_chunks, stack_params, trial_key
 from mjx_atron.trial import Trial, TrialConfig, strategy_params
 
 # 42 learning periods, as 5 minutes of the paper's 7 s periods would be, at half their physics
-# (the suite's costliest test on a 2-core CPU); at 3.5 s learning still beats random 2:1, P < 0.001
-MINUTES, PERIOD_S = 2.5, 3.5
+# (the suite's costliest test on a 2-core CPU); at 3.5 s learning still beats random 2:1, P < 0.001.
+# The 2008 simulator's physics: its 10 ms steps are half the realistic preset's count, 150 -> 100 s
+# alone on the 2-core CPU (benchmarks/NOTES.md, 2026-12-18 19:29 session)
+MINUTES, PERIOD_S, PHYSICS = 2.5, 3.5, "ussr2008"
 # (strategy, epsilon, trials): one batch, one compiled program, parameters varying per trial
 CELLS = [("accelerated", 0.2, 8), ("random", 1.0, 8), ("accelerated", 0.0, 2), ("normal", 0.0, 2)]
 
 
 def run_batch():
     morph = get_robot("two-wheeler")
-    trial = Trial(build_robot(morph, "realistic"), TrialConfig(period_s=PERIOD_S))
+    trial = Trial(build_robot(morph, PHYSICS), TrialConfig(period_s=PERIOD_S))
     specs = [(s, e) for s, e, n in CELLS for _ in range(n)]
     params = stack_params([strategy_params(s, 0.1, e, morph.n_modules) for s, e in specs])
     keys = jax.vmap(lambda i: trial_key(7, i))(np.arange(len(specs)))
