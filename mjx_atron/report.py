@@ -2306,12 +2306,14 @@ def _resumes_text(resumes: list[dict] | None, start: dict | None = None) -> str:
     for r in resumes:
         d = (r.get("environment") or {}).get("device", "?")
         devices[d] = devices.get(d, 0) + 1
-    on = ", ".join(f"{d} x{n}" for d, n in devices.items())
+    # "2 on NVIDIA H200, 1 on NVIDIA H100", not "H200 x2", which reads as two GPUs at once
+    on = ", ".join(f"{n} on {d}" for d, n in devices.items()) if len(devices) > 1 else ""
     dates = [str(r.get("date", "?")) for r in resumes]
     if len(resumes) == 1:
-        text = f"once ({dates[0]}), on {on}"
+        text = f"once ({dates[0]}), on {next(iter(devices))}"
     else:
-        text = f"{len(resumes)} times ({dates[0]} to {dates[-1]}), on {on}"
+        where = on or f"all on {next(iter(devices))}"
+        text = f"{len(resumes)} times ({dates[0]} to {dates[-1]}), {where}"
     digests = [(start or {}).get("source_digest")]
     digests += [(r.get("environment") or {}).get("source_digest") for r in resumes]
     if all(digests):

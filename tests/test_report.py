@@ -545,14 +545,18 @@ def test_the_setup_says_where_a_sweep_was_resumed():
     text = report._resumes_text([{"date": "d1", "environment": h200},
                                  {"date": "d2", "environment": h100},
                                  {"date": "d3", "environment": h200}])  # fmt: skip
-    assert text == "3 times (d1 to d3), on NVIDIA H200 x2, NVIDIA H100 x1"
+    assert text == "3 times (d1 to d3), 2 on NVIDIA H200, 1 on NVIDIA H100"
+    two = report._resumes_text(
+        [{"date": "d1", "environment": h200}, {"date": "d2", "environment": h200}]
+    )
+    assert two == "2 times (d1 to d2), all on NVIDIA H200"
     start, a, b = (
         {"source_digest": "aaaa"},
         h100 | {"source_digest": "aaaa"},
         {"source_digest": "bbbb"},
     )
     same = report._resumes_text([{"date": "d1", "environment": a}], start)
-    assert same == "once (d1), on NVIDIA H100 x1; the same source throughout"
+    assert same == "once (d1), on NVIDIA H100; the same source throughout"
     changed = report._resumes_text([{"date": "d1", "environment": a},
                                     {"date": "d2", "environment": b}], start)  # fmt: skip
     assert changed.endswith("; the source changed between them (aaaa, bbbb)")
