@@ -2270,7 +2270,10 @@ def _ran_for_text(man: dict) -> str:
                      "(run before commands were timed)")  # fmt: skip
         return text
     if not isinstance(wall, int | float):
-        return "unknown"
+        n = len(resumes or []) + 1
+        text = f"unknown: not recorded (its {n} command{'s' if n > 1 else ''} ran before commands "
+        text += "were timed"
+        return text + (")" if man.get("status") == "complete" else ", and it has not finished)")
     if resumes:
         return f"{wall:.0f} s wall-clock in the last of {len(resumes) + 1} commands"
     return f"{wall:.0f} s wall-clock"

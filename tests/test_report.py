@@ -566,7 +566,13 @@ def test_the_setup_says_where_a_sweep_was_resumed():
 
 
 def test_a_resumed_sweeps_time_is_summed_over_its_timed_calls():
-    assert report._ran_for_text({}) == "unknown"
+    assert report._ran_for_text({}) == (
+        "unknown: not recorded (its 1 command ran before commands were timed, "
+        "and it has not finished)"
+    )
+    assert report._ran_for_text({"status": "complete", "resumes": [{}]}) == (
+        "unknown: not recorded (its 2 commands ran before commands were timed)"
+    )
     assert report._ran_for_text({"wall_s": 12.4, "resumes": []}) == "12 s wall-clock"
     resumes = [{"date": "d1"}, {"date": "d2"}]
     # a folder from before commands were timed: the last command's, said to be that
