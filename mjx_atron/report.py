@@ -1235,6 +1235,10 @@ class Comparison:
             f"the sweep's trials last {minutes:g} min; the paper's "
             f"{paper['trial_minutes']['value']} min (our numbers shown for information)"
         )
+        # robots the sweep plans but has not started yet (an unfinished sweep), by physics
+        self.not_run = {(c["robot"], c["physics"]) for c in cells} - {
+            (g.robot, g.physics) for g in groups
+        }
         running = [g for g in groups if g.run.meta.get("status") != "complete"]
         if running:  # an unfinished sweep: its trials so far are shorter than the paper's
             so_far = min(g.n_periods * g.period_s / 60.0 for g in running)
@@ -1243,6 +1247,13 @@ class Comparison:
                 f"the sweep is unfinished: {len(running)} group(s) have run {so_far:.3g} of "
                 f"{minutes:g} min so far (our numbers shown for information)"
             )
+
+    def lacks(self, physics: str, robots: list[str], what: str) -> str:
+        """Why a row has no numbers: the sweep lacks `what`, or it has not run it yet."""
+        if any((r, physics) in self.not_run for r in robots):
+            verb = "has" if len(robots) == 1 else "have"
+            return f"{what} {verb} not run yet (the sweep is unfinished)"
+        return f"the sweep lacks {what}"
 
     def presets(self) -> list[str]:
         return sorted({g.physics for g in self.groups}) or ["-"]
@@ -1284,7 +1295,7 @@ class Comparison:
             label = f"4-active quadrupedal, {strategy}: time to converge (s)"
             if g is None or not self.main_rows(g, strategy) or g.land is None:
                 why = (
-                    "the sweep lacks the 4-active quadrupedal"
+                    self.lacks(physics, ["quadrupedal-4active"], "the 4-active quadrupedal")
                     if g is None
                     else (f"no {strategy} trials" if g.land is not None else "no landscape")
                 )
@@ -1319,7 +1330,11 @@ class Comparison:
         label = "4-active quadrupedal: accelerated converges faster than normal (Welch P)"
         a, b = conv.get("accelerated"), conv.get("normal")
         if a is None or b is None or a.size < 2 or b.size < 2:
-            why = "needs 2+ converged trials of both strategies"
+            why = (
+                self.lacks(physics, ["quadrupedal-4active"], "the 4-active quadrupedal")
+                if g is None
+                else "needs 2+ converged trials of both strategies"
+            )
             self.rows.append(
                 _row(label, physics, f"P = {p_paper}", "-", "-", "-", NOT_COMPARABLE, why)
             )
@@ -1351,7 +1366,7 @@ class Comparison:
             tr = _transition_table(g, self.main_rows(g, strategy)) if g is not None else None
             if tr is None or tr["n_counted"] == 0:
                 why = (
-                    "the sweep lacks the 4-active quadrupedal"
+                    self.lacks(physics, ["quadrupedal-4active"], "the 4-active quadrupedal")
                     if g is None
                     else "no converged trials"
                 )
@@ -1449,7 +1464,9 @@ class Comparison:
                     "-",
                     "-",
                     NOT_COMPARABLE,
-                    "the sweep lacks " + ("this robot" if len(absent) == 1 else "these robots"),
+                    self.lacks(
+                        physics, absent, "this robot" if len(absent) == 1 else "these robots"
+                    ),
                 )
             )
         for robot in pn["seven_robots"]["value"]:
@@ -1528,9 +1545,12 @@ class Comparison:
         ref = pn["nonsnake_converged"]
         label = "six non-snake robots: trials converged within 60 min"
         partial = len(present) < len(others)
-        why = (
-            f"the sweep has {len(present)} of the {len(others)} non-snake robots" if partial else ""
-        )
+        why = ""
+        if partial:
+            why = f"the sweep has {len(present)} of the {len(others)} non-snake robots"
+            if any((r, physics) in self.not_run for r in others if r not in present):
+                why = (f"{len(present)} of the {len(others)} non-snake robots have run (the sweep "
+                       "is unfinished)")  # fmt: skip
         if n == 0:
             self.rows.append(
                 _row(
@@ -1597,7 +1617,11 @@ class Comparison:
         label = "snake-4 has no good gait (best landscape velocity, qualitative)"
         best = {r: g.land.best[1] for r, g in by_robot.items() if g.land is not None}
         if "snake-4" not in best or len(best) < 2:
-            why = "the sweep lacks the snake-4" if "snake-4" not in best else "no other robot"
+            why = (
+                self.lacks(physics, ["snake-4"], "the snake-4")
+                if "snake-4" not in best
+                else "no other robot"
+            )
             self.rows.append(
                 _row(label, physics, "no good gait", "-", "-", "-", NOT_COMPARABLE, why)
             )
@@ -1624,7 +1648,9 @@ class Comparison:
         g2 = by_robot.get("two-wheeler")
         if g2 is None or not legged:
             why = (
-                "the sweep lacks the two-wheeler" if g2 is None else "the sweep has no legged robot"
+                self.lacks(physics, ["two-wheeler"], "the two-wheeler")
+                if g2 is None
+                else self.lacks(physics, LEGGED, "the legged robots")
             )
             self.rows.append(_row(label, physics, "yes", "-", "-", "-", NOT_COMPARABLE, why))
         else:
@@ -1691,7 +1717,11 @@ class Comparison:
         g = by_robot.get("quadrupedal")
         rows = [r for s in LEARNING for r in self.main_rows(g, s)] if g is not None else []
         if g is None or g.land is None or not rows:
-            why = "the sweep lacks the 8-active quadrupedal" if g is None else "no learning trials"
+            why = (
+                self.lacks(physics, ["quadrupedal"], "the 8-active quadrupedal")
+                if g is None
+                else "no learning trials"
+            )
             self.rows.append(_row(label, physics, f"{ref}", "-", "-", "-", NOT_COMPARABLE, why))
         else:
             c = self.conv(g, rows)
@@ -1832,7 +1862,7 @@ def write_report(
     table1 = _section_transitions(doc, groups, cells, paper)
     _section_heatmaps(doc, groups, cell_rows, out_dir, figures)
     comparison = Comparison(groups, cells, minutes, paper).build()
-    _section_paper(doc, comparison, paper)
+    _section_paper(doc, comparison, paper, groups, cells)
     _section_physics(doc, groups, cells)
 
     glance = {}
@@ -2696,8 +2726,17 @@ def _section_heatmaps(doc, groups, cell_rows, out_dir, figures):
         )
 
 
-def _section_paper(doc, rows, paper):
+def _section_paper(doc, rows, paper, groups, cells):
     doc.h2(SECTIONS[8])
+    planned = list(dict.fromkeys(c["group"] for c in cells))
+    pending = [name for name in planned if name not in {g.name for g in groups}]
+    if pending:
+        doc.p(
+            f"**The sweep is unfinished: {len(planned) - len(pending)} of its {len(planned)} "
+            "groups have run.** Rows about the robots still to run are marked not comparable, "
+            "a physics preset none of whose groups has run has no rows yet, and rows that pool "
+            "robots pool only those that have run."
+        )
     doc.p(
         "Every figure the paper gives for its simulations, beside ours. Status: **agrees** (no "
         "significant difference at 5%, or the paper's claim holds significantly), **differs "

@@ -456,6 +456,15 @@ def execute_sweep(
              for g in members} if pack else {}  # fmt: skip
     results = {}
     ran = False  # whether this command has run any group (a refused resume has not)
+
+    def mark_complete(name, res):
+        manifest["groups"][name].update(
+            status="complete",
+            wall_s=res.wall_s,
+            compile_s=res.compile_s,
+            steps_per_s=res.steps_per_s,
+        )
+
     try:
         for g, cs in groups.items():
             robot, physics = cs[0].robot, cs[0].physics
@@ -484,6 +493,10 @@ def execute_sweep(
                     lanes=lanes,
                 )
                 results.update(zip(members, out_list, strict=True))
+                # every member is complete now, not when the loop reaches it: a stop during the
+                # next pack must not leave sweep.json saying they are pending
+                for m in members:
+                    mark_complete(m, results[m])
                 res = results[g]
                 ran = True
             # complete in sweep.json, or finished just before a kill kept sweep.json from saying so
@@ -506,12 +519,7 @@ def execute_sweep(
                     lanes=lanes,
                 )
                 ran = True
-            manifest["groups"][g].update(
-                status="complete",
-                wall_s=res.wall_s,
-                compile_s=res.compile_s,
-                steps_per_s=res.steps_per_s,
-            )
+            mark_complete(g, res)
             save_manifest()
             offset = 0
             for c in cs:

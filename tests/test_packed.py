@@ -152,6 +152,24 @@ def test_packed_sweep_writes_ordinary_group_folders_and_resumes_bit_identically(
                             "index": 1}  # fmt: skip
     assert json.loads((ref / "sweep.json").read_text())["pack"] == 2
 
+    # stopped just after the pack finished, before the loop reached its second member: sweep.json
+    # says both are complete (the programs are compiled already: a few seconds)
+    import mjx_atron.run as run_mod
+
+    def stop(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(run_mod, "describe_velocity", stop)
+    with pytest.raises(KeyboardInterrupt):
+        execute_sweep(sweep, tmp_path / "stopped", "# pk\n", progress=False, pack=2)
+    monkeypatch.undo()
+    stopped = json.loads((tmp_path / "stopped" / "sweep.json").read_text())
+    assert stopped["status"] != "complete"
+    assert {g: m["status"] for g, m in stopped["groups"].items()} == {
+        "two-wheeler__realistic": "complete",
+        "snake-4__realistic": "complete",
+    }
+
     # stop after the first chunk (the first of two), then resume: the same numbers
     import mjx_atron.packed as packed_mod
 

@@ -10,6 +10,7 @@ must not.
 import csv
 import json
 import re
+import shutil
 from dataclasses import dataclass
 
 import numpy as np
@@ -793,3 +794,27 @@ def test_a_cached_sample_is_checked_against_the_sample_the_limit_draws():
     land.enumerated = True
     assert differ(land, 5, 41, 3, 2) == ""
     assert differ(land, 5, 41, 3, 3) == "2 repeats, fewer than the 3 asked"
+
+
+def test_robots_a_sweep_has_not_run_yet_are_said_to_be_not_run_yet(tmp_path):
+    """A group planned in cells.csv whose folder does not exist yet: its rows say 'not run yet',
+    the section says how many groups have run, and a robot the sweep never plans still 'lacks'.
+    """
+    sweep_dir, _ = make_sweep(tmp_path)
+    shutil.rmtree(sweep_dir / "groups" / "quadrupedal-4active__realistic")
+    manifest = json.loads((sweep_dir / "sweep.json").read_text())
+    manifest["status"] = "running"
+    manifest["groups"]["quadrupedal-4active__realistic"]["status"] = "pending"
+    (sweep_dir / "sweep.json").write_text(json.dumps(manifest))
+    out = report.write_report(sweep_dir, tmp_path / "r", log=lambda m: None)
+    rows = json.loads((out / "summary.json").read_text())["paper_comparison"]
+    quad = [r for r in rows if r["result"].startswith("4-active quadrupedal")]
+    assert quad and all(r["status"] == report.NOT_COMPARABLE for r in quad)
+    pending = "the 4-active quadrupedal has not run yet (the sweep is unfinished)"
+    assert {r["note"] for r in quad if r["physics"] == "realistic"} == {pending}
+    # under ussr2008 the sweep never planned it
+    assert {r["note"] for r in quad if r["physics"] == "ussr2008"} == {
+        "the sweep lacks the 4-active quadrupedal"
+    }
+    text = (out / "report.md").read_text()
+    assert "**The sweep is unfinished: 2 of its 3 groups have run.**" in text
