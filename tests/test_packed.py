@@ -153,7 +153,7 @@ def test_packed_sweep_writes_ordinary_group_folders_and_resumes_bit_identically(
     assert json.loads((ref / "sweep.json").read_text())["pack"] == 2
 
     # stopped just after the pack finished, before the loop reached its second member: sweep.json
-    # says both are complete (the programs are compiled already: a few seconds)
+    # says both are complete (its programs are compiled already: ~12 s on the 2-core CPU)
     import mjx_atron.run as run_mod
 
     def stop(*args, **kwargs):
