@@ -1235,10 +1235,9 @@ class Comparison:
             f"the sweep's trials last {minutes:g} min; the paper's "
             f"{paper['trial_minutes']['value']} min (our numbers shown for information)"
         )
-        # robots the sweep plans but has not started yet (an unfinished sweep), by physics
-        self.not_run = {(c["robot"], c["physics"]) for c in cells} - {
-            (g.robot, g.physics) for g in groups
-        }
+        # the (robot, physics) groups the sweep plans, and those it has not started yet
+        self.planned = {(c["robot"], c["physics"]) for c in cells}
+        self.not_run = self.planned - {(g.robot, g.physics) for g in groups}
         running = [g for g in groups if g.run.meta.get("status") != "complete"]
         if running:  # an unfinished sweep: its trials so far are shorter than the paper's
             so_far = min(g.n_periods * g.period_s / 60.0 for g in running)
@@ -1248,9 +1247,12 @@ class Comparison:
                 f"{minutes:g} min so far (our numbers shown for information)"
             )
 
+    def not_run_yet(self, physics: str, robots) -> bool:
+        return any((r, physics) in self.not_run for r in robots)
+
     def lacks(self, physics: str, robots: list[str], what: str) -> str:
         """Why a row has no numbers: the sweep lacks `what`, or it has not run it yet."""
-        if any((r, physics) in self.not_run for r in robots):
+        if self.not_run_yet(physics, robots):
             verb = "has" if len(robots) == 1 else "have"
             return f"{what} {verb} not run yet (the sweep is unfinished)"
         return f"the sweep lacks {what}"
@@ -1548,7 +1550,7 @@ class Comparison:
         why = ""
         if partial:
             why = f"the sweep has {len(present)} of the {len(others)} non-snake robots"
-            if any((r, physics) in self.not_run for r in others if r not in present):
+            if self.not_run_yet(physics, [r for r in others if r not in present]):
                 why = (f"{len(present)} of the {len(others)} non-snake robots have run (the sweep "
                        "is unfinished)")  # fmt: skip
         if n == 0:
@@ -1861,8 +1863,9 @@ def write_report(
     fig4 = _section_bars(doc, groups, cells, minutes, out_dir, figures)
     table1 = _section_transitions(doc, groups, cells, paper)
     _section_heatmaps(doc, groups, cell_rows, out_dir, figures)
-    comparison = Comparison(groups, cells, minutes, paper).build()
-    _section_paper(doc, comparison, paper, groups, cells)
+    comparer = Comparison(groups, cells, minutes, paper)
+    comparison = comparer.build()
+    _section_paper(doc, comparison, paper, len(comparer.not_run), len(comparer.planned))
     _section_physics(doc, groups, cells)
 
     glance = {}
@@ -2301,9 +2304,9 @@ def _ran_for_text(man: dict) -> str:
         return text
     if not isinstance(wall, int | float):
         n = len(resumes or []) + 1
-        text = f"unknown: not recorded (its {n} command{'s' if n > 1 else ''} ran before commands "
-        text += "were timed"
-        return text + (")" if man.get("status") == "complete" else ", and it has not finished)")
+        unfinished = "" if man.get("status") == "complete" else ", and it has not finished"
+        return (f"unknown: not recorded (its {n} command{'s' if n > 1 else ''} ran before "
+                f"commands were timed{unfinished})")  # fmt: skip
     if resumes:
         return f"{wall:.0f} s wall-clock in the last of {len(resumes) + 1} commands"
     return f"{wall:.0f} s wall-clock"
@@ -2339,13 +2342,13 @@ def _resumes_text(resumes: list[dict] | None, start: dict | None = None) -> str:
     for r in resumes:
         d = (r.get("environment") or {}).get("device", "?")
         devices[d] = devices.get(d, 0) + 1
-    # "2 on NVIDIA H200, 1 on NVIDIA H100", not "H200 x2", which reads as two GPUs at once
-    on = ", ".join(f"{n} on {d}" for d, n in devices.items()) if len(devices) > 1 else ""
     dates = [str(r.get("date", "?")) for r in resumes]
     if len(resumes) == 1:
         text = f"once ({dates[0]}), on {next(iter(devices))}"
     else:
-        where = on or f"all on {next(iter(devices))}"
+        # "2 on NVIDIA H200, 1 on NVIDIA H100", not "H200 x2", which reads as two GPUs at once
+        where = (f"all on {next(iter(devices))}" if len(devices) == 1
+                 else ", ".join(f"{n} on {d}" for d, n in devices.items()))  # fmt: skip
         text = f"{len(resumes)} times ({dates[0]} to {dates[-1]}), {where}"
     digests = [(start or {}).get("source_digest")]
     digests += [(r.get("environment") or {}).get("source_digest") for r in resumes]
@@ -2726,13 +2729,11 @@ def _section_heatmaps(doc, groups, cell_rows, out_dir, figures):
         )
 
 
-def _section_paper(doc, rows, paper, groups, cells):
+def _section_paper(doc, rows, paper, n_not_run: int, n_planned: int):
     doc.h2(SECTIONS[8])
-    planned = list(dict.fromkeys(c["group"] for c in cells))
-    pending = [name for name in planned if name not in {g.name for g in groups}]
-    if pending:
+    if n_not_run:
         doc.p(
-            f"**The sweep is unfinished: {len(planned) - len(pending)} of its {len(planned)} "
+            f"**The sweep is unfinished: {n_planned - n_not_run} of its {n_planned} "
             "groups have run.** Rows about the robots still to run are marked not comparable, "
             "a physics preset none of whose groups has run has no rows yet, and rows that pool "
             "robots pool only those that have run."

@@ -14,8 +14,8 @@ from mjx_atron.trial import Trial, TrialConfig, strategy_params
 
 # 42 learning periods, as 5 minutes of the paper's 7 s periods would be, at half their physics
 # (the suite's costliest test on a 2-core CPU); at 3.5 s learning still beats random 2:1, P < 0.001.
-# The 2008 simulator's physics: its 10 ms steps are half the realistic preset's count, 150 -> 100 s
-# alone on the 2-core CPU (benchmarks/NOTES.md, 2026-12-18 19:29 session)
+# The 2008 simulator's physics: its 10 ms steps are half the realistic preset's count, 180-187 s ->
+# 111-118 s alone on the 2-core CPU (benchmarks/NOTES.md, 2026-12-18 19:29 session)
 MINUTES, PERIOD_S, PHYSICS = 2.5, 3.5, "ussr2008"
 # (strategy, epsilon, trials): one batch, one compiled program, parameters varying per trial
 CELLS = [("accelerated", 0.2, 8), ("random", 1.0, 8), ("accelerated", 0.0, 2), ("normal", 0.0, 2)]
