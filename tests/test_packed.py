@@ -1,7 +1,6 @@
 """Packed worlds: several robots in one MJX world, each its own experiment, in ordinary folders."""
 
 import json
-import os
 
 import jax
 import jax.numpy as jnp
@@ -11,7 +10,7 @@ import pytest
 from run_checks import assert_same_runs
 
 import mjx_atron
-from mjx_atron import learner
+from mjx_atron import learner, programs, small_cholesky
 from mjx_atron.model import MOTOR_SPEED, build_mjcf, build_robot
 from mjx_atron.morphology import get_robot
 from mjx_atron.packed import PackedRobot, PackedTrial, pack_order
@@ -190,16 +189,22 @@ def test_packed_sweep_writes_ordinary_group_folders_and_resumes_bit_identically(
     with pytest.raises(RunFolderError, match="--pack"):
         execute_sweep(sweep, out, "# pk\n", progress=False, resume=True)
     before = (out / "sweep.json").read_text()
-    os.environ["MJX_ATRON_BLOCK_SOLVE"] = "1"  # the other arithmetic: refused, nothing recorded
-    try:
-        with pytest.raises(RunFolderError, match="dense factorization, not block-wise"):
-            execute_sweep(sweep, out, "# pk\n", progress=False, resume=True, pack=2)
-    finally:
-        del os.environ["MJX_ATRON_BLOCK_SOLVE"]
+    # the other arithmetic: refused, nothing recorded. Asking for it routes jax's Cholesky calls
+    # through small_cholesky process-wide (packed.py), which the programs' keys hold: put the
+    # routing back, so that the resume below runs the programs this process has already
+    monkeypatch.setenv("MJX_ATRON_BLOCK_SOLVE", "1")
+    for name in ("cho_factor", "cho_solve"):
+        monkeypatch.setattr(jax.scipy.linalg, name, getattr(jax.scipy.linalg, name))
+    monkeypatch.setattr(small_cholesky, "SMALL", small_cholesky.SMALL)
+    with pytest.raises(RunFolderError, match="dense factorization, not block-wise"):
+        execute_sweep(sweep, out, "# pk\n", progress=False, resume=True, pack=2)
+    monkeypatch.undo()
     assert (out / "sweep.json").read_text() == before
+    known = set(programs._memory)
     (interrupted,) = json.loads(before)["calls"]  # timed though interrupted
     assert interrupted["wall_s"] > 0
     execute_sweep(sweep, out, "# pk\n", progress=False, resume=True, pack=2)
+    assert set(programs._memory) == known  # no program traced again
     manifest = json.loads((out / "sweep.json").read_text())
     assert len(manifest["resumes"]) == 1 and len(manifest["calls"]) == 2
     assert manifest["calls"][0] == interrupted and "untimed_commands" not in manifest
