@@ -59,12 +59,27 @@ namespace: dict = {}
 exec(SCRIPT, namespace)
 
 
-def test_the_exported_program_gives_the_traced_numbers_and_a_new_process_loads_it(tmp_path):
+def test_the_exported_program_gives_the_traced_numbers_and_a_new_process_loads_it(
+    tmp_path, monkeypatch
+):
     exported = namespace["runner"]()
     assert exported.exported  # the CPU's programs go through export
+    got = namespace["programs_of"](exported)
+    # The chunk traced by jax.jit, as on an accelerator, run from the exported init's state: the
+    # chunk holds the physics step, the donated state and its PRNG keys. A traced init as well
+    # would cost another compile of MJX (~40 s on the 2-core CPU) for the settling alone.
+    real = programs.compiled
+
+    def chunk_traced(name, identity, fn, args, donate_argnums=(), *, export):
+        return real(name, identity, fn, args, donate_argnums, export=name == "trial-init")
+
+    monkeypatch.setattr(programs, "compiled", chunk_traced)
     traced = namespace["runner"]()
-    traced.exported = False  # the jit-traced programs, as on an accelerator
-    got, want = namespace["programs_of"](exported), namespace["programs_of"](traced)
+    want = namespace["programs_of"](traced)
+    monkeypatch.undo()
+    init, chunk, _ = traced._compiled[0]
+    assert isinstance(init, programs.CompiledProgram)  # exported
+    assert not isinstance(chunk, programs.CompiledProgram)  # jax.jit's own
     assert len(got) == len(want) > 10
     for g, w in zip(got, want, strict=True):
         np.testing.assert_array_equal(g, w)
