@@ -67,7 +67,7 @@ def test_the_exported_program_gives_the_traced_numbers_and_a_new_process_loads_i
     got = namespace["programs_of"](exported)
     # The chunk traced by jax.jit, as on an accelerator, run from the exported init's state: the
     # chunk holds the physics step, the donated state and its PRNG keys. A traced init as well
-    # would cost another compile of MJX (~40 s on the 2-core CPU) for the settling alone.
+    # would cost another compile of MJX for the settling alone (33 s of this test on a 2-core CPU).
     real = programs.compiled
 
     def chunk_traced(name, identity, fn, args, donate_argnums=(), *, export):
