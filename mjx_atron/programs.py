@@ -10,7 +10,7 @@ tracing is a small share of a long run, programs are traced as before.
 
 A file's name is a hash of everything its program depends on: the caller's identity of the
 function (robot, config, chunk), the argument shapes, the package's source, the jax, jaxlib,
-mujoco and mujoco-mjx versions, the jax settings that change tracing and the Cholesky routing of
+mujoco and mujoco-mjx versions, the jax settings that change tracing and the Cholesky kernels of
 `small_cholesky`. A missing, stale or unreadable file means tracing again, never an error. The
 files are pickles, read only from the user's own cache folder (as jax's cache of executables).
 """
@@ -67,11 +67,12 @@ def _tracing_context() -> tuple:
     """What changes the traced program besides the function and its arguments."""
     from mjx_atron import small_cholesky
 
-    routed = jax.scipy.linalg.cho_factor is small_cholesky.cho_factor
     names = ("jax_enable_x64", "jax_default_matmul_precision", "jax_threefry_partitionable",
              "jax_default_prng_impl", "jax_numpy_dtype_promotion",
              "jax_numpy_rank_promotion")  # fmt: skip
-    return (*(str(getattr(jax.config, n, None)) for n in names), routed, small_cholesky.SMALL)
+    # the kernels small_cholesky routes to, not whether it routes: routed to the library, a
+    # program is the one traced without it (a refused block-solve command leaves the routing on)
+    return (*(str(getattr(jax.config, n, None)) for n in names), small_cholesky.kernels())
 
 
 def _spec(x) -> jax.ShapeDtypeStruct:

@@ -10,7 +10,7 @@ import pytest
 from run_checks import assert_same_runs
 
 import mjx_atron
-from mjx_atron import learner, programs, small_cholesky
+from mjx_atron import learner, programs
 from mjx_atron.model import MOTOR_SPEED, build_mjcf, build_robot
 from mjx_atron.morphology import get_robot
 from mjx_atron.packed import PackedRobot, PackedTrial, pack_order
@@ -190,12 +190,9 @@ def test_packed_sweep_writes_ordinary_group_folders_and_resumes_bit_identically(
         execute_sweep(sweep, out, "# pk\n", progress=False, resume=True)
     before = (out / "sweep.json").read_text()
     # the other arithmetic: refused, nothing recorded. Asking for it routes jax's Cholesky calls
-    # through small_cholesky process-wide (packed.py), which the programs' keys hold: put the
-    # routing back, so that the resume below runs the programs this process has already
+    # through small_cholesky process-wide (packed.py), to the library outside a block-wise
+    # world: the resume below still runs the programs this process has already
     monkeypatch.setenv("MJX_ATRON_BLOCK_SOLVE", "1")
-    for name in ("cho_factor", "cho_solve"):
-        monkeypatch.setattr(jax.scipy.linalg, name, getattr(jax.scipy.linalg, name))
-    monkeypatch.setattr(small_cholesky, "SMALL", small_cholesky.SMALL)
     with pytest.raises(RunFolderError, match="dense factorization, not block-wise"):
         execute_sweep(sweep, out, "# pk\n", progress=False, resume=True, pack=2)
     monkeypatch.undo()
