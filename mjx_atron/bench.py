@@ -45,7 +45,8 @@ def mjx_throughput(
     extra = {}
     if overhead:
         init = runner.programs(keys, params, 0)[0]  # compiled for the chunks already
-        physics_s = physics_only_seconds(trial, init, batch, periods * trial.period_steps, calls)
+        settled = init(keys, params).data
+        physics_s = physics_only_seconds(trial, settled, periods * trial.period_steps, calls)
         extra = {"physics_only_s": physics_s, "overhead_share": 1.0 - physics_s / run_s}
     return extra | {
         "engine": f"mjx-{jax.default_backend()}",
@@ -70,19 +71,18 @@ def _batch(trial: Trial, batch: int):
     return jax.vmap(lambda i: trial_key(0, i))(np.arange(batch)), params
 
 
-def physics_only_seconds(trial: Trial, init, batch: int, n_steps: int, calls: int = 2) -> float:
-    """Wall time of n_steps bare physics steps of `batch` settled trials (the last of `calls`
-    calls): mjx.step with fixed motor commands (and the 2008 damping where the preset has it),
-    no controller, reward, learner or host transfer. What a chunk costs beyond this is the
-    overhead of everything around physics. init: the runner's compiled init of these trials
-    (one program fewer to compile). Exact where the solver runs a fixed number of
-    iterations (GPU, solver_loop); on a CPU MJX's solver exits early, and these steps take other
-    contacts than the learner's gaits, so the difference there is noise.
+def physics_only_seconds(trial: Trial, settled, n_steps: int, calls: int = 2) -> float:
+    """Wall time of n_steps bare physics steps of the settled trials (their batched mjx.Data,
+    from the runner's init; the last of `calls` calls): mjx.step with fixed motor commands (and
+    the 2008 damping where the preset has it), no controller, reward, learner or host transfer.
+    What a chunk costs beyond this is the overhead of everything around physics. Exact where
+    the solver runs a fixed number of iterations (GPU, solver_loop); on a CPU MJX's solver exits
+    early, and these steps take other contacts than the learner's gaits, so the difference there
+    is noise.
     """
-    keys, params = _batch(trial, batch)
-    data = init(keys, params).data
+    batch = settled.qpos.shape[0]
     ctrl = jnp.asarray(np.random.default_rng(0).choice([-1.0, 0.0, 1.0], (batch, trial.mx.nu)))
-    data = data.replace(ctrl=ctrl * MOTOR_SPEED)
+    data = settled.replace(ctrl=ctrl * MOTOR_SPEED)
 
     def one(d):
         def body(d, _):
