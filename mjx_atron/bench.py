@@ -280,13 +280,25 @@ def format_table(result: dict) -> str:
             f"{robot}: MJX {r['mjx_steps_per_s']:,.0f} steps/s (batch {r['mjx_batch']}) / "
             f"native {r['native_steps_per_s']:,.0f} = {r['ratio']:.2f}x"
         )
-    for r in result["rows"]:
-        if "overhead_share" in r:
-            lines.append(
-                f"{r['robot']} batch {r['batch']}: {100 * r['overhead_share']:.1f}% of a chunk's "
-                f"time is outside bare physics ({r['physics_only_s']:.2f} of {r['run_s']:.2f} s)"
-            )
+    lines += [overhead_line(r) for r in result["rows"] if "overhead_share" in r]
     return "\n".join(lines)
+
+
+def overhead_line(r: dict) -> str:
+    """The row's share of a chunk's time spent outside bare physics, or why there is none."""
+    head = f"{r['robot']} batch {r['batch']}: "
+    if r["overhead_share"] >= 0:
+        return head + (
+            f"{100 * r['overhead_share']:.1f}% of a chunk's time is outside bare physics "
+            f"({r['physics_only_s']:.2f} of {r['run_s']:.2f} s)"
+        )
+    # On a CPU MJX's solver exits early, so the open-loop steps' other contacts can cost more
+    # than the learner's: a negative share would be noise read as a figure.
+    return head + (
+        f"bare physics took longer than the chunk ({r['physics_only_s']:.2f} against "
+        f"{r['run_s']:.2f} s): its open-loop motor commands make other contacts, and this "
+        "device's solver exits early, so no overhead share is measured here"
+    )
 
 
 def write(result: dict, path: str) -> None:

@@ -6,6 +6,8 @@ import os
 import numpy as np
 from cli_helpers import assert_usage_error, cli
 
+from mjx_atron.bench import overhead_line
+
 
 def test_bench_measures_mjx_and_native_mujoco_and_writes_json(tmp_path):
     out = tmp_path / "bench.json"
@@ -29,11 +31,22 @@ def test_bench_measures_mjx_and_native_mujoco_and_writes_json(tmp_path):
     np.testing.assert_allclose(
         mjx_row["overhead_share"], 1.0 - mjx_row["physics_only_s"] / mjx_row["run_s"]
     )
-    assert "outside bare physics" in r.stdout
+    sign = "outside bare physics" if mjx_row["overhead_share"] >= 0 else "no overhead share"
+    assert sign in r.stdout
     ratio = result["ratios"]["two-wheeler"]
     assert ratio["ratio"] == mjx_row["steps_per_s"] / ratio["native_steps_per_s"]
     assert result["environment"]["device"].startswith("cpu") and "commit" in result["environment"]
     assert "two-wheeler: MJX" in r.stdout and "native-" in r.stdout
+
+
+def test_the_overhead_line_says_when_bare_physics_was_slower_than_the_chunk():
+    def line(physics_s):
+        row = {"robot": "two-wheeler", "batch": 2, "run_s": 1.0, "physics_only_s": physics_s}
+        return overhead_line({**row, "overhead_share": 1.0 - physics_s})
+
+    assert line(0.75).endswith("25.0% of a chunk's time is outside bare physics (0.75 of 1.00 s)")
+    assert "bare physics took longer than the chunk (16.00 against 1.00 s)" in line(16.0)
+    assert "%" not in line(16.0)
 
 
 def test_bench_rejects_bad_input():
