@@ -1257,6 +1257,13 @@ class Comparison:
             return f"{what} {verb} not run yet (the sweep is unfinished)"
         return f"the sweep lacks {what}"
 
+    def lacks_quad4(self, physics: str) -> str:
+        return self.lacks(physics, ["quadrupedal-4active"], "the 4-active quadrupedal")
+
+    def quad4_group(self, physics: str) -> Group | None:
+        """The 4-active quadrupedal's group under `physics`: the paper's Sec. 3.2 and Table 1."""
+        return self.group(physics, lambda g: g.robot.startswith("quadrupedal") and g.k == 4)
+
     def presets(self) -> list[str]:
         return sorted({g.physics for g in self.groups}) or ["-"]
 
@@ -1286,7 +1293,7 @@ class Comparison:
     # 4-active quadrupedal: convergence times (paper Sec. 3.2)
     def quad4(self, physics):
         pn = self.paper
-        g = self.group(physics, lambda g: g.robot.startswith("quadrupedal") and g.k == 4)
+        g = self.quad4_group(physics)
         names = {
             "accelerated": "quad4_convergence_accelerated_s",
             "normal": "quad4_convergence_normal_s",
@@ -1297,7 +1304,7 @@ class Comparison:
             label = f"4-active quadrupedal, {strategy}: time to converge (s)"
             if g is None or not self.main_rows(g, strategy) or g.land is None:
                 why = (
-                    self.lacks(physics, ["quadrupedal-4active"], "the 4-active quadrupedal")
+                    self.lacks_quad4(physics)
                     if g is None
                     else (f"no {strategy} trials" if g.land is not None else "no landscape")
                 )
@@ -1333,7 +1340,7 @@ class Comparison:
         a, b = conv.get("accelerated"), conv.get("normal")
         if a is None or b is None or a.size < 2 or b.size < 2:
             why = (
-                self.lacks(physics, ["quadrupedal-4active"], "the 4-active quadrupedal")
+                self.lacks_quad4(physics)
                 if g is None
                 else "needs 2+ converged trials of both strategies"
             )
@@ -1360,18 +1367,14 @@ class Comparison:
 
     def table1(self, physics):
         pn = self.paper
-        g = self.group(physics, lambda g: g.robot.startswith("quadrupedal") and g.k == 4)
+        g = self.quad4_group(physics)
         for strategy in LEARNING:
             ref = pn[f"table1_transitions_{strategy}"]
             shares = pn[f"table1_share_{strategy}"]
             label = f"Table 1, {strategy}: transitions per trial"
             tr = _transition_table(g, self.main_rows(g, strategy)) if g is not None else None
             if tr is None or tr["n_counted"] == 0:
-                why = (
-                    self.lacks(physics, ["quadrupedal-4active"], "the 4-active quadrupedal")
-                    if g is None
-                    else "no converged trials"
-                )
+                why = self.lacks_quad4(physics) if g is None else "no converged trials"
                 paper_text = f"{ref['mean']} ({ref['sd']}); " + ", ".join(
                     f"{k}-step {_pct(shares[str(k)])}" for k in (1, 2, 3, 4)
                 )

@@ -503,6 +503,7 @@ def execute_sweep(
             elif manifest["groups"][g]["status"] == "complete" or run_complete(folder):
                 bar.update(len(specs) * sweep.n_periods, f"{g}: complete, kept")
                 res = group_result(folder, sweep.period_s)
+                mark_complete(g, res)
             else:
                 bar.note(f"{g}: {len(cs)} cells, {len(specs)} trials in one batch; compiling ...")
                 res = run_group(
@@ -518,8 +519,8 @@ def execute_sweep(
                     resume=resume,
                     lanes=lanes,
                 )
+                mark_complete(g, res)
                 ran = True
-            mark_complete(g, res)
             save_manifest()
             offset = 0
             for c in cs:
