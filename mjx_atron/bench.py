@@ -28,14 +28,20 @@ def device_name() -> str:
 
 
 def mjx_throughput(
-    robot: str, physics: str, batch: int, periods: int = 1, calls: int = 2, overhead: bool = False
+    robot: str,
+    physics: str,
+    batch: int,
+    periods: int = 1,
+    calls: int = 2,
+    overhead: bool = False,
+    period_s: float = 7.0,
 ):
-    """Steps/s of the runner's compiled chunk (the last of `calls` calls), compile apart.
-    With overhead=True also the bare physics (see physics_only_seconds) of the same steps, and
-    the share of the chunk's wall time spent outside it.
+    """Steps/s of the runner's compiled chunk of `periods` periods of period_s (the last of
+    `calls` calls), compile apart. With overhead=True also the bare physics (see
+    physics_only_seconds) of the same steps, and the share of the chunk's wall time outside it.
     """
     morph = get_robot(robot)
-    trial = Trial(build_robot(morph, physics), TrialConfig())
+    trial = Trial(build_robot(morph, physics), TrialConfig(period_s=period_s))
     keys, params = _batch(trial, batch)
     runner = BatchRunner(trial, periods)
     progress = runner.run(keys, params, calls, lambda c, r, p: None)
@@ -56,6 +62,7 @@ def mjx_throughput(
         "timestep": trial.dt,
         "iterations": trial.robot.mj_model.opt.iterations,
         "batch": batch,
+        "period_s": period_s,
         "steps": steps,
         "run_s": run_s,
         "compile_s": progress.compile_s,
@@ -101,7 +108,9 @@ def physics_only_seconds(trial: Trial, settled, n_steps: int, calls: int = 2) ->
     return times[-1]
 
 
-def native_throughput(robot: str, physics: str, batch: int, steps: int, threads: int = 0):
+def native_throughput(
+    robot: str, physics: str, batch: int, steps: int, threads: int = 0, period_s: float = 7.0
+):
     """Native MuJoCo (C) stepping `batch` trials of the same model on `threads` host threads
     (all cores when 0) with `mujoco.rollout`: open-loop motor speeds that turn every module,
     no learner (which favours native MuJoCo a little).
@@ -136,11 +145,12 @@ def native_throughput(robot: str, physics: str, batch: int, steps: int, threads:
         "timestep": m.opt.timestep,
         "iterations": m.opt.iterations,
         "batch": batch,
+        "period_s": period_s,
         "steps": total,
         "run_s": run_s,
         "compile_s": 0.0,
         "steps_per_s": total / run_s,
-        "periods_per_s": total / run_s / round(7.0 / m.opt.timestep),
+        "periods_per_s": total / run_s / round(period_s / m.opt.timestep),
         "trial_hours_per_hour": total * m.opt.timestep / TRIAL_HOURS / (run_s / 3600.0),
     }
 
@@ -172,6 +182,7 @@ def run_bench(
     log=print,
     overhead_batch: int = 0,
     on_row=None,
+    period_s: float = 7.0,
 ) -> dict:
     """Per robot: native MuJoCo on all host cores, MJX on the CPU (a subprocess), then MJX on
     the default device at every batch (at overhead_batch also the bare physics, for the share of
@@ -199,12 +210,14 @@ def run_bench(
 
     for robot in robots:
         if native_batch:
-            add(native_throughput(robot, physics, native_batch, native_steps))
+            add(native_throughput(robot, physics, native_batch, native_steps, period_s=period_s))
         jobs = [("cpu", cpu_batch)] if cpu_batch else []
         jobs += [("default", b) for b in batches]
         for where, batch in jobs:
             overhead = where == "default" and batch == overhead_batch
-            row = _measure_in_subprocess(robot, physics, batch, periods, where, timeout_s, overhead)
+            row = _measure_in_subprocess(
+                robot, physics, batch, periods, where, timeout_s, overhead, period_s
+            )
             if row is None:
                 skipped.append({"robot": robot, "batch": batch, "where": where,
                                 "reason": f"over {timeout_s:g} s"})  # fmt: skip
@@ -214,7 +227,9 @@ def run_bench(
     return result()
 
 
-def _measure_in_subprocess(robot, physics, batch, periods, where, timeout_s, overhead=False):
+def _measure_in_subprocess(
+    robot, physics, batch, periods, where, timeout_s, overhead=False, period_s=7.0
+):
     import sys
 
     env = dict(os.environ)
@@ -223,7 +238,7 @@ def _measure_in_subprocess(robot, physics, batch, periods, where, timeout_s, ove
     code = (
         "import json; from mjx_atron import bench; "
         f"r = bench.mjx_throughput({robot!r}, {physics!r}, {batch}, {periods}, "
-        f"overhead={overhead}); "
+        f"overhead={overhead}, period_s={period_s!r}); "
         "print('ROW' + json.dumps(r))"
     )
     try:

@@ -78,7 +78,14 @@ def add_study_commands(sub, positive, float_in) -> None:
     bench = sub.add_parser("bench", help="throughput: MJX on this device against native MuJoCo")
     bench.add_argument("--robots", default="two-wheeler,quadrupedal,walker,millipede-12")
     bench.add_argument("--batches", default="1,64,1024,4096", help="MJX batch sizes")
-    bench.add_argument("--periods", type=positive("periods", int, 1000), default=1)
+    bench.add_argument(
+        "--periods", type=positive("periods", int, 1000), default=1,
+        help="learning periods per timed chunk (default 1)",
+    )  # fmt: skip
+    bench.add_argument(
+        "--period", type=positive("period", float, 600), default=7.0,
+        help="learning period in seconds (default 7, the paper's)",
+    )  # fmt: skip
     bench.add_argument(
         "--native-batch",
         type=int,
@@ -371,6 +378,7 @@ def cmd_bench(args, usage_error) -> int:
         args.physics,
         args.periods,
         args.native_batch,
+        period_s=args.period,
         cpu_batch=args.cpu_batch,
         timeout_s=args.timeout,
         log=lambda line: print(line, flush=True),

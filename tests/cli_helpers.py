@@ -1,9 +1,11 @@
 """Running the mjx-atron command in a real subprocess, and checking its one-line errors."""
 
+import json
 import os
 import socket
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -20,7 +22,8 @@ RUN = ["run", "--robot", "two-wheeler", "--trials", "26", "--minutes", "0.2", "-
 def cli(*args, cwd=None, **env_extra):
     """Run `python -m mjx_atron ARGS` from this checkout; returns the CompletedProcess."""
     env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONWARNINGS="ignore", **env_extra)
-    return subprocess.run(
+    t = time.perf_counter()
+    result = subprocess.run(
         [sys.executable, "-m", "mjx_atron", *map(str, args)],
         capture_output=True,
         text=True,
@@ -28,6 +31,20 @@ def cli(*args, cwd=None, **env_extra):
         cwd=cwd,
         timeout=900,
     )
+    log_time(args, time.perf_counter() - t)
+    return result
+
+
+def log_time(args, seconds: float) -> None:
+    """With MJX_ATRON_TEST_TIMES=FILE, one JSON line per command: which test, what, how long
+    (where a slow test spends its time: `benchmarks/test_times.py FILE` sums them up).
+    """
+    path = os.environ.get("MJX_ATRON_TEST_TIMES")
+    if path:
+        test = os.environ.get("PYTEST_CURRENT_TEST", "").rsplit(" ", 1)[0]
+        line = {"test": test, "args": [str(a) for a in args], "s": round(seconds, 2)}
+        with open(path, "a") as f:
+            f.write(json.dumps(line) + "\n")
 
 
 def assert_usage_error(result, *words):
@@ -71,8 +88,10 @@ def cluster(args, n: int):
         )  # fmt: skip
         for i in range(n)
     ]
+    t = time.perf_counter()
     out = []
     for p in procs:
         stdout, stderr = p.communicate(timeout=900)
         out.append(subprocess.CompletedProcess(p.args, p.returncode, stdout, stderr))
+    log_time([*args, f"x{n} processes"], time.perf_counter() - t)
     return out

@@ -11,20 +11,23 @@ from mjx_atron.bench import overhead_line
 
 def test_bench_measures_mjx_and_native_mujoco_and_writes_json(tmp_path):
     out = tmp_path / "bench.json"
+    # 1 s periods: a chunk of 200 steps (and as many bare ones), not the paper's 1,400
     r = cli("bench", "--robots", "two-wheeler", "--batches", "2", "--native-batch", "8",
-            "--overhead-at", "2", "--out", out)  # fmt: skip
+            "--overhead-at", "2", "--period", "1", "--out", out)  # fmt: skip
     assert r.returncode == 0, r.stderr
     result = json.loads(out.read_text())
     engines = [row["engine"] for row in result["rows"]]
     assert engines == [f"native-{os.cpu_count()}threads", "mjx-cpu"]
     for row in result["rows"]:
         assert row["robot"] == "two-wheeler" and row["timestep"] == 0.005
+        assert row["period_s"] == 1.0
         assert row["steps_per_s"] > 0 and row["run_s"] > 0
         np.testing.assert_allclose(row["steps_per_s"], row["steps"] / row["run_s"])
+        np.testing.assert_allclose(row["periods_per_s"], row["steps_per_s"] / 200)
         sim_h = row["steps"] * row["timestep"] / 3600
         np.testing.assert_allclose(row["trial_hours_per_hour"], sim_h / (row["run_s"] / 3600))
     mjx_row = next(row for row in result["rows"] if row["engine"] == "mjx-cpu")
-    assert mjx_row["compile_s"] > 0 and mjx_row["batch"] == 2
+    assert mjx_row["compile_s"] > 0 and mjx_row["batch"] == 2 and mjx_row["steps"] == 2 * 200
     # the bare physics of the same number of steps was timed beside the chunk (on a CPU, where
     # MJX's solver exits early, its share is noise: the bare steps take other contacts)
     assert mjx_row["physics_only_s"] > 0

@@ -217,10 +217,11 @@ def test_replay_of_a_run_trial_publishes_the_recorded_numbers(tmp_path):
     from mjx_atron.results import load_run
 
     run_dir = tmp_path / "run"
+    # the program of test_cli's run and test_reliability's ussr2008 groups (1 s periods, chunks
+    # of 3, 8 lanes; the strategy, seed and trial count are arguments): often cached
     r = cli(
-        "run", "--robot", "two-wheeler", "--trials", "2", "--minutes", "0.25", "--period", "2",
-        "--physics", "ussr2008", "--out", run_dir, "--quiet",
-        XLA_FLAGS="--xla_backend_optimization_level=0",  # a tiny run: compile fast, run slow
+        "run", "--robot", "two-wheeler", "--trials", "2", "--minutes", "0.12", "--period", "1",
+        "--chunk", "3", "--physics", "ussr2008", "--out", run_dir, "--quiet",
     )  # fmt: skip
     assert r.returncode == 0, r.stderr
     run = load_run(run_dir)
@@ -231,7 +232,7 @@ def test_replay_of_a_run_trial_publishes_the_recorded_numbers(tmp_path):
     rewards = [json.loads(d) for _, d in by_topic(messages, "/reward")]
     modules = [json.loads(d) for _, d in by_topic(messages, "/modules")]
     n = run.reward.shape[1]
-    assert n == 7 and len(rewards) == n and len(modules) == n
+    assert n == 7 and len(rewards) == n and len(modules) == n  # 7 of 3 chunks of 3 periods
     np.testing.assert_array_equal(np.float32([r["reward"] for r in rewards]), run.reward[1])
     np.testing.assert_array_equal(np.float32([r["com"] for r in rewards]), run.com[1])
     q = np.float32([[list(m["q"].values()) for m in msg["modules"]] for msg in modules])
@@ -241,13 +242,13 @@ def test_replay_of_a_run_trial_publishes_the_recorded_numbers(tmp_path):
     # the float64 re-simulation follows the float32 run closely at first
     assert abs(rewards[0]["sim_reward"] - rewards[0]["reward"]) < 1e-4
     assert metadata["mjx_atron"]["trial"] == "1"
-    assert len(by_topic(messages, "/tf")) == (2 + 7 * 2) * 10 + 1
+    assert len(by_topic(messages, "/tf")) == (2 + 7 * 1) * 10 + 1
     native_sim = np.float32([r["sim_reward"] for r in rewards])
     assert not np.array_equal(native_sim, run.reward[1])  # C MuJoCo drifts from the float32 run
     # --exact re-runs the trial's own MJX physics (same XLA flags as the run): bit-identical
     exact = tmp_path / "exact.mcap"
     r = cli("record", "--run", run_dir, "--trial", 1, "--fps", 10, "--exact", "--out", exact,
-            "--quiet", XLA_FLAGS="--xla_backend_optimization_level=0")  # fmt: skip
+            "--quiet")  # fmt: skip
     assert r.returncode == 0, r.stderr
     assert "bit-identical" in r.stdout
     _, exact_messages, _ = read(exact)
@@ -259,7 +260,7 @@ def test_replay_of_a_run_trial_publishes_the_recorded_numbers(tmp_path):
     assert len(by_topic(exact_messages, "/tf")) == len(by_topic(messages, "/tf"))
     # --minutes keeps the first periods only
     short = tmp_path / "short.mcap"
-    r = cli("record", "--run", run_dir, "--minutes", "0.1", "--out", short, "--quiet")
+    r = cli("record", "--run", run_dir, "--minutes", "0.05", "--out", short, "--quiet")
     assert r.returncode == 0, r.stderr
     _, messages, _ = read(short)
     rewards = [json.loads(d) for _, d in by_topic(messages, "/reward")]
