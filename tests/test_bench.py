@@ -55,3 +55,4 @@ def test_the_overhead_line_says_when_bare_physics_was_slower_than_the_chunk():
 def test_bench_rejects_bad_input():
     assert_usage_error(cli("bench", "--batches", "1,x"), "--batches")
     assert_usage_error(cli("bench", "--robots", "tripod"), "tripod")
+    assert_usage_error(cli("bench", "--period", "0"), "--period", "> 0")
