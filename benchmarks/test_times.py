@@ -27,7 +27,6 @@ def main() -> None:
     spans = [ln for ln in lines if "worker" in ln]
     commands = [ln for ln in lines if "args" in ln]
     t0 = min((s["start"] for s in spans), default=0.0)
-
     end = max((s["end"] for s in spans), default=t0)
     print(f"{len(spans)} tests in {end - t0:.0f} s")
     for w in sorted({s["worker"] for s in spans}):
@@ -43,9 +42,7 @@ def main() -> None:
     ranked = sorted(took, key=lambda t: -took[t])
     print("\nslowest tests (wall, their commands' seconds):")
     for test in ranked[: a.top]:
-        cmds = per_test.get(test.split("[")[0], []) + (
-            per_test.get(test, []) if "[" in test else []
-        )
+        cmds = per_test.get(test, [])  # (both logs name a test by its node id)
         print(f"{took[test]:7.1f} s  {test}")
         for c in cmds:
             print(f"          {c['s']:6.1f} s  {' '.join(c['args'])[:100]}")

@@ -20,6 +20,7 @@ from mjx_atron.runner import BatchRunner, stack_params, trial_key
 from mjx_atron.trial import Trial, TrialConfig, strategy_params
 
 TRIAL_HOURS = 3600.0  # simulated seconds in a trial-hour
+PERIOD_S = TrialConfig.period_s  # the default learning period: the paper's 7 s
 
 
 def device_name() -> str:
@@ -34,7 +35,7 @@ def mjx_throughput(
     periods: int = 1,
     calls: int = 2,
     overhead: bool = False,
-    period_s: float = 7.0,
+    period_s: float = PERIOD_S,
 ):
     """Steps/s of the runner's compiled chunk of `periods` periods of period_s (the last of
     `calls` calls), compile apart. With overhead=True also the bare physics (see
@@ -109,7 +110,7 @@ def physics_only_seconds(trial: Trial, settled, n_steps: int, calls: int = 2) ->
 
 
 def native_throughput(
-    robot: str, physics: str, batch: int, steps: int, threads: int = 0, period_s: float = 7.0
+    robot: str, physics: str, batch: int, steps: int, threads: int = 0, period_s: float = PERIOD_S
 ):
     """Native MuJoCo (C) stepping `batch` trials of the same model on `threads` host threads
     (all cores when 0) with `mujoco.rollout`: open-loop motor speeds that turn every module,
@@ -182,7 +183,7 @@ def run_bench(
     log=print,
     overhead_batch: int = 0,
     on_row=None,
-    period_s: float = 7.0,
+    period_s: float = PERIOD_S,
 ) -> dict:
     """Per robot: native MuJoCo on all host cores, MJX on the CPU (a subprocess), then MJX on
     the default device at every batch (at overhead_batch also the bare physics, for the share of
@@ -228,7 +229,7 @@ def run_bench(
 
 
 def _measure_in_subprocess(
-    robot, physics, batch, periods, where, timeout_s, overhead=False, period_s=7.0
+    robot, physics, batch, periods, where, timeout_s, overhead=False, period_s=PERIOD_S
 ):
     import sys
 
