@@ -36,13 +36,19 @@ def cli(*args, cwd=None, **env_extra):
 
 
 def log_time(args, seconds: float) -> None:
-    """With MJX_ATRON_TEST_TIMES=FILE, one JSON line per command: which test, what, how long
-    (where a slow test spends its time: `benchmarks/test_times.py FILE` sums them up).
+    """One timing line per command: which test, what, how long (where a slow test spends its
+    time: `benchmarks/test_times.py FILE` sums them up).
+    """
+    test = os.environ.get("PYTEST_CURRENT_TEST", "").rsplit(" ", 1)[0]
+    append_time_line({"test": test, "args": [str(a) for a in args], "s": round(seconds, 2)})
+
+
+def append_time_line(line: dict) -> None:
+    """With MJX_ATRON_TEST_TIMES=FILE, append `line` to FILE as one JSON line (this file's
+    commands and conftest.py's test spans share it).
     """
     path = os.environ.get("MJX_ATRON_TEST_TIMES")
     if path:
-        test = os.environ.get("PYTEST_CURRENT_TEST", "").rsplit(" ", 1)[0]
-        line = {"test": test, "args": [str(a) for a in args], "s": round(seconds, 2)}
         with open(path, "a") as f:
             f.write(json.dumps(line) + "\n")
 

@@ -1,6 +1,5 @@
 """Test-session setup: one persistent compilation cache for the tests and their subprocesses."""
 
-import json
 import os
 import tempfile
 import time
@@ -8,6 +7,8 @@ import time
 import pytest
 
 os.environ.setdefault("MJX_ATRON_CACHE_DIR", tempfile.mkdtemp(prefix="mjx-atron-test-cache-"))
+
+from cli_helpers import append_time_line  # noqa: E402
 
 from mjx_atron.cli import enable_compilation_cache  # noqa: E402
 
@@ -24,9 +25,5 @@ def pytest_runtest_protocol(item, nextitem):
     try:
         return (yield)
     finally:
-        path = os.environ.get("MJX_ATRON_TEST_TIMES")
-        if path:
-            line = {"test": item.nodeid, "worker": os.environ.get("PYTEST_XDIST_WORKER", "-"),
-                    "start": round(start, 2), "end": round(time.time(), 2)}  # fmt: skip
-            with open(path, "a") as f:
-                f.write(json.dumps(line) + "\n")
+        append_time_line({"test": item.nodeid, "worker": os.environ.get("PYTEST_XDIST_WORKER", "-"),
+                          "start": round(start, 2), "end": round(time.time(), 2)})  # fmt: skip
