@@ -51,9 +51,10 @@ from collections.abc import Callable, Iterable
 import numpy as np
 from scipy import stats
 
+from mjx_atron.defaults import PERIOD_S
+
 N_ACTIONS = 3
 LETTERS = "SRL"  # 0 HomeStop, 1 RightRotate, 2 LeftRotate (as in learner.ACTION_LETTERS)
-PERIOD_S = 7.0
 
 __all__ = [
     "LETTERS",

@@ -20,6 +20,7 @@ from mjx_atron.cli_study import (
     prepare_output,
 )
 from mjx_atron.cpu_cache_key import share_cpu_programs_between_devices
+from mjx_atron.defaults import PERIOD_S
 
 EXIT_USAGE = 2
 
@@ -105,7 +106,7 @@ def build_parser() -> Parser:
     run.add_argument(
         "--period",
         type=_positive("period", float, 600),
-        default=7.0,
+        default=PERIOD_S,
         help="learning period in seconds (default 7)",
     )
     run.add_argument(
@@ -295,7 +296,7 @@ def _clip(args):
         args.controller,
         minutes=1.0 if args.minutes is None else args.minutes,
         physics=args.physics or "realistic",
-        period_s=7.0 if args.period is None else args.period,
+        period_s=PERIOD_S if args.period is None else args.period,
     )
 
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from mjx_atron.defaults import PERIOD_S
+
 PACK_SIZE = 4  # robots per packed world: the fastest per robot on an H100 (benchmarks/NOTES.md)
 
 
@@ -83,7 +85,7 @@ def add_study_commands(sub, positive, float_in) -> None:
         help="learning periods per timed chunk (default 1)",
     )  # fmt: skip
     bench.add_argument(
-        "--period", type=positive("period", float, 600), default=7.0,
+        "--period", type=positive("period", float, 600), default=PERIOD_S,
         help="learning period in seconds (default 7, the paper's)",
     )  # fmt: skip
     bench.add_argument(

@@ -45,6 +45,7 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
+from mjx_atron.defaults import PERIOD_S
 from mjx_atron.morphology import Morphology, parse_morphology
 
 if TYPE_CHECKING:
@@ -133,7 +134,7 @@ def controller_clip(
     controller: str,
     minutes: float = 1.0,
     physics: str = "realistic",
-    period_s: float = 7.0,
+    period_s: float = PERIOD_S,
     settle_s: float = 2.0,
     reward: str = "3d",
 ) -> Clip:

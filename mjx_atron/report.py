@@ -39,6 +39,7 @@ import numpy as np
 from scipy import stats
 
 from mjx_atron import analysis as an
+from mjx_atron.defaults import PERIOD_S
 from mjx_atron.learner import INIT_PERIODS
 
 PAPER_NUMBERS = Path(__file__).with_name("paper_numbers.json")
@@ -488,7 +489,7 @@ def _trial_config(config: dict):
     from mjx_atron.trial import TrialConfig
 
     return TrialConfig(
-        period_s=float(config.get("period_s", 7.0)),
+        period_s=float(config.get("period_s", PERIOD_S)),
         settle_s=float(config.get("settle_s", 2.0)),
         reward=str(config.get("reward", "3d")),
     )
@@ -1809,7 +1810,7 @@ def write_report(
     paper = load_paper_numbers()
     cells = _cells(sweep)
     minutes = float(man.get("minutes", 0.0))
-    period_s = float(man.get("period_s", 7.0))
+    period_s = float(man.get("period_s", PERIOD_S))
     missing: list[str] = []
 
     # groups: runs, morphologies, landscapes, per-trial analysis

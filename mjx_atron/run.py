@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mjx_atron.defaults import PERIOD_S
 from mjx_atron.morphology import Morphology
 
 SUMMARY_MINUTES = 10.0  # the summary's "last minutes" (the paper's Fig. 4 uses minutes 50-60)
@@ -26,7 +27,7 @@ class RunRequest:
     epsilon: float = 0.2
     seed: int = 0
     physics: str = "realistic"
-    period_s: float = 7.0
+    period_s: float = PERIOD_S
     settle_s: float = 2.0
     reward: str = "3d"
     q_init: tuple[float, float, float] | None = None

@@ -38,6 +38,7 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
+from mjx_atron.defaults import PERIOD_S
 from mjx_atron.morphology import Morphology, MorphologyError, get_robot, load_morphology
 
 FORMAT = "mjx-atron-sweep/1"
@@ -176,7 +177,7 @@ def parse_sweep(data: object, source: str = "<sweep>", base: Path = Path(".")) -
         _fail(source, "minutes is required")
     minutes = float(_number(source, "minutes", data["minutes"], 0, 100_000, lo_open=True))
     seed = _number(source, "seed", data.get("seed", 0), 0, 2**32 - 1, integer=True)
-    period_s = float(_number(source, "period_s", data.get("period_s", 7.0), 0, 600, True))
+    period_s = float(_number(source, "period_s", data.get("period_s", PERIOD_S), 0, 600, True))
     settle_s = float(_number(source, "settle_s", data.get("settle_s", 2.0), 0, 600))
     reward = data.get("reward", "3d")
     if reward not in ("3d", "horizontal"):

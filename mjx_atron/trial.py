@@ -9,6 +9,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjx_atron import actions, learner
+from mjx_atron.defaults import PERIOD_S
 from mjx_atron.mjx_import import mjx
 from mjx_atron.model import Robot, put_mjx
 from mjx_atron.pytree import dataclass
@@ -21,7 +22,7 @@ REWARD_MODES = ("3d", "horizontal")
 class TrialConfig:
     """What fixes array shapes and the compiled program (static); a change means a new compile."""
 
-    period_s: float = 7.0
+    period_s: float = PERIOD_S
     settle_s: float = 2.0
     reward: str = "3d"  # "3d": 3-D distance of the centre of mass (as in 2008); "horizontal"
 
