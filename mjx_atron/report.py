@@ -456,6 +456,11 @@ def write_landscape_cache(land: GroundTruth, csv_path: Path, json_path: Path, ex
 
 def read_landscape_cache(csv_path: Path, json_path: Path, n_active: int) -> GroundTruth:
     """A cached landscape; ValueError if the files are not a landscape of n_active modules."""
+    return _read_landscape_files(csv_path, json_path, n_active)[0]
+
+
+def _read_landscape_files(csv_path: Path, json_path: Path, n_active: int):
+    """read_landscape_cache's landscape and the JSON it was read from (its morphology, sample)."""
     meta = json.loads(json_path.read_text())
     with open(csv_path, newline="") as f:
         rows = list(csv.DictReader(f))
@@ -465,7 +470,7 @@ def read_landscape_cache(csv_path: Path, json_path: Path, n_active: int) -> Grou
     if any(len(c) != n_active or set(c) - set(an.LETTERS) for c in controllers):
         raise ValueError(f"{csv_path}: controllers are not {n_active} letters of S, R, L")
     method = str(meta.get("method", "enumerated"))
-    return GroundTruth(
+    land = GroundTruth(
         robot=str(meta.get("robot", "")),
         physics=str(meta.get("physics", "")),
         controllers=controllers,
@@ -482,6 +487,7 @@ def read_landscape_cache(csv_path: Path, json_path: Path, n_active: int) -> Grou
         calls=int(meta.get("calls", 1)),
         files=(csv_path, json_path),
     )
+    return land, meta
 
 
 def _trial_config(config: dict):
@@ -1960,8 +1966,7 @@ def _prepare_landscape(g: Group, sweep_dir: Path, cfg: dict, limit, periods, rep
     extra = sorted(set(extra))
     if csv_path.is_file() and json_path.is_file():
         try:
-            land = read_landscape_cache(csv_path, json_path, g.k)
-            meta = json.loads(json_path.read_text())
+            land, meta = _read_landscape_files(csv_path, json_path, g.k)
             if "morphology" in meta and meta["morphology"] != g.morph.to_dict():
                 raise ValueError("it was computed for a different morphology")
             lacks = [] if land.enumerated else sorted(set(extra) - set(land.controllers))

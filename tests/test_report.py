@@ -706,6 +706,35 @@ def test_a_cached_sampled_landscape_lacking_a_trials_final_controller_is_recompu
     assert "it lacks 1 controller(s) the trials ended on, e.g. SRL" in md
 
 
+def test_a_cached_landscape_of_another_morphology_is_recomputed(tmp_path):
+    """A cache whose JSON names another morphology than the group's is not used but recomputed,
+    and the report says why; one that names the group's own morphology is read as it is.
+    """
+    sweep_dir, _ = make_sweep(tmp_path)
+    quad = get_robot("quadrupedal").to_dict()
+    quad.update(name="quadrupedal-4active", disabled=["y1", "y2", "y3", "y4"])
+    for robot, morph in (("two-wheeler", get_robot("snake-4").to_dict()),
+                         ("quadrupedal-4active", parse_morphology(quad).to_dict())):  # fmt: skip
+        json_path = report.landscape_paths(sweep_dir, robot, "realistic")[1]
+        meta = json.loads(json_path.read_text())
+        json_path.write_text(json.dumps({**meta, "morphology": morph}))
+    seen = []
+
+    def record(morph, physics, config, limit, extra, periods, repeats, **kw):
+        seen.append((morph.name, physics))
+        raise RuntimeError("no physics in this test")
+
+    old, report._compute_landscape = report._compute_landscape, record
+    try:
+        out = report.write_report(sweep_dir, tmp_path / "r", log=lambda m: None)
+    finally:
+        report._compute_landscape = old
+    assert seen == [("two-wheeler", "realistic")]
+    notes = json.loads((out / "summary.json").read_text())["landscape_notes"]
+    assert "it was computed for a different morphology" in notes["two-wheeler__realistic"]
+    assert notes["quadrupedal-4active__realistic"].startswith("read from the cache")
+
+
 def test_a_sampled_landscape_keeps_its_sample_and_adds_later_extras_with_the_same_numbers(
     tmp_path,
 ):
