@@ -454,13 +454,12 @@ def write_landscape_cache(land: GroundTruth, csv_path: Path, json_path: Path, ex
     json_path.write_text(json.dumps(_clean(meta), indent=2) + "\n")
 
 
-def read_landscape_cache(csv_path: Path, json_path: Path, n_active: int) -> GroundTruth:
-    """A cached landscape; ValueError if the files are not a landscape of n_active modules."""
-    return _read_landscape_files(csv_path, json_path, n_active)[0]
-
-
-def _read_landscape_files(csv_path: Path, json_path: Path, n_active: int):
-    """read_landscape_cache's landscape and the JSON it was read from (its morphology, sample)."""
+def read_landscape_cache(
+    csv_path: Path, json_path: Path, n_active: int
+) -> tuple[GroundTruth, dict]:
+    """A cached landscape and the JSON it was read from (its morphology, its sample); ValueError
+    if the files are not a landscape of n_active modules.
+    """
     meta = json.loads(json_path.read_text())
     with open(csv_path, newline="") as f:
         rows = list(csv.DictReader(f))
@@ -1966,7 +1965,7 @@ def _prepare_landscape(g: Group, sweep_dir: Path, cfg: dict, limit, periods, rep
     extra = sorted(set(extra))
     if csv_path.is_file() and json_path.is_file():
         try:
-            land, meta = _read_landscape_files(csv_path, json_path, g.k)
+            land, meta = read_landscape_cache(csv_path, json_path, g.k)
             if "morphology" in meta and meta["morphology"] != g.morph.to_dict():
                 raise ValueError("it was computed for a different morphology")
             lacks = [] if land.enumerated else sorted(set(extra) - set(land.controllers))

@@ -197,6 +197,13 @@ def _write_group(sweep_dir, morph, physics, trials, cells_of, velocity, env, rng
     return group
 
 
+def _quad_4active():
+    """The paper's 4-active quadrupedal (the y modules disabled), as make_sweep's groups run it."""
+    quad = get_robot("quadrupedal").to_dict()
+    quad.update(name="quadrupedal-4active", disabled=["y1", "y2", "y3", "y4"])
+    return parse_morphology(quad)
+
+
 def make_sweep(tmp_path):
     """A sweep folder with known answers; returns (folder, expected convergence per trial)."""
     sweep_dir = tmp_path / "sweep"
@@ -204,9 +211,7 @@ def make_sweep(tmp_path):
     env = {"mjx_atron": "0.1.0", "python": "3.12", "jax": "x", "mujoco": "y", "platform": "cpu",
            "device": "cpu", "device_count": 1, "git_commit": "abc"}  # fmt: skip
     rng = np.random.default_rng(0)
-    quad = get_robot("quadrupedal").to_dict()
-    quad.update(name="quadrupedal-4active", disabled=["y1", "y2", "y3", "y4"])
-    quad = parse_morphology(quad)
+    quad = _quad_4active()
     wheel = get_robot("two-wheeler")
     cells, expected, groups = [], {}, {}
 
@@ -504,7 +509,7 @@ def test_landscapes_only_computes_the_ground_truth_of_groups_not_run_yet(tmp_pat
         in r.stdout
     )
     csv_path, json_path = report.landscape_paths(sweep_dir, "two-wheeler", "realistic")
-    land = report.read_landscape_cache(csv_path, json_path, 3)
+    land, _ = report.read_landscape_cache(csv_path, json_path, 3)
     assert land.enumerated and len(land.controllers) == 27 and land.repeats == 1
     meta = json.loads(json_path.read_text())
     assert meta["morphology"] == get_robot("two-wheeler").to_dict()  # what run.json records
@@ -711,10 +716,8 @@ def test_a_cached_landscape_of_another_morphology_is_recomputed(tmp_path):
     and the report says why; one that names the group's own morphology is read as it is.
     """
     sweep_dir, _ = make_sweep(tmp_path)
-    quad = get_robot("quadrupedal").to_dict()
-    quad.update(name="quadrupedal-4active", disabled=["y1", "y2", "y3", "y4"])
     for robot, morph in (("two-wheeler", get_robot("snake-4").to_dict()),
-                         ("quadrupedal-4active", parse_morphology(quad).to_dict())):  # fmt: skip
+                         ("quadrupedal-4active", _quad_4active().to_dict())):  # fmt: skip
         json_path = report.landscape_paths(sweep_dir, robot, "realistic")[1]
         meta = json.loads(json_path.read_text())
         json_path.write_text(json.dumps({**meta, "morphology": morph}))
