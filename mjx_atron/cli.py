@@ -20,7 +20,7 @@ from mjx_atron.cli_study import (
     prepare_output,
 )
 from mjx_atron.cpu_cache_key import share_cpu_programs_between_devices
-from mjx_atron.defaults import PERIOD_S
+from mjx_atron.defaults import PERIOD_S, REWARD, REWARD_MODES
 
 EXIT_USAGE = 2
 
@@ -111,8 +111,8 @@ def build_parser() -> Parser:
     )
     run.add_argument(
         "--reward",
-        choices=("3d", "horizontal"),
-        default="3d",
+        choices=REWARD_MODES,
+        default=REWARD,
         help="distance of the centre of mass: 3-D (as in 2008) or horizontal",
     )
     run.add_argument(

@@ -45,7 +45,7 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from mjx_atron.defaults import PERIOD_S
+from mjx_atron.defaults import PERIOD_S, REWARD, SETTLE_S
 from mjx_atron.morphology import Morphology, parse_morphology
 
 if TYPE_CHECKING:
@@ -135,8 +135,8 @@ def controller_clip(
     minutes: float = 1.0,
     physics: str = "realistic",
     period_s: float = PERIOD_S,
-    settle_s: float = 2.0,
-    reward: str = "3d",
+    settle_s: float = SETTLE_S,
+    reward: str = REWARD,
 ) -> Clip:
     """The same action of every module in every period, for `minutes`."""
     action = parse_controller(controller, morph)
@@ -185,8 +185,8 @@ def run_clip(
         run_morph = parse_morphology(config["morphology"], source=str(run_dir / "run.json"))
         run_physics = str(config["physics"])
         period_s = float(config["period_s"])
-        settle_s = float(config.get("settle_s", 2.0))
-        reward = str(config.get("reward", "3d"))
+        settle_s = float(config.get("settle_s", SETTLE_S))
+        reward = str(config.get("reward", REWARD))
     except (RunFolderError, ClipError):
         raise
     except (OSError, ValueError, KeyError, TypeError) as e:

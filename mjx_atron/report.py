@@ -39,7 +39,7 @@ import numpy as np
 from scipy import stats
 
 from mjx_atron import analysis as an
-from mjx_atron.defaults import PERIOD_S
+from mjx_atron.defaults import PERIOD_S, REWARD, SETTLE_S
 from mjx_atron.learner import INIT_PERIODS
 
 PAPER_NUMBERS = Path(__file__).with_name("paper_numbers.json")
@@ -495,8 +495,8 @@ def _trial_config(config: dict):
 
     return TrialConfig(
         period_s=float(config.get("period_s", PERIOD_S)),
-        settle_s=float(config.get("settle_s", 2.0)),
-        reward=str(config.get("reward", "3d")),
+        settle_s=float(config.get("settle_s", SETTLE_S)),
+        reward=str(config.get("reward", REWARD)),
     )
 
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mjx_atron.defaults import PERIOD_S
+from mjx_atron.defaults import PERIOD_S, REWARD, SETTLE_S
 from mjx_atron.morphology import Morphology
 
 SUMMARY_MINUTES = 10.0  # the summary's "last minutes" (the paper's Fig. 4 uses minutes 50-60)
@@ -28,8 +28,8 @@ class RunRequest:
     seed: int = 0
     physics: str = "realistic"
     period_s: float = PERIOD_S
-    settle_s: float = 2.0
-    reward: str = "3d"
+    settle_s: float = SETTLE_S
+    reward: str = REWARD
     q_init: tuple[float, float, float] | None = None
     chunk_periods: int = 16
     out: Path = Path("run")

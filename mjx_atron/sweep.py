@@ -38,7 +38,7 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from mjx_atron.defaults import PERIOD_S
+from mjx_atron.defaults import PERIOD_S, REWARD, REWARD_MODES, SETTLE_S
 from mjx_atron.morphology import Morphology, MorphologyError, get_robot, load_morphology
 
 FORMAT = "mjx-atron-sweep/1"
@@ -178,10 +178,10 @@ def parse_sweep(data: object, source: str = "<sweep>", base: Path = Path(".")) -
     minutes = float(_number(source, "minutes", data["minutes"], 0, 100_000, lo_open=True))
     seed = _number(source, "seed", data.get("seed", 0), 0, 2**32 - 1, integer=True)
     period_s = float(_number(source, "period_s", data.get("period_s", PERIOD_S), 0, 600, True))
-    settle_s = float(_number(source, "settle_s", data.get("settle_s", 2.0), 0, 600))
-    reward = data.get("reward", "3d")
-    if reward not in ("3d", "horizontal"):
-        _fail(source, f"reward must be '3d' or 'horizontal', not {reward!r}")
+    settle_s = float(_number(source, "settle_s", data.get("settle_s", SETTLE_S), 0, 600))
+    reward = data.get("reward", REWARD)
+    if reward not in REWARD_MODES:
+        _fail(source, f"reward must be one of {', '.join(REWARD_MODES)}, not {reward!r}")
     chunk = _number(
         source, "chunk_periods", data.get("chunk_periods", 16), 1, 100_000, integer=True
     )

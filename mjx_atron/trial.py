@@ -9,13 +9,12 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjx_atron import actions, learner
-from mjx_atron.defaults import PERIOD_S
+from mjx_atron.defaults import PERIOD_S, REWARD, REWARD_MODES, SETTLE_S
 from mjx_atron.mjx_import import mjx
 from mjx_atron.model import Robot, put_mjx
 from mjx_atron.pytree import dataclass
 
 STRATEGIES = ("normal", "accelerated", "random")
-REWARD_MODES = ("3d", "horizontal")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -23,8 +22,8 @@ class TrialConfig:
     """What fixes array shapes and the compiled program (static); a change means a new compile."""
 
     period_s: float = PERIOD_S
-    settle_s: float = 2.0
-    reward: str = "3d"  # "3d": 3-D distance of the centre of mass (as in 2008); "horizontal"
+    settle_s: float = SETTLE_S
+    reward: str = REWARD  # one of REWARD_MODES
 
     def period_steps(self, robot: Robot) -> int:
         return int(round(self.period_s / robot.preset.timestep))

@@ -48,6 +48,8 @@ def with_(**changes):
         (with_(grid_speed=3), ["unknown key", "speed"]),
         (with_(minutes=10**400), ["minutes"]),
         (with_(grid_trials=10**400), ["trials"]),
+        (with_(reward="2d"), ["reward", "3d", "horizontal", "2d"]),
+        (with_(settle_s=-1), ["settle_s"]),
     ],
 )
 def test_bad_sweeps_are_one_line_errors(data, words):
