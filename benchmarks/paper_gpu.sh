@@ -35,7 +35,8 @@ for cp in docs/paper-gpu/landscapes/*.partial.npz; do
     [ -f "$cp" ] && [ -d runs/paper-gpu ] || continue
     name=$(basename "$cp")
     [ -f "runs/paper-gpu/landscapes/${name%.partial.npz}.csv" ] && continue
-    mkdir -p runs/paper-gpu/landscapes && cp -n "$cp" runs/paper-gpu/landscapes/
+    mkdir -p runs/paper-gpu/landscapes
+    [ -e "runs/paper-gpu/landscapes/$name" ] || cp "$cp" runs/paper-gpu/landscapes/
 done
 resume=()
 if [ -d runs/paper-gpu ]; then resume=(--resume); fi

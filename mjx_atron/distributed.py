@@ -189,7 +189,7 @@ def _join(out: Path, specs, lanes: int, n_proc: int) -> None:
     steps = sum(t["physics_steps"] for t in timings)
     # the parts' chunks ran side by side: the cluster's rate is all steps over the slowest
     # part's chunk time (compilation excluded, as for one process)
-    run_s = max(t["physics_steps"] / t["steps_per_s"] if t["steps_per_s"] > 0 else 0.0
+    run_s = max(t["physics_steps"] / t["steps_per_s"] if (t["steps_per_s"] or 0) > 0 else 0.0
                 for t in timings)  # fmt: skip
     meta = dict(first.meta)
     meta["config"] = dict(meta["config"], n_trials=len(specs))
@@ -200,9 +200,9 @@ def _join(out: Path, specs, lanes: int, n_proc: int) -> None:
         timing=dict(
             timings[0],
             wall_s=wall,
-            compile_s=max(t["compile_s"] for t in timings),
+            compile_s=max(t["compile_s"] or 0.0 for t in timings) if steps else None,
             physics_steps=steps,
-            steps_per_s=steps / run_s if run_s > 0 else float("nan"),
+            steps_per_s=steps / run_s if run_s > 0 else None,
             resumed_from_trial_periods=sum(t["resumed_from_trial_periods"] for t in timings),
             per_process=[dict(t, process=p) for p, t in zip(parts, timings, strict=True)],
         ),

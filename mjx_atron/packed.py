@@ -396,7 +396,8 @@ def execute_pack(
         rate = BatchRunner.steps_per_s(prog)
         results = [None] * len(outs)
         pack = {"members": names, "worlds": n_worlds,
-                "world_steps_per_s": rate * n_worlds / sum(counts)}  # fmt: skip
+                "world_steps_per_s": rate * n_worlds / sum(counts) if prog.physics_steps
+                else None}  # fmt: skip
         for r in reversed(range(len(outs))):  # member 0, holding the checkpoints, last
             share = prog.physics_steps * counts[r] // sum(counts)  # its trials' part
             results[r] = finish_group(writers[r], morphs[r].name, config, bar, wall,

@@ -129,11 +129,11 @@ def _packed_with(pack: dict | None, name: str) -> str:
     return ", ".join(m for m in pack.get("members", []) if m != name) or "-"
 
 
-def _f(x, digits: int = 4) -> str:
+def _f(x, digits: int = 4, thousands: bool = False) -> str:
     """A number for a table: '-' for missing."""
     if x is None or (isinstance(x, float) and not math.isfinite(x)):
         return "-"
-    return f"{x:.{digits}f}"
+    return f"{x:,.{digits}f}" if thousands else f"{x:.{digits}f}"
 
 
 def _p(p) -> str:
@@ -2243,7 +2243,7 @@ def _section_setup(doc, sweep, groups, cells, missing, man):
                 str(g.run.meta.get("status", "?")),
                 _group_wall(g.run.meta, timing.get("wall_s", info.get("wall_s"))),
                 _f(timing.get("compile_s", info.get("compile_s")), 0),
-                f"{timing['steps_per_s']:,.0f}" if "steps_per_s" in timing else "-",
+                _f(timing.get("steps_per_s"), 0, thousands=True),
                 _packed_with(g.run.meta.get("pack"), g.name),
             ]
         )
@@ -2267,7 +2267,9 @@ def _section_setup(doc, sweep, groups, cells, missing, man):
             "A resumed group's compile time and physics steps/s are those of its last call, "
             "which ran the periods from where the one before it stopped; its wall time is the "
             "sum over the calls that ran it, each up to its last chunk written, where the folder "
-            "recorded them (folders started before calls were timed keep the last call's only)."
+            "recorded them (folders started before calls were timed keep the last call's only). "
+            "'-': the last call ran none of the group's periods (it only joined the chunks the "
+            "call before it had written, when that one was stopped before it could)."
         )
     cell_tab = [
         [

@@ -268,14 +268,15 @@ def finish_group(
         )
     result = GroupResult(writer.path, wall, compile_s, steps_per_s, physics_steps, velocity,
                          window_min, len(diverged))  # fmt: skip
+    ran = physics_steps > 0  # else a resume that only joined the chunks an earlier call wrote
     writer.finish(
         arrays,
         diverged_trials=diverged.tolist(),
         timing={
             "wall_s": wall,
-            "compile_s": compile_s,
+            "compile_s": compile_s if ran else None,
             "physics_steps": physics_steps,
-            "steps_per_s": steps_per_s,
+            "steps_per_s": steps_per_s if ran else None,
             "simulated_s_per_trial": writer.n_periods * config.period_s + config.settle_s,
             "resumed_from_trial_periods": already,
         }
@@ -300,9 +301,11 @@ def group_result(folder: Path, period_s: float) -> GroupResult:
     run = load_run(folder)
     velocity, window_min = summary_velocity(run.reward, period_s)
     t = run.meta.get("timing", {})
-    return GroupResult(folder, t.get("wall_s", 0.0), t.get("compile_s", 0.0),
-                       t.get("steps_per_s", float("nan")), t.get("physics_steps", 0), velocity,
-                       window_min, len(run.diverged_trials))  # fmt: skip
+    steps_per_s = t.get("steps_per_s")
+    return GroupResult(folder, t.get("wall_s", 0.0), t.get("compile_s") or 0.0,
+                       float("nan") if steps_per_s is None else steps_per_s,
+                       t.get("physics_steps", 0), velocity, window_min,
+                       len(run.diverged_trials))  # fmt: skip
 
 
 def jax_backend() -> str:
@@ -443,8 +446,13 @@ def execute_run(request: RunRequest, progress: bool = True):
             f"{morph.name}, {request.strategy}, {request.trials} trials x {request.minutes:g} min: "
             f"mean velocity over the last {res.window_min:g} min "
             f"{describe_velocity(res.velocity)}\n"
-            f"wall time {res.wall_s:.1f} s (compile {res.compile_s:.1f} s), "
-            f"{res.steps_per_s:,.0f} physics steps/s, {res.n_diverged} diverged trials, "
+            f"wall time {res.wall_s:.1f} s "
+            + (
+                f"(compile {res.compile_s:.1f} s), {res.steps_per_s:,.0f} physics steps/s, "
+                if res.physics_steps
+                else "(every period was run by an earlier call), "
+            )
+            + f"{res.n_diverged} diverged trials, "
             f"results in {res.out}"
         )
     return load_run(res.out)

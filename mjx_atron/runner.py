@@ -285,7 +285,7 @@ def run_blocks(
         else:
             rounds.append([b])
     with stopping.deferred():  # SIGTERM: finish the chunk in flight, then stop
-        for blocks in rounds:
+        for r, blocks in enumerate(rounds):
             keys_on, params_on, states, programs = [], [], [], []
             start = writer.periods_done(blocks[0])
             for dev, b in enumerate(blocks):
@@ -320,5 +320,6 @@ def run_blocks(
                 progress.physics_steps += n_real * chunk * runner.trial.period_steps  # real trials
                 progress.wall_s = time.perf_counter() - t0
                 on_chunk(n_real, done, progress)
-                stopping.check(writer.periods_done(blocks[0]))
+                if r < len(rounds) - 1 or c < n_chunks - 1:  # after the last: join them first
+                    stopping.check(writer.periods_done(blocks[0]))
     return progress

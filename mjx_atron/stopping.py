@@ -1,7 +1,8 @@
 """A stop request (SIGTERM, as batch schedulers send before a job's time ends) that a run's
-chunk loop honours: the chunk in flight (or the compile before it) is finished and written,
-then the run stops, ready for --resume. Outside the loop (a report, a landscape, a sweep between
-groups) SIGTERM keeps its default: the process ends.
+chunk loop and a sweep's group loop honour: the chunk in flight (or the compile before it) is
+finished and written, then the run stops, ready for --resume; one that comes during a run's
+last chunk lets the run join its chunks into its complete folder first. Outside them (a report,
+a landscape) SIGTERM keeps its default: the process ends.
 """
 
 import contextlib
@@ -22,8 +23,13 @@ def request(signum=None, frame=None) -> None:
 
 @contextlib.contextmanager
 def deferred():
-    """Inside, SIGTERM only requests a stop (see `check`); the main thread alone can catch it."""
+    """Inside, SIGTERM only requests a stop (see `check`); the main thread alone can catch it.
+    Nested (a sweep's groups), the outermost one holds the request: an inner one keeps it.
+    """
     if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    if signal.getsignal(signal.SIGTERM) is request:
         yield
         return
     REQUESTED.clear()
@@ -38,3 +44,9 @@ def check(periods_done: int) -> None:
     """Raise StopRequested if a stop was requested (call after a chunk is written)."""
     if REQUESTED.is_set():
         raise StopRequested(f"stopped on request (SIGTERM) after {periods_done} periods")
+
+
+def check_between(done: str) -> None:
+    """Raise StopRequested if a stop was requested; `done`: what is complete (a sweep's group)."""
+    if REQUESTED.is_set():
+        raise StopRequested(f"stopped on request (SIGTERM) after {done}")

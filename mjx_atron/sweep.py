@@ -38,6 +38,7 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
+from mjx_atron import stopping
 from mjx_atron.defaults import PERIOD_S, REWARD, REWARD_MODES, SETTLE_S
 from mjx_atron.morphology import Morphology, MorphologyError, get_robot, load_morphology
 
@@ -462,94 +463,104 @@ def execute_sweep(
         manifest["groups"][name].update(
             status="complete",
             wall_s=res.wall_s,
-            compile_s=res.compile_s,
-            steps_per_s=res.steps_per_s,
+            compile_s=res.compile_s if res.physics_steps else None,
+            steps_per_s=res.steps_per_s if math.isfinite(res.steps_per_s) else None,
         )
 
-    try:
-        for g, cs in groups.items():
-            robot, physics = cs[0].robot, cs[0].physics
-            specs = group_specs(sweep, cs)
-            meta = {"config": {"sweep": sweep.name, "minutes": sweep.minutes, "seed": sweep.seed}}
-            folder = out / "groups" / g
-            members = packs.get(g, [g])
-            if g in results:
-                res = results[g]
-            elif len(members) > 1:
-                member_specs = [group_specs(sweep, groups[m]) for m in members]
-                n = sum(len(s) for s in member_specs)
-                bar.note(f"{physics}: {len(members)} robots packed, {n} trials in one batch; "
-                         "compiling ...")  # fmt: skip
-                out_list = execute_pack(
-                    [out / "groups" / m for m in members],
-                    [sweep.morphologies[groups[m][0].robot] for m in members],
-                    physics,
-                    config,
-                    member_specs,
-                    sweep.n_periods,
-                    sweep.chunk_periods,
-                    [meta] * len(members),
-                    bar,
-                    resume=resume,
-                    lanes=lanes,
-                )
-                results.update(zip(members, out_list, strict=True))
-                # every member is complete now, not when the loop reaches it: a stop during the
-                # next pack must not leave sweep.json saying they are pending
-                for m in members:
-                    mark_complete(m, results[m])
-                res = results[g]
-                ran = True
-            # complete in sweep.json, or finished just before a kill kept sweep.json from saying so
-            elif manifest["groups"][g]["status"] == "complete" or run_complete(folder):
-                bar.update(len(specs) * sweep.n_periods, f"{g}: complete, kept")
-                res = group_result(folder, sweep.period_s)
-                mark_complete(g, res)
-            else:
-                bar.note(f"{g}: {len(cs)} cells, {len(specs)} trials in one batch; compiling ...")
-                res = run_group(
-                    folder,
-                    sweep.morphologies[robot],
-                    physics,
-                    config,
-                    specs,
-                    sweep.n_periods,
-                    sweep.chunk_periods,
-                    meta,
-                    bar,
-                    resume=resume,
-                    lanes=lanes,
-                )
-                mark_complete(g, res)
-                ran = True
-            save_manifest()
-            offset = 0
-            for c in cs:
-                v = res.velocity[offset : offset + c.trials]
-                offset += c.trials
-                lines.append(
-                    f"  {robot:<20} {physics:<9} {c.strategy:<11} alpha {c.alpha:<5g} "
-                    f"epsilon {c.epsilon:<4g} x{c.trials}: {describe_velocity(v)}"
-                )
-    except RunFolderError:
-        if recorded is not None and not ran:  # refused before any work: sweep.json as it was
-            manifest["resumes"].pop()
-            if not had_resumes:
-                del manifest["resumes"]
-            manifest["calls"].pop()
-            if not had_calls:
-                del manifest["calls"], manifest["untimed_commands"]
-            save_manifest(time_call=False)
-        else:
-            with contextlib.suppress(RunFolderError):  # the first error is the one to report
+    # SIGTERM anywhere in the loop: the chunk or group in flight is finished, then it stops
+    with stopping.deferred():
+        try:
+            for g, cs in groups.items():
+                robot, physics = cs[0].robot, cs[0].physics
+                specs = group_specs(sweep, cs)
+                meta = {
+                    "config": {"sweep": sweep.name, "minutes": sweep.minutes, "seed": sweep.seed}
+                }
+                folder = out / "groups" / g
+                members = packs.get(g, [g])
+                if g in results:
+                    res = results[g]
+                elif len(members) > 1:
+                    member_specs = [group_specs(sweep, groups[m]) for m in members]
+                    n = sum(len(s) for s in member_specs)
+                    bar.note(f"{physics}: {len(members)} robots packed, {n} trials in one batch; "
+                             "compiling ...")  # fmt: skip
+                    out_list = execute_pack(
+                        [out / "groups" / m for m in members],
+                        [sweep.morphologies[groups[m][0].robot] for m in members],
+                        physics,
+                        config,
+                        member_specs,
+                        sweep.n_periods,
+                        sweep.chunk_periods,
+                        [meta] * len(members),
+                        bar,
+                        resume=resume,
+                        lanes=lanes,
+                    )
+                    results.update(zip(members, out_list, strict=True))
+                    # every member is complete now, not when the loop reaches it: a stop during the
+                    # next pack must not leave sweep.json saying they are pending
+                    for m in members:
+                        mark_complete(m, results[m])
+                    res = results[g]
+                    ran = True
+                # complete in sweep.json, or finished just before a kill kept sweep.json from
+                # saying so
+                elif manifest["groups"][g]["status"] == "complete" or run_complete(folder):
+                    bar.update(len(specs) * sweep.n_periods, f"{g}: complete, kept")
+                    res = group_result(folder, sweep.period_s)
+                    mark_complete(g, res)
+                else:
+                    bar.note(
+                        f"{g}: {len(cs)} cells, {len(specs)} trials in one batch; compiling ..."
+                    )
+                    res = run_group(
+                        folder,
+                        sweep.morphologies[robot],
+                        physics,
+                        config,
+                        specs,
+                        sweep.n_periods,
+                        sweep.chunk_periods,
+                        meta,
+                        bar,
+                        resume=resume,
+                        lanes=lanes,
+                    )
+                    mark_complete(g, res)
+                    ran = True
                 save_manifest()
-        raise
-    except BaseException:  # a stop request or an interrupt: this call's time so far
-        with contextlib.suppress(RunFolderError):
-            save_manifest()
-        raise
-    finally:
-        bar.close()
+                offset = 0
+                for c in cs:
+                    v = res.velocity[offset : offset + c.trials]
+                    offset += c.trials
+                    lines.append(
+                        f"  {robot:<20} {physics:<9} {c.strategy:<11} alpha {c.alpha:<5g} "
+                        f"epsilon {c.epsilon:<4g} x{c.trials}: {describe_velocity(v)}"
+                    )
+                done = sum(v["status"] == "complete" for v in manifest["groups"].values())
+                if done < len(groups):  # (with every group complete the sweep completes)
+                    stopping.check_between(f"{done} of {len(groups)} groups were complete")
+        except RunFolderError:
+            if recorded is not None and not ran:  # refused before any work: sweep.json as it was
+                manifest["resumes"].pop()
+                if not had_resumes:
+                    del manifest["resumes"]
+                manifest["calls"].pop()
+                if not had_calls:
+                    del manifest["calls"], manifest["untimed_commands"]
+                save_manifest(time_call=False)
+            else:
+                with contextlib.suppress(RunFolderError):  # the first error is the one to report
+                    save_manifest()
+            raise
+        except BaseException:  # a stop request or an interrupt: this call's time so far
+            with contextlib.suppress(RunFolderError):
+                save_manifest()
+            raise
+        finally:
+            bar.close()
     wall = time.perf_counter() - start
     manifest.update(status="complete", wall_s=wall)
     if not lead:

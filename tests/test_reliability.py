@@ -10,6 +10,7 @@ import signal
 import subprocess
 import sys
 import time
+import tomllib
 
 import numpy as np
 import pytest
@@ -320,12 +321,21 @@ trials = 2
 """
 
 
-def test_a_killed_sweep_resumes_keeping_its_complete_groups(tmp_path):
-    sweep = tmp_path / "tiny.toml"
+@pytest.fixture(scope="module")
+def sweep_reference(tmp_path_factory):
+    """SWEEP run uninterrupted by the CLI: its folder."""
+    ref = tmp_path_factory.mktemp("sweep-ref") / "ref"
+    sweep = ref.parent / "tiny.toml"
     sweep.write_text(SWEEP)
-    ref = tmp_path / "ref"
     r = cli("sweep", sweep, "--out", ref, "--quiet")
     assert r.returncode == 0, r.stderr
+    return ref
+
+
+def test_a_killed_sweep_resumes_keeping_its_complete_groups(sweep_reference, tmp_path):
+    ref = sweep_reference
+    sweep = tmp_path / "tiny.toml"
+    sweep.write_text(SWEEP)
     out = tmp_path / "out"
     env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONWARNINGS="ignore")
     p = subprocess.Popen(
@@ -379,6 +389,83 @@ def test_a_killed_sweep_resumes_keeping_its_complete_groups(tmp_path):
     assert r.returncode == 0, r.stderr
     for group in json.loads((ref / "sweep.json").read_text())["groups"]:
         assert_same_runs(ref / "groups" / group, early / "groups" / group)
+
+
+def test_sigterm_in_a_groups_last_chunk_or_its_join_lets_it_finish_then_the_sweep_stops(
+    sweep_reference, tmp_path, monkeypatch
+):
+    """In-process, with real signals: the sweep's loop defers SIGTERM throughout (a run's chunk
+    loop inside it keeps the request), so one in a group's last chunk or while its chunks are
+    joined leaves that group complete, not for the next call to join, and stops the sweep
+    between groups; the resumes give the uninterrupted sweep's numbers.
+    """
+    import threading
+
+    from mjx_atron import stopping
+    from mjx_atron.results import RunWriter
+    from mjx_atron.sweep import execute_sweep, parse_sweep
+
+    assert threading.current_thread() is threading.main_thread()  # SIGTERM is caught here
+    ref = sweep_reference
+    sweep = parse_sweep(tomllib.loads(SWEEP), "tiny.toml")
+    out = tmp_path / "out"
+    real_add, real_finish = RunWriter.add_chunk, RunWriter.finish
+
+    def add_then_term(self, *args):  # SIGTERM as the group's last chunk is written
+        real_add(self, *args)
+        if self.trial_periods_done() == self.n_trials * self.n_periods:
+            signal.raise_signal(signal.SIGTERM)
+
+    monkeypatch.setattr(RunWriter, "add_chunk", add_then_term)
+    with pytest.raises(stopping.StopRequested, match="after 1 of 2 groups were complete"):
+        execute_sweep(sweep, out, SWEEP, progress=False)
+    monkeypatch.undo()
+    groups = json.loads((out / "sweep.json").read_text())["groups"]
+    first, second = groups  # realistic, then ussr2008
+    assert groups[first]["status"] == "complete" and groups[second]["status"] == "pending"
+    meta = json.loads((out / "groups" / first / "run.json").read_text())
+    assert meta["status"] == "complete" and meta["layout"] == "arrays"
+    assert meta["timing"]["steps_per_s"] > 0 and meta["timing"]["physics_steps"] > 0
+    assert not (out / "groups" / second / "run.json").exists()
+
+    def term_then_finish(self, *args, **kwargs):  # SIGTERM as the chunks are joined
+        signal.raise_signal(signal.SIGTERM)
+        real_finish(self, *args, **kwargs)
+
+    monkeypatch.setattr(RunWriter, "finish", term_then_finish)
+    execute_sweep(sweep, out, SWEEP, progress=False, resume=True)  # the last group: complete
+    monkeypatch.undo()
+    assert json.loads((out / "sweep.json").read_text())["status"] == "complete"
+    for group in groups:
+        assert_same_runs(ref / "groups" / group, out / "groups" / group)
+
+    # killed between a group's last chunk and its join (SIGKILL, or a SIGTERM before this fix):
+    # the resume joins it without running a period, and says it has no rate of its own
+    out = tmp_path / "unjoined"
+
+    def die(self, *args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(RunWriter, "finish", die)
+    with pytest.raises(KeyboardInterrupt):
+        execute_sweep(sweep, out, SWEEP, progress=False)
+    monkeypatch.undo()
+    assert json.loads((out / "groups" / first / "run.json").read_text())["status"] == "running"
+    execute_sweep(sweep, out, SWEEP, progress=False, resume=True)
+
+    def no_nan(name):
+        raise AssertionError(f"{name} in strict JSON")
+
+    manifest = json.loads((out / "sweep.json").read_text(), parse_constant=no_nan)
+    timing = json.loads((out / "groups" / first / "run.json").read_text(), parse_constant=no_nan)[
+        "timing"
+    ]
+    assert timing["physics_steps"] == 0 and timing["resumed_from_trial_periods"] == 2 * 6
+    assert timing["steps_per_s"] is None and timing["compile_s"] is None
+    assert manifest["groups"][first]["steps_per_s"] is None
+    assert manifest["groups"][second]["steps_per_s"] > 0
+    for group in groups:
+        assert_same_runs(ref / "groups" / group, out / "groups" / group)
 
 
 def test_a_killed_landscape_resumes_to_the_uninterrupted_one(tmp_path):
