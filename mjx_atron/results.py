@@ -44,6 +44,14 @@ ARRAYS = {
     "com": np.float32,
     "diverged": np.bool_,
 }
+# each array's shape after (trials, periods): "modules" is the robot's module count
+ARRAY_TAILS = {
+    "reward": (),
+    "action": ("modules",),
+    "q": ("modules", 3),
+    "com": (3,),
+    "diverged": (),
+}
 TRIAL_FIELDS = [
     "index",
     "robot",
@@ -345,7 +353,7 @@ class RunWriter:
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The chunks written so far, joined: (trials, periods every trial has, ...)."""
-        return assemble_chunks(self.path, self.manifest, self.n_trials, self.lanes)
+        return assemble_chunks(self.path, self.manifest, self.n_trials, self.lanes, self.n_modules)
 
     def finish(self, arrays: dict[str, np.ndarray] | None = None, **extra) -> None:
         """Join the chunks into the top-level .npy files (`arrays`: this run's `self.arrays()`,
@@ -364,8 +372,10 @@ class RunWriter:
         (self.path / MANIFEST).unlink(missing_ok=True)
 
 
-def assemble_chunks(path: Path, manifest: dict, n_trials: int, lanes: int) -> dict:
-    """Join the manifest's chunks: every trial's periods up to the least-advanced block."""
+def assemble_chunks(path: Path, manifest: dict, n_trials: int, lanes: int, n_modules: int) -> dict:
+    """Join the manifest's chunks: every trial's periods up to the least-advanced block (a block
+    with no chunk yet gives every trial 0 periods).
+    """
     n_blocks = -(-n_trials // lanes)
     blocks = manifest["blocks"]
     done = min((blocks.get(str(b), {}).get("periods_done", 0) for b in range(n_blocks)), default=0)
@@ -377,7 +387,8 @@ def assemble_chunks(path: Path, manifest: dict, n_trials: int, lanes: int) -> di
             n = min(lanes, n_trials - b * lanes)
             joined = np.concatenate(pieces, axis=1) if pieces else None
             if joined is None:
-                joined = np.zeros((n, 0), ARRAYS[name])
+                tail = tuple(n_modules if d == "modules" else d for d in ARRAY_TAILS[name])
+                joined = np.zeros((n, 0, *tail), ARRAYS[name])
             parts[name].append(joined[:, :done])
     return {name: np.concatenate(p) for name, p in parts.items()}
 
@@ -524,7 +535,10 @@ def load_run(path, robot=None, physics=None):
     if meta.get("layout") == "chunks":  # running, or stopped before the end: the chunks so far
         manifest_path = path / MANIFEST
         manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else None
-        arrays = assemble_chunks(path, manifest or {"blocks": {}}, len(trials), meta["lanes"])
+        n_modules = len(_read_csv(path / "modules.csv"))
+        arrays = assemble_chunks(
+            path, manifest or {"blocks": {}}, len(trials), meta["lanes"], n_modules
+        )
     else:
         arrays = {name: np.load(path / f"{name}.npy") for name in ARRAYS if name != "diverged"}
         diverged = path / "diverged.npy"

@@ -527,6 +527,42 @@ def test_landscapes_only_computes_the_ground_truth_of_groups_not_run_yet(tmp_pat
     assert_usage_error(cli("report", sweep_dir, "--landscape-repeats", "0"), "landscape repeats")
 
 
+def test_a_running_folder_whose_later_blocks_have_no_chunk_yet_reads_as_zero_periods(tmp_path):
+    """A run stopped in its first round of blocks (more blocks than devices), as a sweep's next
+    group is when a call ends: load_run (and so a report of the sweep) reads it with 0 periods
+    in every array's own shape, and with every block started, the periods all blocks have.
+    """
+    morph = get_robot("two-wheeler")
+    m, n, lanes = morph.n_modules, 5, 2  # blocks of 2, 2 and 1 trials
+
+    def record(k):
+        return Record(
+            reward=np.ones((lanes, k), np.float32),
+            action=np.ones((lanes, k, m), np.int8),
+            q=np.ones((lanes, k, m, 3), np.float32),
+            com=np.ones((lanes, k, 3), np.float32),
+            diverged=np.zeros((lanes, k), bool),
+        )
+
+    folder = create_run_folder(tmp_path / "run")
+    trials = [{"index": i, "robot": morph.name, "strategy": "normal", "alpha": 0.1,
+               "epsilon": 0.2, "seed": 0, "q_init": None, "cell": 0, "physics": "realistic"}
+              for i in range(n)]  # fmt: skip
+    meta = {"config": {"robot": morph.name, "n_periods": 6, "period_s": PERIOD_S}}
+    writer = RunWriter(folder, meta, trials, module_rows(morph), (n, 6, m), lanes=lanes)
+    writer.add_chunk(0, 0, record(3), {})
+    run = results.load_run(folder)
+    assert run.meta["status"] == "running"
+    shapes = {k: getattr(run, k).shape for k in ("reward", "action", "q", "com", "diverged")}
+    assert shapes == {"reward": (n, 0), "action": (n, 0, m), "q": (n, 0, m, 3),
+                      "com": (n, 0, 3), "diverged": (n, 0)}  # fmt: skip
+    writer.add_chunk(1, 0, record(3), {})
+    writer.add_chunk(2, 0, record(3), {})
+    writer.add_chunk(0, 3, record(3), {})
+    run = results.load_run(folder)
+    assert run.action.shape == (n, 3, m) and (run.reward == 1).all()
+
+
 def test_an_unfinished_sweep_is_not_compared_with_the_paper(tmp_path):
     """Trials that have run only part of their 60 minutes: every numeric row is 'not
     comparable', with a note saying how far the sweep has got.
