@@ -20,6 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
+from mjx_atron import stopping
+
 BARRIER_TIMEOUT_S = 7 * 24 * 3600  # a part may run for days; a dead process is jax's to report
 _counter = {"n": 0}
 
@@ -147,6 +149,9 @@ def execute_group_parts(out, morph, physics, config, specs, n_periods, chunk_per
         execute_group(part, morph, physics, config, [specs[t] for t in mine], n_periods,
                       chunk_periods, meta, bar, resume=resume,
                       lanes=lanes, size_to_memory=False)  # fmt: skip
+    # a stop request in this part's last chunk let it finish; the other parts may have stopped
+    # before theirs, so stop here too rather than wait for them at the barrier
+    stopping.check_between(f"process {me}'s part was complete")
     barrier("parts complete")
     if me == 0:
         _join(out, specs, lanes, n_proc)
