@@ -151,7 +151,7 @@ def execute_group_parts(out, morph, physics, config, specs, n_periods, chunk_per
                       lanes=lanes, size_to_memory=False)  # fmt: skip
     # a stop request in this part's last chunk let it finish; the other parts may have stopped
     # before theirs, so stop here too rather than wait for them at the barrier
-    stopping.check_between(f"process {me}'s part was complete")
+    stopping.check(f"process {me}'s part was complete")
     barrier("parts complete")
     if me == 0:
         _join(out, specs, lanes, n_proc)

@@ -532,12 +532,12 @@ def load_run(path, robot=None, physics=None):
             "parts are in parts/); finish it with --resume"
         )
     trials = [_trial_row(r) for r in _read_csv(path / "trials.csv")]
+    modules = _read_csv(path / "modules.csv")
     if meta.get("layout") == "chunks":  # running, or stopped before the end: the chunks so far
         manifest_path = path / MANIFEST
         manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else None
-        n_modules = len(_read_csv(path / "modules.csv"))
         arrays = assemble_chunks(
-            path, manifest or {"blocks": {}}, len(trials), meta["lanes"], n_modules
+            path, manifest or {"blocks": {}}, len(trials), meta["lanes"], len(modules)
         )
     else:
         arrays = {name: np.load(path / f"{name}.npy") for name in ARRAYS if name != "diverged"}
@@ -549,6 +549,6 @@ def load_run(path, robot=None, physics=None):
         path=path,
         meta=meta,
         trials=trials,
-        modules=_read_csv(path / "modules.csv"),
+        modules=modules,
         **arrays,
     )

@@ -137,6 +137,14 @@ class GroupResult:
     window_min: float
     n_diverged: int = 0
 
+    def rates(self) -> dict:
+        """compile_s and steps_per_s of the call, None if it ran no period (it only joined the
+        chunks an earlier call wrote).
+        """
+        ran = self.physics_steps > 0
+        return {"compile_s": self.compile_s if ran else None,
+                "steps_per_s": self.steps_per_s if ran else None}  # fmt: skip
+
 
 def execute_group(
     out: Path,
@@ -268,15 +276,13 @@ def finish_group(
         )
     result = GroupResult(writer.path, wall, compile_s, steps_per_s, physics_steps, velocity,
                          window_min, len(diverged))  # fmt: skip
-    ran = physics_steps > 0  # else a resume that only joined the chunks an earlier call wrote
     writer.finish(
         arrays,
         diverged_trials=diverged.tolist(),
         timing={
             "wall_s": wall,
-            "compile_s": compile_s if ran else None,
+            **result.rates(),
             "physics_steps": physics_steps,
-            "steps_per_s": steps_per_s if ran else None,
             "simulated_s_per_trial": writer.n_periods * config.period_s + config.settle_s,
             "resumed_from_trial_periods": already,
         }

@@ -321,5 +321,5 @@ def run_blocks(
                 progress.wall_s = time.perf_counter() - t0
                 on_chunk(n_real, done, progress)
                 if r < len(rounds) - 1 or c < n_chunks - 1:  # after the last: join them first
-                    stopping.check(writer.periods_done(blocks[0]))
+                    stopping.check(f"{writer.periods_done(blocks[0])} periods")
     return progress

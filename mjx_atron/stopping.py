@@ -40,13 +40,9 @@ def deferred():
         signal.signal(signal.SIGTERM, old)
 
 
-def check(periods_done: int) -> None:
-    """Raise StopRequested if a stop was requested (call after a chunk is written)."""
-    if REQUESTED.is_set():
-        raise StopRequested(f"stopped on request (SIGTERM) after {periods_done} periods")
-
-
-def check_between(done: str) -> None:
-    """Raise StopRequested if a stop was requested; `done`: what is complete (a sweep's group)."""
+def check(done: str) -> None:
+    """Raise StopRequested if a stop was requested; `done`: what is written (after a chunk, a
+    sweep's group, a cluster's part).
+    """
     if REQUESTED.is_set():
         raise StopRequested(f"stopped on request (SIGTERM) after {done}")

@@ -463,8 +463,7 @@ def execute_sweep(
         manifest["groups"][name].update(
             status="complete",
             wall_s=res.wall_s,
-            compile_s=res.compile_s if res.physics_steps else None,
-            steps_per_s=res.steps_per_s if math.isfinite(res.steps_per_s) else None,
+            **res.rates(),
         )
 
     # SIGTERM anywhere in the loop: the chunk or group in flight is finished, then it stops
@@ -541,7 +540,7 @@ def execute_sweep(
                     )
                 done = sum(v["status"] == "complete" for v in manifest["groups"].values())
                 if done < len(groups):  # (with every group complete the sweep completes)
-                    stopping.check_between(f"{done} of {len(groups)} groups were complete")
+                    stopping.check(f"{done} of {len(groups)} groups were complete")
         except RunFolderError:
             if recorded is not None and not ran:  # refused before any work: sweep.json as it was
                 manifest["resumes"].pop()
