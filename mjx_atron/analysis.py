@@ -35,6 +35,15 @@ Convergence time
 Transitions before convergence (``transitions_before_convergence``, the paper's Table 1)
     The transitions at periods <= the convergence period (so the transition into the optimal set
     counts), per trial; by default only converged trials are counted.
+Executed controller (``executed_codes``)
+    The controller the modules actually ran in period t (the recorded actions, exploration
+    included), as a code like the preferred one.
+Held velocity (``held_velocity``)
+    A check of a landscape against the trials: per executed controller, the mean of
+    reward / period_s over the periods that were at least the ``min_held``-th consecutive period
+    of that controller in a trial (a run of equal executed codes; period 1 is the first after a
+    change). It is what the robot achieved holding the controller from wherever its history had
+    brought it, where a landscape runs each controller from the settled spawn pose.
 Window mean velocity (``window_mean_velocity``, the paper's Fig. 4)
     Mean of reward / period_s over the periods whose END time (t + 1) * period_s lies in
     (start_min * 60, end_min * 60]; in m/s when reward is in metres.
@@ -140,6 +149,16 @@ def controller_codes(q, active=None, letters: bool = False) -> np.ndarray:
     powers = N_ACTIONS ** np.arange(idx.size - 1, -1, -1, dtype=np.int64)
     codes = prefer @ powers if idx.size else np.zeros(prefer.shape[:-1], np.int64)
     return code_to_letters(codes, idx.size) if letters else codes
+
+
+def executed_codes(action, active=None) -> np.ndarray:
+    """Executed controller per period: codes (..., periods) from action (..., periods, modules)."""
+    action = np.asarray(action)
+    if action.ndim < 2:
+        raise ValueError(f"action must be (..., periods, modules), got shape {action.shape}")
+    idx = active_indices(active, action.shape[-1])
+    powers = N_ACTIONS ** np.arange(idx.size - 1, -1, -1, dtype=np.int64)
+    return action[..., idx].astype(np.int64) @ powers
 
 
 def optimal_codes(optimal_set: Iterable, n_active: int | None = None) -> np.ndarray:
@@ -283,6 +302,46 @@ def window_mean_velocity(reward, period_s: float, start_min: float, end_min: flo
     if hi >= (n + 1) * period_s:
         raise ValueError(f"window ends at {hi:g} s but the recording ends at {n * period_s:g} s")
     return reward[..., inside].mean(axis=-1) / period_s
+
+
+def run_position(codes) -> np.ndarray:
+    """For each period, its 1-based position in the run of equal codes it belongs to (last axis)."""
+    codes = np.asarray(codes)
+    flat = codes.reshape(-1, codes.shape[-1]) if codes.ndim else codes.reshape(1, 1)
+    out = np.zeros(flat.shape, dtype=np.int64)
+    for i, row in enumerate(flat):
+        starts, lengths = _runs(row)
+        out[i] = np.arange(row.size) - np.repeat(starts, lengths) + 1
+    return out.reshape(codes.shape)
+
+
+def held_velocity(codes, reward, period_s: float, min_held: int) -> dict:
+    """Per executed controller held >= min_held periods: sample size and velocity (m/s).
+
+    codes, reward: (trials, periods) or (periods,). Returns arrays sorted by code: code,
+    n_periods (periods counted), n_trials (trials contributing), mean_velocity, std_velocity
+    (ddof 0 over the counted periods).
+    """
+    if min_held < 1:
+        raise ValueError(f"min_held must be >= 1, not {min_held}")
+    codes = np.atleast_2d(np.asarray(codes, dtype=np.int64))
+    reward = np.atleast_2d(np.asarray(reward, dtype=np.float64))
+    if codes.shape != reward.shape:
+        raise ValueError(f"codes shape {codes.shape} does not match reward's {reward.shape}")
+    held = run_position(codes) >= min_held
+    trial = np.broadcast_to(np.arange(codes.shape[0])[:, None], codes.shape)
+    c, v, tr = codes[held], reward[held] / period_s, trial[held]
+    uniq = np.unique(c)
+    out = {k: [] for k in ("code", "n_periods", "n_trials", "mean_velocity", "std_velocity")}
+    for u in uniq:
+        m = c == u
+        out["code"].append(u)
+        out["n_periods"].append(int(m.sum()))
+        out["n_trials"].append(np.unique(tr[m]).size)
+        out["mean_velocity"].append(v[m].mean())
+        out["std_velocity"].append(v[m].std())
+    dtypes = (np.int64, np.int64, np.int64, np.float64, np.float64)
+    return {k: np.asarray(x, dtype=d) for (k, x), d in zip(out.items(), dtypes, strict=True)}
 
 
 # -- statistics -----------------------------------------------------------------------------------

@@ -46,6 +46,11 @@ PAPER_NUMBERS = Path(__file__).with_name("paper_numbers.json")
 FORMAT = "mjx-atron-report/1"
 MAX_BLIP = 2
 TOLERANCE = 0.10
+# the landscape against the trials: a controller held this many periods in a row (70 s), over at
+# least this many such periods, is compared with its landscape velocity
+HELD_PERIODS = 10
+HELD_MIN_PERIODS = 20
+HELD_MIN_TRIALS = 2
 STRATEGY_ORDER = ("random", "normal", "accelerated")
 LEARNING = ("normal", "accelerated")
 COLOURS = {"random": "#7f7f7f", "normal": "#1f77b4", "accelerated": "#d62728"}
@@ -559,6 +564,7 @@ class Group:
     land_note: str = ""
     codes: np.ndarray | None = None  # (trials, periods) preferred controller codes
     trials: list = field(default_factory=list)  # per-trial dicts
+    held: dict | None = None  # an.held_velocity of the executed controllers (HELD_PERIODS)
 
     @property
     def active_idx(self) -> np.ndarray:
@@ -593,6 +599,9 @@ def _window(minutes: float, n_periods: int, period_s: float, paper_window) -> tu
 def _analyse_trials(g: Group) -> None:
     run = g.run
     g.codes = an.controller_codes(run.q, g.active_idx) if g.n_periods else None
+    if g.n_periods:
+        executed = an.executed_codes(run.action, g.active_idx)
+        g.held = an.held_velocity(executed, run.reward, g.period_s, HELD_PERIODS)
     opt = g.land.optimal_codes if g.land is not None else None
     lo, hi = g.window
     try:
@@ -1932,6 +1941,7 @@ def write_report(
             for g in groups
         },
         "landscape_notes": {g.name: g.land_note for g in groups if g.land_note},
+        "landscape_check": {g.name: landscape_check(g) for g in groups},
         "window_min": {g.name: list(g.window) for g in groups},
         "cells": cell_rows,
         "trials": [
@@ -2429,6 +2439,7 @@ def _section_landscapes(doc, groups):
         ],
         rows,
     )
+    _landscape_check_table(doc, groups)
     if tight:
         doc.note(
             "The edge of the optimal set lies within the landscape's noise for "
@@ -2437,6 +2448,111 @@ def _section_landscapes(doc, groups):
             "them count as converged rests on noise. More repeats would sharpen it: delete "
             "the cached landscape and run `mjx-atron report FOLDER --landscape-repeats N`."
         )
+
+
+def landscape_check(g: Group) -> dict | None:
+    """The landscape against the trials: each controller the trials held HELD_PERIODS periods in
+    a row, over at least HELD_MIN_PERIODS such periods of HELD_MIN_TRIALS trials, beside its
+    landscape velocity.
+
+    A controller disagrees when the two differ by more than TOLERANCE of the landscape's best;
+    a disagreeing one would join (leave) the optimal set when its held velocity is (not) within
+    TOLERANCE of that best.
+    """
+    if g.land is None or g.held is None:
+        return None
+    h, land = g.held, g.land
+    best = land.best[1]
+    enough = (h["n_periods"] >= HELD_MIN_PERIODS) & (h["n_trials"] >= HELD_MIN_TRIALS)
+    rows, unevaluated = [], 0
+    for j in np.flatnonzero(enough):
+        code = int(h["code"][j])
+        lv = float(land.velocity_of(code))
+        if not np.isfinite(lv):
+            unevaluated += 1
+            continue
+        held = float(h["mean_velocity"][j])
+        optimal = bool(np.isin(code, land.optimal_codes))
+        within = bool(held >= (1.0 - TOLERANCE) * best)
+        disagrees = bool(abs(held - lv) > TOLERANCE * best)
+        rows.append(
+            {
+                "controller": an.code_to_letters(code, g.k),
+                "n_periods": int(h["n_periods"][j]),
+                "n_trials": int(h["n_trials"][j]),
+                "held_velocity": held,
+                "held_std": float(h["std_velocity"][j]),
+                "landscape_velocity": lv,
+                "disagrees": disagrees,
+                "optimal": optimal,
+                "would_join": disagrees and within and not optimal,
+                "would_leave": disagrees and optimal and not within,
+            }
+        )
+    rows.sort(key=lambda r: -abs(r["held_velocity"] - r["landscape_velocity"]))
+    return {
+        "held_periods": HELD_PERIODS,
+        "min_periods": HELD_MIN_PERIODS,
+        "min_trials": HELD_MIN_TRIALS,
+        "controllers": rows,
+        "too_few": int((~enough).sum()),
+        "not_in_landscape": unevaluated,
+    }
+
+
+def _landscape_check_table(doc, groups):
+    checks = [(g, landscape_check(g)) for g in groups]
+    checks = [(g, c) for g, c in checks if c is not None]
+    if not checks:
+        return
+    doc.p(
+        "**The landscape against the trials.** A landscape runs each controller from the settled "
+        "spawn pose; a learning robot reaches it from wherever its history has brought it. For "
+        f"every controller the trials' modules executed (exploration included) {HELD_PERIODS} "
+        f"or more periods in a row, over at least {HELD_MIN_PERIODS} such periods of "
+        f"{HELD_MIN_TRIALS} or more trials, the table "
+        "sets its mean velocity from the 10th period in a row on beside the landscape's. It "
+        f"disagrees where the two differ by more than {TOLERANCE:.0%} of the landscape's best. "
+        "Held controllers are the ones learners preferred, so the sample leans to the fast ones; "
+        "where it disagrees and a controller would change sides of the optimal set's edge, "
+        "convergence (to the landscape's set) is not the gait the robot met."
+    )
+    rows = []
+    for g, c in checks:
+        dis = [r for r in c["controllers"] if r["disagrees"]]
+        moves = [
+            f"`{r['controller']}` would {'join' if r['would_join'] else 'leave'}"
+            for r in c["controllers"]
+            if r["would_join"] or r["would_leave"]
+        ]
+        rows.append(
+            [
+                g.robot,
+                g.physics,
+                str(len(c["controllers"])),
+                str(len(c["controllers"]) - len(dis)),
+                "; ".join(
+                    f"`{r['controller']}` {r['held_velocity']:.4f} against "
+                    f"{r['landscape_velocity']:.4f} ({r['n_periods']} periods, "
+                    f"{r['n_trials']} trials)"
+                    for r in dis[:4]
+                )
+                + (f"; {len(dis) - 4} more" if len(dis) > 4 else "")
+                or "-",
+                ", ".join(moves) or "-",
+            ]
+        )
+    doc.table(
+        [
+            "robot",
+            "physics",
+            "controllers held",
+            "agree",
+            "disagree: held against landscape (m/s)",
+            "optimal set by held velocity",
+        ],
+        rows,
+    )
 
 
 def _edge(land: GroundTruth) -> tuple[str, bool]:

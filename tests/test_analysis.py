@@ -276,3 +276,71 @@ def test_converged_stays_optimal(s, opt, max_blip):
         assert s[p] in opt  # the entry is a real entry, not a censored one
     else:
         assert s.size == 0 or censored[-1] not in opt
+
+
+# -- the landscape against the trials: held velocities ---------------------------------------------
+
+
+def test_executed_codes_from_actions_of_active_modules():
+    # (trials 1, periods 2, modules 4); module 1 is passive and must not enter the code
+    action = np.array([[[2, 1, 1, 0], [0, 2, 2, 1]]])
+    np.testing.assert_array_equal(an.executed_codes(action, [0, 2, 3]), [[2 * 9 + 1 * 3 + 0, 7]])
+    np.testing.assert_array_equal(
+        an.executed_codes(action, [0, 2, 3]),
+        an.controller_codes(np.eye(3)[action], [0, 2, 3]),  # one-hot Q prefers the action taken
+    )
+    with pytest.raises(ValueError):
+        an.executed_codes(np.zeros(3))
+
+
+def test_run_position_counts_within_runs():
+    np.testing.assert_array_equal(an.run_position(seq("AABAAAC")), [1, 2, 1, 1, 2, 3, 1])
+    np.testing.assert_array_equal(
+        an.run_position(np.stack([seq("AB"), seq("BB")])), [[1, 1], [1, 2]]
+    )
+
+
+def test_held_velocity_known_answer():
+    # trial 0: A A A B B A (rewards 1..6); trial 1: B B B B C C (rewards 10..60); period 2 s
+    codes = np.stack([seq("AAABBA"), seq("BBBBCC")])
+    reward = np.array([[1, 2, 3, 4, 5, 6], [10, 20, 30, 40, 50, 60]], float)
+    h = an.held_velocity(codes, reward, 2.0, min_held=2)
+    np.testing.assert_array_equal(h["code"], [A, B, C])
+    np.testing.assert_array_equal(h["n_periods"], [2, 4, 1])  # A: p1,p2; B: t0 p4, t1 p1-3
+    np.testing.assert_array_equal(h["n_trials"], [1, 2, 1])
+    np.testing.assert_allclose(h["mean_velocity"], [2.5 / 2, (5 + 20 + 30 + 40) / 4 / 2, 30.0])
+    np.testing.assert_allclose(h["std_velocity"][0], 0.25)
+    h3 = an.held_velocity(codes, reward, 2.0, min_held=3)
+    np.testing.assert_array_equal(h3["code"], [A, B])
+    np.testing.assert_allclose(h3["mean_velocity"], [1.5, 17.5])
+    one = an.held_velocity(seq("AAABBA"), reward[0], 1.0, min_held=1)  # one trial, 1-D
+    np.testing.assert_allclose(one["mean_velocity"], [(1 + 2 + 3 + 6) / 4, 4.5])
+    with pytest.raises(ValueError):
+        an.held_velocity(codes, reward[:, :3], 1.0, 2)
+    with pytest.raises(ValueError):
+        an.held_velocity(codes, reward, 1.0, 0)
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    st.lists(st.lists(st.integers(0, 3), min_size=5, max_size=5), min_size=1, max_size=4),
+    st.integers(1, 4),
+)
+def test_held_velocity_against_a_loop(rows, min_held):
+    codes = np.array(rows)
+    reward = np.arange(codes.size, dtype=float).reshape(codes.shape) ** 1.5
+    h = an.held_velocity(codes, reward, 7.0, min_held)
+    want: dict = {}
+    for i, row in enumerate(codes):
+        k = 0
+        for p, c in enumerate(row):
+            k = k + 1 if p and c == row[p - 1] else 1
+            if k >= min_held:
+                want.setdefault(int(c), []).append((i, reward[i, p] / 7.0))
+    assert h["code"].tolist() == sorted(want)
+    for j, c in enumerate(h["code"]):
+        vals = [v for _, v in want[int(c)]]
+        assert h["n_periods"][j] == len(vals)
+        assert h["n_trials"][j] == len({i for i, _ in want[int(c)]})
+        np.testing.assert_allclose(h["mean_velocity"][j], np.mean(vals))
+        np.testing.assert_allclose(h["std_velocity"][j], np.std(vals), atol=1e-12)

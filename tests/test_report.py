@@ -886,3 +886,47 @@ def test_robots_a_sweep_has_not_run_yet_are_said_to_be_not_run_yet(tmp_path):
     }
     text = (out / "report.md").read_text()
     assert "**The sweep is unfinished: 2 of its 3 groups have run.**" in text
+
+
+def test_the_landscape_is_checked_against_the_velocities_the_trials_held(built, tmp_path):
+    sweep_dir, out, _, _ = built
+    summary = json.loads((out / "summary.json").read_text())
+    for name, check in summary["landscape_check"].items():  # rewards follow the landscape
+        assert check["controllers"], name
+        assert not any(r["disagrees"] for r in check["controllers"]), name
+    held = {
+        r["controller"] for r in summary["landscape_check"]["two-wheeler__realistic"]["controllers"]
+    }
+    assert {"SSS", "RSS"} <= held  # the random trials' two long runs
+
+    # make the ussr2008 two-wheeler's RSS as fast as the optimal set and its SLR slow when held
+    copy = tmp_path / "sweep"
+    shutil.copytree(sweep_dir, copy, ignore=shutil.ignore_patterns("report"))
+    group = copy / "groups" / "two-wheeler__ussr2008"
+    action, reward = np.load(group / "action.npy"), np.load(group / "reward.npy")
+    codes = np.array([[code_to_letters(int(c), 3) for c in row] for row in
+                      action.astype(int) @ np.array([9, 3, 1])])  # fmt: skip
+    reward[codes == "RSS"] = 0.0305 * PERIOD_S
+    reward[codes == "SLR"] = 0.004 * PERIOD_S
+    np.save(group / "reward.npy", reward)
+    old = report._compute_landscape
+    report._compute_landscape = lambda *a, **k: pytest.fail("the landscapes are cached")
+    try:
+        out2 = report.write_report(copy, out_dir=tmp_path / "r", log=lambda m: None)
+    finally:
+        report._compute_landscape = old
+    rows = {
+        r["controller"]: r
+        for r in json.loads((out2 / "summary.json").read_text())["landscape_check"][
+            "two-wheeler__ussr2008"
+        ]["controllers"]
+    }
+    assert rows["RSS"]["disagrees"] and rows["RSS"]["would_join"] and not rows["RSS"]["optimal"]
+    np.testing.assert_allclose(rows["RSS"]["held_velocity"], 0.0305, rtol=1e-5)
+    assert rows["SLR"]["disagrees"] and rows["SLR"]["would_leave"]
+    assert not rows["SSS"]["disagrees"]
+    md = (out2 / "report.md").read_text()
+    line = next(
+        x for x in md.splitlines() if x.startswith("| two-wheeler | ussr2008 |") and "would" in x
+    )
+    assert "`RSS` would join" in line and "`SLR` would leave" in line
