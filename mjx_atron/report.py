@@ -628,6 +628,7 @@ def _analyse_trials(g: Group) -> None:
             "final_controller": None,
             "final_in_optimal": None,
             "final_landscape_velocity": float("nan"),
+            "final_share_of_best": float("nan"),
             "converged": False,
             "convergence_period": -1,
             "convergence_time_s": float("nan"),
@@ -647,6 +648,11 @@ def _analyse_trials(g: Group) -> None:
                 conv = an.convergence_period(row, opt, MAX_BLIP)
                 rec["final_in_optimal"] = bool(np.isin(final, opt))
                 rec["final_landscape_velocity"] = float(g.land.velocity_of(final))
+                rec["final_share_of_best"] = (
+                    rec["final_landscape_velocity"] / g.land.best[1]
+                    if g.land.best[1] > 0
+                    else float("nan")
+                )
                 if conv >= 0:
                     rec["converged"] = True
                     rec["convergence_period"] = int(conv + start)
@@ -747,6 +753,11 @@ def _cell_summary(g: Group | None, cell: dict) -> dict:
             if rows and known
             else float("nan")
         ),
+        "final_share_median": (
+            float(np.median([g.trials[r]["final_share_of_best"] for r in rows]))
+            if rows and known
+            else float("nan")
+        ),
         "window_min": list(g.window),
     }
 
@@ -774,6 +785,7 @@ CSV_FIELDS = [
     "transitions_mean",
     "transitions_sd",
     "final_optimal_fraction",
+    "final_share_median",
 ]
 
 
@@ -2678,6 +2690,42 @@ def _section_mean_velocity(doc, groups, cells, out_dir, figures):
             doc.note(note)
     if not groups:
         doc.note("No recorded groups.")
+        return
+    _ended_table(doc, groups, cells)
+
+
+SHARE_LEVELS = (0.9, 0.8, 0.7)
+
+
+def _ended_table(doc, groups, cells):
+    """Where the trials ended: the final controller's landscape velocity as a share of the best."""
+    rows = []
+    for g in groups:
+        if g.land is None:
+            continue
+        for strategy, trial_rows in _main(g, cells).items():
+            share = np.array([g.trials[r]["final_share_of_best"] for r in trial_rows])
+            if share.size == 0:
+                continue
+            rows.append(
+                [g.robot, g.physics, strategy, str(share.size)]
+                + [str(int((share >= s).sum())) for s in SHARE_LEVELS]
+                + [f"{np.median(share):.0%}"]
+            )
+    if not rows:
+        return
+    doc.p(
+        "**Where the trials ended.** Convergence asks for the optimal set (within "
+        f"{TOLERANCE:.0%} of the best); the table says how near the rest came: the landscape "
+        "velocity of each trial's final controller (censored, as for convergence) as a share of "
+        "the landscape's best, counted at three levels."
+    )
+    doc.table(
+        ["robot", "physics", "strategy", "trials"]
+        + [f">= {s:.0%} of the best" for s in SHARE_LEVELS]
+        + ["median share"],
+        rows,
+    )
 
 
 def _window_text(groups, minutes, paper) -> tuple[str, bool]:

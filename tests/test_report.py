@@ -930,3 +930,31 @@ def test_the_landscape_is_checked_against_the_velocities_the_trials_held(built, 
         x for x in md.splitlines() if x.startswith("| two-wheeler | ussr2008 |") and "would" in x
     )
     assert "`RSS` would join" in line and "`SLR` would leave" in line
+
+
+def test_where_the_trials_ended_is_the_final_controllers_share_of_the_best(built):
+    _, out, _, _ = built
+    summary = json.loads((out / "summary.json").read_text())
+    velocity = _landscape(4, QUAD_OPT)
+    best = max(velocity.values())
+    quad = [t for t in summary["trials"] if t["robot"] == "quadrupedal-4active"]
+    assert len(quad) == 8
+    for t in quad:
+        np.testing.assert_allclose(
+            t["final_share_of_best"], velocity[t["final_controller"]] / best, rtol=1e-5
+        )  # the cached CSV keeps 6 significant digits
+    accel = sorted(t["final_share_of_best"] for t in quad if t["strategy"] == "accelerated")
+    assert accel[0] < 0.5 < 0.97 < accel[1]  # the one that never converges ends on LLLL
+    md = (out / "report.md").read_text()
+    row = next(
+        x
+        for x in md.splitlines()
+        if x.startswith("| quadrupedal-4active | realistic | accelerated | 4 |")
+    )
+    assert row.split("|")[5:8] == [" 3 ", " 3 ", " 3 "]
+    cell = next(
+        c
+        for c in summary["cells"]
+        if c["robot"] == "quadrupedal-4active" and c["strategy"] == "accelerated"
+    )
+    np.testing.assert_allclose(cell["final_share_median"], np.median(accel))
