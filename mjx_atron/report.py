@@ -1578,6 +1578,8 @@ class Comparison:
         label = "six non-snake robots: trials converged within 60 min"
         partial = len(present) < len(others)
         why = ""
+        doubt = _ground_truth_doubt([by_robot[r] for r in present])
+        note = "; ".join(x for x in (note, doubt) if x)
         if partial:
             why = f"the sweep has {len(present)} of the {len(others)} non-snake robots"
             if self.not_run_yet(physics, [r for r in others if r not in present]):
@@ -2564,6 +2566,21 @@ def _landscape_check_table(doc, groups):
             "optimal set by held velocity",
         ],
         rows,
+    )
+
+
+def _ground_truth_doubt(groups: list[Group]) -> str:
+    """A note naming the groups whose held controllers cross the optimal set's edge (section 2)."""
+    hit = []
+    for g in groups:
+        check = landscape_check(g)
+        if check and any(r["would_join"] or r["would_leave"] for r in check["controllers"]):
+            hit.append(g.robot)
+    if not hit:
+        return ""
+    return (
+        f"the trials of {', '.join(hit)} held controllers whose held and landscape velocities "
+        "fall on opposite sides of the optimal set's edge (section 2)"
     )
 
 

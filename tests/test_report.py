@@ -925,6 +925,13 @@ def test_the_landscape_is_checked_against_the_velocities_the_trials_held(built, 
     np.testing.assert_allclose(rows["RSS"]["held_velocity"], 0.0305, rtol=1e-5)
     assert rows["SLR"]["disagrees"] and rows["SLR"]["would_leave"]
     assert not rows["SSS"]["disagrees"]
+    conv = {
+        r["physics"]: r["note"]
+        for r in json.loads((out2 / "summary.json").read_text())["paper_comparison"]
+        if r["result"].startswith("six non-snake robots: trials converged")
+    }
+    assert "the trials of two-wheeler held controllers" in conv["ussr2008"]
+    assert "held controllers" not in conv["realistic"]
     md = (out2 / "report.md").read_text()
     line = next(
         x for x in md.splitlines() if x.startswith("| two-wheeler | ussr2008 |") and "would" in x
