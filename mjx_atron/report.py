@@ -2531,6 +2531,14 @@ def _landscape_check_table(doc, groups):
         "where it disagrees and a controller would change sides of the optimal set's edge, "
         "convergence (to the landscape's set) is not the gait the robot met."
     )
+    unchecked = [f"{g.robot} ({g.physics})" for g, c in checks if not c["controllers"]]
+    checks = [(g, c) for g, c in checks if c["controllers"]]
+    if not checks:
+        doc.note(
+            f"No controller was held {HELD_PERIODS} periods in a row often enough to be checked "
+            "in any group (the trials are short, or their modules kept changing actions)."
+        )
+        return
     rows = []
     for g, c in checks:
         dis = [r for r in c["controllers"] if r["disagrees"]]
@@ -2567,6 +2575,8 @@ def _landscape_check_table(doc, groups):
         ],
         rows,
     )
+    if unchecked:
+        doc.note(f"Nothing held long enough to check in {', '.join(unchecked)}.")
 
 
 def _ground_truth_doubt(groups: list[Group]) -> str:
