@@ -37,20 +37,14 @@ import numpy as np
 
 FORMAT = "mjx-atron-run/1"
 MANIFEST = "manifest.json"
+# each recorded array: its dtype, and its shape after (trials, periods), where "modules" is the
+# robot's module count
 ARRAYS = {
-    "reward": np.float32,
-    "action": np.int8,
-    "q": np.float32,
-    "com": np.float32,
-    "diverged": np.bool_,
-}
-# each array's shape after (trials, periods): "modules" is the robot's module count
-ARRAY_TAILS = {
-    "reward": (),
-    "action": ("modules",),
-    "q": ("modules", 3),
-    "com": (3,),
-    "diverged": (),
+    "reward": (np.float32, ()),
+    "action": (np.int8, ("modules",)),
+    "q": (np.float32, ("modules", 3)),
+    "com": (np.float32, (3,)),
+    "diverged": (np.bool_, ()),
 }
 TRIAL_FIELDS = [
     "index",
@@ -328,7 +322,7 @@ class RunWriter:
         tmp = self.path / "chunks" / f".{name}.tmp"
         shutil.rmtree(tmp, ignore_errors=True)
         tmp.mkdir()
-        for field, dtype in ARRAYS.items():
+        for field, (dtype, _) in ARRAYS.items():
             a = np.asarray(getattr(record, field))[: t1 - t0, :k].astype(dtype)
             write_npy(tmp / f"{field}.npy", a)
         shutil.rmtree(self.path / "chunks" / name, ignore_errors=True)  # a stale one, unlisted
@@ -387,8 +381,9 @@ def assemble_chunks(path: Path, manifest: dict, n_trials: int, lanes: int, n_mod
             n = min(lanes, n_trials - b * lanes)
             joined = np.concatenate(pieces, axis=1) if pieces else None
             if joined is None:
-                tail = tuple(n_modules if d == "modules" else d for d in ARRAY_TAILS[name])
-                joined = np.zeros((n, 0, *tail), ARRAYS[name])
+                dtype, tail = ARRAYS[name]
+                tail = tuple(n_modules if d == "modules" else d for d in tail)
+                joined = np.zeros((n, 0, *tail), dtype)
             parts[name].append(joined[:, :done])
     return {name: np.concatenate(p) for name, p in parts.items()}
 
