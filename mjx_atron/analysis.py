@@ -344,6 +344,36 @@ def held_velocity(codes, reward, period_s: float, min_held: int) -> dict:
     return {k: np.asarray(x, dtype=d) for (k, x), d in zip(out.items(), dtypes, strict=True)}
 
 
+def held_profile(codes, reward, period_s: float, max_position: int) -> dict:
+    """Velocity of each executed controller by its position in its run (1 = first period after a
+    change), positions >= max_position pooled into the last. codes, reward: (trials, periods).
+
+    Returns code (K,), position (P,) = 1..max_position, n_periods (K, P) and mean_velocity
+    (K, P; NaN where no period).
+    """
+    if max_position < 1:
+        raise ValueError(f"max_position must be >= 1, not {max_position}")
+    codes = np.atleast_2d(np.asarray(codes, dtype=np.int64))
+    reward = np.atleast_2d(np.asarray(reward, dtype=np.float64))
+    if codes.shape != reward.shape:
+        raise ValueError(f"codes shape {codes.shape} does not match reward's {reward.shape}")
+    pos = np.minimum(run_position(codes), max_position).ravel() - 1
+    c, v = codes.ravel(), reward.ravel() / period_s
+    uniq, k = np.unique(c, return_inverse=True)
+    n = np.zeros((uniq.size, max_position), np.int64)
+    total = np.zeros((uniq.size, max_position))
+    np.add.at(n, (k, pos), 1)
+    np.add.at(total, (k, pos), v)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = np.where(n > 0, total / n, np.nan)
+    return {
+        "code": uniq,
+        "position": np.arange(1, max_position + 1),
+        "n_periods": n,
+        "mean_velocity": mean,
+    }
+
+
 # -- statistics -----------------------------------------------------------------------------------
 
 

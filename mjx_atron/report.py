@@ -51,6 +51,7 @@ TOLERANCE = 0.10
 HELD_PERIODS = 10
 HELD_MIN_PERIODS = 20
 HELD_MIN_TRIALS = 2
+HELD_FIGURE_LINES = 6
 STRATEGY_ORDER = ("random", "normal", "accelerated")
 LEARNING = ("normal", "accelerated")
 COLOURS = {"random": "#7f7f7f", "normal": "#1f77b4", "accelerated": "#d62728"}
@@ -1888,7 +1889,7 @@ def write_report(
     doc = Doc()
     figures: list[str] = []
     _section_setup(doc, sweep, groups, cells, missing, man)
-    _section_landscapes(doc, groups)
+    _section_landscapes(doc, groups, out_dir, figures)
     _section_maps(doc, groups, cells, out_dir, figures)
     _section_traces(doc, groups, cells, out_dir, figures)
     _section_mean_velocity(doc, groups, cells, out_dir, figures)
@@ -2395,7 +2396,7 @@ def _resumes_text(resumes: list[dict] | None, start: dict | None = None) -> str:
     return text
 
 
-def _section_landscapes(doc, groups):
+def _section_landscapes(doc, groups, out_dir, figures):
     doc.h2(SECTIONS[1])
     doc.p(
         "Each controller (one action per active module) is run from the settled robot; the "
@@ -2453,7 +2454,7 @@ def _section_landscapes(doc, groups):
         ],
         rows,
     )
-    _landscape_check_table(doc, groups)
+    _landscape_check_table(doc, groups, out_dir, figures)
     if tight:
         doc.note(
             "The edge of the optimal set lies within the landscape's noise for "
@@ -2514,7 +2515,7 @@ def landscape_check(g: Group) -> dict | None:
     }
 
 
-def _landscape_check_table(doc, groups):
+def _landscape_check_table(doc, groups, out_dir, figures):
     checks = [(g, landscape_check(g)) for g in groups]
     checks = [(g, c) for g, c in checks if c is not None]
     if not checks:
@@ -2577,6 +2578,17 @@ def _landscape_check_table(doc, groups):
     )
     if unchecked:
         doc.note(f"Nothing held long enough to check in {', '.join(unchecked)}.")
+    for g, c in checks:
+        dis = [r["controller"] for r in c["controllers"] if r["disagrees"]]
+        if not dis:
+            continue
+        name = fig_held(g, dis[:HELD_FIGURE_LINES], out_dir)
+        doc.fig(
+            name,
+            f"{g.robot} ({g.physics}): velocity of the disagreeing controllers by how long the "
+            "trials had held them (points: at least 5 periods), against the landscape (dashed).",
+        )
+        figures.append(name)
 
 
 def _ground_truth_doubt(groups: list[Group]) -> str:
@@ -2592,6 +2604,36 @@ def _ground_truth_doubt(groups: list[Group]) -> str:
         f"the trials of {', '.join(hit)} held controllers whose held and landscape velocities "
         "fall on opposite sides of the optimal set's edge (section 2)"
     )
+
+
+def fig_held(g: Group, controllers: list[str], out_dir: Path) -> str:
+    """Velocity by position in the run of the executed controller, against the landscape's."""
+    from matplotlib.ticker import MaxNLocator
+
+    executed = an.executed_codes(g.run.action, g.active_idx)
+    prof = an.held_profile(executed, g.run.reward, g.period_s, HELD_PERIODS * 2)
+    fig, axes = _figure(8.0, 4.2)
+    ax = axes[0, 0]
+    colours = [f"C{i}" for i in range(10)]
+    for i, letters in enumerate(controllers):
+        code = an.letters_to_code(letters)
+        (k,) = np.flatnonzero(prof["code"] == code)
+        ok = prof["n_periods"][k] >= 5
+        colour = colours[i % len(colours)]
+        ax.plot(prof["position"][ok], prof["mean_velocity"][k][ok], "o-", color=colour,
+                ms=3, label=f"{letters}")  # fmt: skip
+        ax.axhline(float(g.land.velocity_of(code)), color=colour, ls="--", lw=1)
+    ax.axvline(HELD_PERIODS, color="#999", lw=0.8)
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set_xlabel(f"periods held in a row (the last point: {HELD_PERIODS * 2} or more)")
+    ax.set_ylabel("mean velocity (m/s)")
+    ax.set_ylim(bottom=0)
+    ax.set_title(f"{g.robot} ({g.physics}): held in the trials (points) against the landscape "
+                 "(dashed)", fontsize=10)  # fmt: skip
+    ax.legend(fontsize=8, ncol=2)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, out_dir, f"s2-held-{_safe(g.name)}.png")
 
 
 def _edge(land: GroundTruth) -> tuple[str, bool]:

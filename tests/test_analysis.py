@@ -344,3 +344,18 @@ def test_held_velocity_against_a_loop(rows, min_held):
         assert h["n_trials"][j] == len({i for i, _ in want[int(c)]})
         np.testing.assert_allclose(h["mean_velocity"][j], np.mean(vals))
         np.testing.assert_allclose(h["std_velocity"][j], np.std(vals), atol=1e-12)
+
+
+def test_held_profile_by_position_in_the_run():
+    codes = np.stack([seq("AAABBA"), seq("BBBBCC")])
+    reward = np.array([[1, 2, 3, 4, 5, 6], [10, 20, 30, 40, 50, 60]], float)
+    p = an.held_profile(codes, reward, 1.0, max_position=3)
+    np.testing.assert_array_equal(p["code"], [A, B, C])
+    np.testing.assert_array_equal(p["position"], [1, 2, 3])
+    np.testing.assert_array_equal(p["n_periods"], [[2, 1, 1], [2, 2, 2], [1, 1, 0]])
+    np.testing.assert_allclose(p["mean_velocity"][0], [3.5, 2, 3])  # A: p1 {1, 6}, p2 {2}, p3 {3}
+    np.testing.assert_allclose(p["mean_velocity"][1], [7, 12.5, 35])  # B: {4,10} {5,20} {30,40}
+    assert np.isnan(p["mean_velocity"][2, 2])
+    # pooled positions agree with held_velocity from the last one on
+    h = an.held_velocity(codes, reward, 1.0, 3)
+    np.testing.assert_allclose(h["mean_velocity"], p["mean_velocity"][:2, 2])

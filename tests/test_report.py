@@ -937,6 +937,10 @@ def test_the_landscape_is_checked_against_the_velocities_the_trials_held(built, 
         x for x in md.splitlines() if x.startswith("| two-wheeler | ussr2008 |") and "would" in x
     )
     assert "`RSS` would join" in line and "`SLR` would leave" in line
+    held_pngs = sorted(p.name for p in out2.glob("s2-held-*.png"))
+    assert held_pngs == ["s2-held-two-wheeler__ussr2008.png"]  # the one group that disagrees
+    assert (out2 / held_pngs[0]).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not list(out.glob("s2-held-*.png"))
 
 
 def test_where_the_trials_ended_is_the_final_controllers_share_of_the_best(built):
