@@ -44,6 +44,14 @@ def add_study_commands(sub, positive, float_in) -> None:
     )
     land.add_argument("--repeats", type=positive("repeats", int, 1000), default=2)
     land.add_argument(
+        "--warmup",
+        type=positive("warmup", int, 1000),
+        default=0,
+        help="periods of random controllers (each run its own) before each run's controller, so "
+        "runs start from the poses a random robot reaches rather than the spawn pose (default: "
+        "none)",
+    )
+    land.add_argument(
         "--limit",
         type=positive("limit", int, 10**8),
         default=729,
@@ -319,7 +327,9 @@ def cmd_landscape(args, usage_error, morphology_of) -> int:
         create_run_folder(out, allow_empty=True)  # (an empty one: killed before its checkpoint)
     print(
         f"{morph.name}: {k} active modules, {space:,} controllers; evaluating {how}, "
-        f"{args.repeats} repeats x {args.periods} periods, {args.physics} physics ..."
+        f"{args.repeats} repeats x {args.periods} periods"
+        + (f" after {args.warmup} periods of random controllers" if args.warmup else "")
+        + f", {args.physics} physics ..."
     )
     try:
         land = compute_landscape(
@@ -334,6 +344,7 @@ def cmd_landscape(args, usage_error, morphology_of) -> int:
             seed=args.seed,
             checkpoint=partial,
             log=lambda line: print(line, flush=True),
+            warmup=args.warmup,
         )
     except CheckpointError as e:
         raise usage_error(f"{e}; rerun with those options or choose a new --out") from None

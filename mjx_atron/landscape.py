@@ -58,6 +58,7 @@ class Landscape:
     repeats: int
     wall_s: float  # of every call that computed it (a resumed one's earlier calls included)
     calls: int = 1  # commands it took: 1 + resumes from a checkpoint
+    warmup: int = 0  # periods of random controllers each run began with (0: from the spawn pose)
 
     def order(self) -> np.ndarray:
         return np.argsort(-self.mean_velocity, kind="stable")
@@ -134,7 +135,8 @@ def _load_checkpoint(path: Path, settings: dict, n: int, periods: int):
         raise CheckpointError(f"cannot read the landscape checkpoint {path}: {e}") from None
     differ = sorted(k for k in settings.keys() | saved.keys() if settings.get(k) != saved.get(k))
     if differ:
-        was = ", ".join(f"{k}={saved.get(k)!r}" for k in differ if k != "runs")
+        was = ", ".join(f"{k}={saved[k]!r}" if k in saved else f"no {k}" for k in differ
+                        if k != "runs")  # fmt: skip
         was = f": it has {was}" if was else ""
         raise CheckpointError(
             f"the landscape checkpoint {path} was started with other settings "
@@ -167,17 +169,18 @@ def _save_checkpoint(
 class Evaluator:
     """Runs fixed controllers of one robot in batches: one compiled program per batch size."""
 
-    def __init__(self, morph: Morphology, physics: str, periods: int, config=None):
+    def __init__(self, morph: Morphology, physics: str, periods: int, config=None, warmup=0):
         self.morph = morph
         self.trial = Trial(build_robot(morph, physics), config or TrialConfig())
         self.periods = periods
+        self.warmup = warmup
         self.active = np.flatnonzero(morph.active)
         self.earlier_s, self.calls = 0.0, 1  # of the last velocities(), see there
         self.batch = 0  # the batch size the last velocities() ran in
         trial = self.trial
         qpos0 = jnp.asarray(trial.robot.mj_model.qpos0)
 
-        def one(action, yaw):
+        def one(action, yaw, warm=None):
             # Turn the robot about the vertical through its spawn position, then settle.
             c, s = jnp.cos(yaw / 2), jnp.sin(yaw / 2)
             turn = jnp.array([c, 0.0, 0.0, s])
@@ -187,6 +190,12 @@ class Evaluator:
             d = d.replace(qpos=qpos.astype(d.qpos.dtype))
             d = mjx.forward(trial.mx, d)
             d = trial.run_physics(d, jnp.zeros(trial.n_modules, jnp.int32), trial.settle_steps)
+            if warm is not None:  # the warm-up: a period of each of warm's (W, M) actions
+
+                def warm_period(d, a):
+                    return trial.run_physics(d, a, trial.period_steps), None
+
+                d, _ = jax.lax.scan(warm_period, d, warm)
 
             def period(d, _):
                 start = trial.com(d)
@@ -199,14 +208,16 @@ class Evaluator:
         self._one = jax.vmap(one)
         self._programs: dict[int, object] = {}  # compiled, by batch size (programs.py)
 
-    def _run(self, a: np.ndarray, y: np.ndarray) -> np.ndarray:
-        a, y = jnp.asarray(a), jnp.asarray(y)
+    def _run(self, a: np.ndarray, y: np.ndarray, w: np.ndarray | None = None) -> np.ndarray:
+        args = (jnp.asarray(a), jnp.asarray(y)) + (() if w is None else (jnp.asarray(w),))
         if len(a) not in self._programs:
             identity = f"{self.trial.fingerprint()}|{self.periods}"
+            if self.warmup:
+                identity += f"|warmup {self.warmup}"
             export = programs.exported_on(jax.default_backend())
             self._programs[len(a)], _ = programs.compiled("landscape", identity, self._one,
-                                                          (a, y), export=export)  # fmt: skip
-        return np.asarray(self._programs[len(a)](a, y))
+                                                          args, export=export)  # fmt: skip
+        return np.asarray(self._programs[len(a)](*args))
 
     def velocities(
         self,
@@ -217,20 +228,29 @@ class Evaluator:
         settings: dict | None = None,
         save_every_s: float = 10.0,
         log: Callable[[str], None] | None = None,
+        warm: np.ndarray | None = None,
     ) -> np.ndarray:
         """(C, periods) velocities of controllers codes (C, k), in batches of `batch`.
 
         checkpoint: a file to continue from (when it exists; its batch size is kept) and to
         save progress to; settings: what must match for a checkpoint to be continued.
+        warm: (C, warmup, k) actions of the warm-up periods, when the evaluator has them.
         """
         n = len(codes)
         actions = np.zeros((n, self.morph.n_modules), np.int32)
         actions[:, self.active] = codes
+        warm_actions = None
+        if self.warmup:
+            if warm is None or np.shape(warm) != (n, self.warmup, len(self.active)):
+                raise ValueError(f"warm must be ({n}, {self.warmup}, {len(self.active)}) actions")
+            warm_actions = np.zeros((n, self.warmup, self.morph.n_modules), np.int32)
+            warm_actions[:, :, self.active] = warm
         out, start = np.zeros((n, self.periods), np.float32), 0
         # what a checkpoint continued from had recorded: seconds of earlier calls, calls so far
         self.earlier_s, self.calls = 0.0, 1
         if checkpoint is not None:
-            settings = dict(settings or {}, runs=_digest(codes, yaw))
+            runs = (codes, yaw) + (() if warm_actions is None else (warm_actions,))
+            settings = dict(settings or {}, runs=_digest(*runs))
             if checkpoint.exists():
                 out, start, batch, self.earlier_s, calls = _load_checkpoint(
                     checkpoint, settings, n, self.periods
@@ -242,11 +262,13 @@ class Evaluator:
         t0, saved, first = time.perf_counter(), -math.inf, None  # the first batch is saved
         for s in range(start, n, batch):
             a, y = actions[s : s + batch], yaw[s : s + batch]
+            w = None if warm_actions is None else warm_actions[s : s + batch]
             k = len(a)
             if k < batch:  # pad the last batch so every call uses one compiled shape
                 a = np.concatenate([a, np.repeat(a[-1:], batch - k, 0)])
                 y = np.concatenate([y, np.repeat(y[-1:], batch - k, 0)])
-            out[s : s + k] = self._run(a, y)[:k]
+                w = None if w is None else np.concatenate([w, np.repeat(w[-1:], batch - k, 0)])
+            out[s : s + k] = self._run(a, y, w)[:k]
             now, done = time.perf_counter(), s + k
             if checkpoint is not None and (now - saved >= save_every_s or done == n):
                 try:
@@ -295,14 +317,25 @@ class _Part:
     yaw: np.ndarray  # (C * repeats,) headings, run r of controller c at c * repeats + r
     checkpoint: Path | None
     settings: dict
+    warm: np.ndarray | None = None  # (C * repeats, warmup, k) warm-up actions, or None
 
 
-def _plan(morph, physics, periods, repeats, limit, extra, seed, config, checkpoint):
+def warmup_actions(codes: np.ndarray, repeats: int, warmup: int, k: int, seed: int) -> np.ndarray:
+    """(C * repeats, warmup, k) uniformly random actions, each run's from its code and repeat."""
+    return np.stack([
+        np.random.default_rng([seed + 3, int(c), r]).integers(0, 3, (warmup, k))
+        for c in codes for r in range(repeats)
+    ]).astype(np.int32).reshape(len(codes) * repeats, warmup, k)  # fmt: skip
+
+
+def _plan(morph, physics, periods, repeats, limit, extra, seed, config, checkpoint, warmup=0):
     """(evaluator, parts, enumerated): what a landscape runs, in one or two checkpointed parts."""
     if periods < 2:
         raise ValueError("periods must be at least 2 (the first is dropped as the transient)")
+    if warmup < 0:
+        raise ValueError(f"warmup must be >= 0 periods, not {warmup}")
     k = int(morph.active.sum())
-    ev = Evaluator(morph, physics, periods, config)
+    ev = Evaluator(morph, physics, periods, config, warmup)
     settings = {
         "robot": morph.name,
         "morphology": _digest(json.dumps(morph.to_dict()).encode()),
@@ -314,22 +347,30 @@ def _plan(morph, physics, periods, repeats, limit, extra, seed, config, checkpoi
         "extras": len(extra),
         "config": repr(ev.trial.config),
     }
+    if warmup:  # (absent at 0: the checkpoints of landscapes from before the warm-up match)
+        settings["warmup"] = warmup
+
+    def warm(codes):
+        return warmup_actions(codes, repeats, warmup, k, seed) if warmup else None
+
     two_pi = 2 * math.pi
     if 3**k <= limit:  # (the headings and settings of every landscape before the split)
         codes = np.arange(3**k, dtype=np.int64)
         yaw = np.random.default_rng(seed + 1).uniform(0, two_pi, len(codes) * repeats)
-        return ev, [_Part(codes, yaw.astype(np.float32), checkpoint, settings)], True
+        return ev, [_Part(codes, yaw.astype(np.float32), checkpoint, settings, warm(codes))], True
     del settings["extras"]  # the sample does not depend on them
     sample = sampled_codes(k, limit, seed)
     yaw = np.random.default_rng(seed + 1).uniform(0, two_pi, len(sample) * repeats)
-    parts = [_Part(sample, yaw.astype(np.float32), checkpoint, dict(settings, part="sample"))]
+    parts = [_Part(sample, yaw.astype(np.float32), checkpoint, dict(settings, part="sample"),
+                   warm(sample))]  # fmt: skip
     extras = extra_codes(extra, sample)
     if len(extras):  # each extra's headings depend on its code alone, not on the other extras
         yaw = np.concatenate(
             [np.random.default_rng([seed + 2, int(c)]).uniform(0, two_pi, repeats) for c in extras]
         )
         cp = checkpoint_files(checkpoint)[1] if checkpoint is not None else None
-        parts.append(_Part(extras, yaw.astype(np.float32), cp, dict(settings, part="extras")))
+        parts.append(_Part(extras, yaw.astype(np.float32), cp, dict(settings, part="extras"),
+                           warm(extras)))  # fmt: skip
     return ev, parts, False
 
 
@@ -339,7 +380,8 @@ def _run_part(ev, part, repeats, batch, save_every_s, log):
     codes = np.repeat(_digits(part.codes, k), repeats, axis=0)
     if batch <= 0:
         batch = min(len(codes), 64 if jax.default_backend() == "cpu" else 8192)
-    v = ev.velocities(codes, part.yaw, batch, part.checkpoint, part.settings, save_every_s, log)
+    v = ev.velocities(codes, part.yaw, batch, part.checkpoint, part.settings, save_every_s, log,
+                      part.warm)  # fmt: skip
     return v, ev.earlier_s, ev.calls
 
 
@@ -386,17 +428,20 @@ def compute_landscape(
     checkpoint: Path | None = None,
     save_every_s: float = 10.0,
     log: Callable[[str], None] | None = None,
+    warmup: int = 0,
 ) -> Landscape:
     """Evaluate every controller (or a sample, then the extras it lacks) and mark the optimal set.
 
     checkpoint: continue from this file (and its extras' twin, `checkpoint_files`) when it holds
     a checkpoint of the same computation (else CheckpointError), and save progress there every
-    save_every_s; the caller removes them once the landscape is written.
+    save_every_s; the caller removes them once the landscape is written. warmup: periods of
+    random controllers (each run's own, drawn from its code and repeat) between the settle and
+    the controller, so that runs start from the poses a random robot reaches.
     """
     start = time.perf_counter()
     k = int(morph.active.sum())
     ev, parts, enumerated = _plan(morph, physics, periods, repeats, limit, extra, seed, config,
-                                  checkpoint)  # fmt: skip
+                                  checkpoint, warmup)  # fmt: skip
     runs = [_run_part(ev, parts[0], repeats, batch, save_every_s, log)]
     for part in parts[1:]:  # in the sample's batches (the checkpoint's, if it had one): one program
         runs.append(_run_part(ev, part, repeats, ev.batch, save_every_s, log))
@@ -423,6 +468,7 @@ def compute_landscape(
         repeats,
         sum(r[1] for r in runs) + time.perf_counter() - start,
         max(r[2] for r in runs),
+        warmup,
     )
 
 
@@ -505,6 +551,7 @@ def write_landscape(land: Landscape, morph: Morphology, out: Path) -> None:
         "method": "enumerated" if land.enumerated else "sampled uniformly, plus extras",
         "periods": land.periods,
         "repeats": land.repeats,
+        "warmup_periods": land.warmup,
         "tolerance": land.tolerance,
         "best": land.controllers[order[0]],
         "best_velocity": float(land.mean_velocity.max()),

@@ -111,3 +111,24 @@ def test_a_sample_computed_before_its_extras_gives_the_landscape_computed_in_one
         precompute_sample(morph, "realistic", checkpoint=partial, **dict(args, repeats=2))
     with pytest.raises(ValueError, match="there is no sample"):
         precompute_sample(morph, "realistic", checkpoint=partial, **dict(args, limit=27))
+
+
+def test_a_warm_up_runs_its_actions_before_the_controller():
+    """A warm-up of W periods of the controller itself gives the last periods of a run W periods
+    longer without one; warm-up actions are each run's own, drawn from its code and repeat.
+    """
+    from mjx_atron.landscape import Evaluator, warmup_actions
+
+    morph = get_robot("two-wheeler")
+    codes = np.array([[0, 2, 1], [0, 1, 2], [1, 1, 1]], np.int32)
+    yaw = np.array([0.3, 1.1, 2.0], np.float32)
+    plain = Evaluator(morph, "realistic", 3).velocities(codes, yaw, batch=3)
+    warmed = Evaluator(morph, "realistic", 2, warmup=1)
+    v = warmed.velocities(codes, yaw, batch=3, warm=codes[:, None, :])
+    np.testing.assert_allclose(v, plain[:, 1:], rtol=1e-5, atol=1e-7)
+    with pytest.raises(ValueError, match="warm must be"):
+        warmed.velocities(codes, yaw, batch=3)
+    a = warmup_actions(np.array([5, 7]), 2, 4, 3, seed=1)
+    assert a.shape == (4, 4, 3) and set(np.unique(a)) <= {0, 1, 2}
+    np.testing.assert_array_equal(a[2:], warmup_actions(np.array([7]), 2, 4, 3, seed=1))
+    assert not np.array_equal(a[0], a[1])  # the repeats differ

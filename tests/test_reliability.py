@@ -487,6 +487,9 @@ def test_a_killed_landscape_resumes_to_the_uninterrupted_one(tmp_path):
     assert_usage_error(cli(*land, "--out", out), "already exists", "--resume")
     assert_usage_error(cli(*land, "--seed", "2", "--out", out, "--resume"),
                        "seed", "it has", "seed=1")  # fmt: skip
+    assert_usage_error(cli(*land, "--warmup", "3", "--out", out, "--resume"),
+                       "runs, warmup differ: it has no warmup")  # fmt: skip
+    assert_usage_error(cli(*land, "--warmup", "0", "--out", out, "--resume"), "warmup must be > 0")
     r = cli(*land, "--out", out, "--resume")
     assert r.returncode == 0, r.stderr
     assert "continuing from landscape.partial.npz" in r.stdout and " over 2 calls; " in r.stdout
