@@ -315,6 +315,15 @@ def run_position(codes) -> np.ndarray:
     return out.reshape(codes.shape)
 
 
+def _codes_and_reward(codes, reward) -> tuple[np.ndarray, np.ndarray]:
+    """(trials, periods) int64 codes and float64 rewards of one trial or many, checked alike."""
+    codes = np.atleast_2d(np.asarray(codes, dtype=np.int64))
+    reward = np.atleast_2d(np.asarray(reward, dtype=np.float64))
+    if codes.shape != reward.shape:
+        raise ValueError(f"codes shape {codes.shape} does not match reward's {reward.shape}")
+    return codes, reward
+
+
 def held_velocity(codes, reward, period_s: float, min_held: int) -> dict:
     """Per executed controller held >= min_held periods: sample size and velocity (m/s).
 
@@ -324,10 +333,7 @@ def held_velocity(codes, reward, period_s: float, min_held: int) -> dict:
     """
     if min_held < 1:
         raise ValueError(f"min_held must be >= 1, not {min_held}")
-    codes = np.atleast_2d(np.asarray(codes, dtype=np.int64))
-    reward = np.atleast_2d(np.asarray(reward, dtype=np.float64))
-    if codes.shape != reward.shape:
-        raise ValueError(f"codes shape {codes.shape} does not match reward's {reward.shape}")
+    codes, reward = _codes_and_reward(codes, reward)
     held = run_position(codes) >= min_held
     trial = np.broadcast_to(np.arange(codes.shape[0])[:, None], codes.shape)
     c, v, tr = codes[held], reward[held] / period_s, trial[held]
@@ -353,10 +359,7 @@ def held_profile(codes, reward, period_s: float, max_position: int) -> dict:
     """
     if max_position < 1:
         raise ValueError(f"max_position must be >= 1, not {max_position}")
-    codes = np.atleast_2d(np.asarray(codes, dtype=np.int64))
-    reward = np.atleast_2d(np.asarray(reward, dtype=np.float64))
-    if codes.shape != reward.shape:
-        raise ValueError(f"codes shape {codes.shape} does not match reward's {reward.shape}")
+    codes, reward = _codes_and_reward(codes, reward)
     pos = np.minimum(run_position(codes), max_position).ravel() - 1
     c, v = codes.ravel(), reward.ravel() / period_s
     uniq, k = np.unique(c, return_inverse=True)
