@@ -265,9 +265,8 @@ class Evaluator:
             w = None if warm_actions is None else warm_actions[s : s + batch]
             k = len(a)
             if k < batch:  # pad the last batch so every call uses one compiled shape
-                a = np.concatenate([a, np.repeat(a[-1:], batch - k, 0)])
-                y = np.concatenate([y, np.repeat(y[-1:], batch - k, 0)])
-                w = None if w is None else np.concatenate([w, np.repeat(w[-1:], batch - k, 0)])
+                a, y = _pad(a, batch), _pad(y, batch)
+                w = None if w is None else _pad(w, batch)
             out[s : s + k] = self._run(a, y, w)[:k]
             now, done = time.perf_counter(), s + k
             if checkpoint is not None and (now - saved >= save_every_s or done == n):
@@ -289,6 +288,11 @@ class Evaluator:
             if first is None:
                 first = (time.perf_counter(), done)
         return out
+
+
+def _pad(x: np.ndarray, n: int) -> np.ndarray:
+    """The rows of x, its last one repeated up to n rows."""
+    return np.concatenate([x, np.repeat(x[-1:], n - len(x), 0)])
 
 
 def _quat_mul(a, b):

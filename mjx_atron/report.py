@@ -565,7 +565,8 @@ class Group:
     land_note: str = ""
     codes: np.ndarray | None = None  # (trials, periods) preferred controller codes
     trials: list = field(default_factory=list)  # per-trial dicts
-    held: dict | None = None  # an.held_velocity of the executed controllers (HELD_PERIODS)
+    executed: np.ndarray | None = None  # (trials, periods) executed controller codes
+    check: dict | None = None  # landscape_check, once the trials are analysed
 
     @property
     def active_idx(self) -> np.ndarray:
@@ -601,8 +602,7 @@ def _analyse_trials(g: Group) -> None:
     run = g.run
     g.codes = an.controller_codes(run.q, g.active_idx) if g.n_periods else None
     if g.n_periods:
-        executed = an.executed_codes(run.action, g.active_idx)
-        g.held = an.held_velocity(executed, run.reward, g.period_s, HELD_PERIODS)
+        g.executed = an.executed_codes(run.action, g.active_idx)
     opt = g.land.optimal_codes if g.land is not None else None
     lo, hi = g.window
     try:
@@ -660,6 +660,7 @@ def _analyse_trials(g: Group) -> None:
                     rec["convergence_time_s"] = an.convergence_time_s(conv + start, g.period_s)
                     rec["n_transitions_to_convergence"] = sum(1 for x in tr if x[0] <= conv + start)
         g.trials.append(rec)
+    g.check = landscape_check(g)
 
 
 def _main_cells(cells: list[dict], strategy: str) -> list[int]:
@@ -1956,7 +1957,7 @@ def write_report(
             for g in groups
         },
         "landscape_notes": {g.name: g.land_note for g in groups if g.land_note},
-        "landscape_check": {g.name: landscape_check(g) for g in groups},
+        "landscape_check": {g.name: g.check for g in groups},
         "window_min": {g.name: list(g.window) for g in groups},
         "cells": cell_rows,
         "trials": [
@@ -2474,9 +2475,9 @@ def landscape_check(g: Group) -> dict | None:
     a disagreeing one would join (leave) the optimal set when its held velocity is (not) within
     TOLERANCE of that best.
     """
-    if g.land is None or g.held is None:
+    if g.land is None or g.executed is None:
         return None
-    h, land = g.held, g.land
+    h, land = an.held_velocity(g.executed, g.run.reward, g.period_s, HELD_PERIODS), g.land
     best = land.best[1]
     enough = (h["n_periods"] >= HELD_MIN_PERIODS) & (h["n_trials"] >= HELD_MIN_TRIALS)
     rows, unevaluated = [], 0
@@ -2516,7 +2517,7 @@ def landscape_check(g: Group) -> dict | None:
 
 
 def _landscape_check_table(doc, groups, out_dir, figures):
-    checks = [(g, landscape_check(g)) for g in groups]
+    checks = [(g, g.check) for g in groups]
     checks = [(g, c) for g, c in checks if c is not None]
     if not checks:
         return
@@ -2595,7 +2596,7 @@ def _ground_truth_doubt(groups: list[Group]) -> str:
     """A note naming the groups whose held controllers cross the optimal set's edge (section 2)."""
     hit = []
     for g in groups:
-        check = landscape_check(g)
+        check = g.check
         if check and any(r["would_join"] or r["would_leave"] for r in check["controllers"]):
             hit.append(g.robot)
     if not hit:
@@ -2610,8 +2611,7 @@ def fig_held(g: Group, controllers: list[str], out_dir: Path) -> str:
     """Velocity by position in the run of the executed controller, against the landscape's."""
     from matplotlib.ticker import MaxNLocator
 
-    executed = an.executed_codes(g.run.action, g.active_idx)
-    prof = an.held_profile(executed, g.run.reward, g.period_s, HELD_PERIODS * 2)
+    prof = an.held_profile(g.executed, g.run.reward, g.period_s, HELD_PERIODS * 2)
     fig, axes = _figure(8.0, 4.2)
     ax = axes[0, 0]
     colours = [f"C{i}" for i in range(10)]
