@@ -1580,8 +1580,9 @@ class Comparison:
         label = "six non-snake robots: trials converged within 60 min"
         partial = len(present) < len(others)
         why = ""
+        # only the rows that count convergence to the landscapes' optimal sets carry the doubt
         doubt = _ground_truth_doubt([by_robot[r] for r in present])
-        note = "; ".join(x for x in (note, doubt) if x)
+        conv_note = "; ".join(x for x in (note, doubt) if x)
         if partial:
             why = f"the sweep has {len(present)} of the {len(others)} non-snake robots"
             if self.not_run_yet(physics, [r for r in others if r not in present]):
@@ -1613,7 +1614,7 @@ class Comparison:
                     f"{100 * (k / n - ref['value'] / ref['of']):+.0f} points",
                     f"Fisher exact vs {ref['value']}/{ref['of']}: P = {_p(p)}",
                     status,
-                    "; ".join(x for x in (why, note) if x),
+                    "; ".join(x for x in (why, conv_note) if x),
                 )
             )
         ref = pn["nonsnake_mean_convergence_below_s"]["value"]
@@ -1645,7 +1646,7 @@ class Comparison:
                     f"{m - ref:+.0f} s vs the bound",
                     "mean vs the bound (CI wholly above: differs)",
                     NOT_COMPARABLE if partial else self.limit(st),
-                    "; ".join(x for x in (why, note) if x),
+                    "; ".join(x for x in (why, conv_note) if x),
                 )
             )
 
@@ -1772,7 +1773,7 @@ class Comparison:
                     f"{m - ref:+.0f} s" if c.size else "-",
                     test,
                     self.limit(status),
-                    note,
+                    "; ".join(x for x in (note, _ground_truth_doubt([g])) if x),
                 )
             )
 

@@ -888,6 +888,22 @@ def test_robots_a_sweep_has_not_run_yet_are_said_to_be_not_run_yet(tmp_path):
     assert "**The sweep is unfinished: 2 of its 3 groups have run.**" in text
 
 
+def _disagreeing_copy(sweep_dir, tmp_path, physics):
+    """A copy of the sweep whose two-wheeler (under `physics`) held RSS as fast as the optimal
+    set and SLR slow, against their landscape velocities.
+    """
+    copy = tmp_path / "sweep"
+    shutil.copytree(sweep_dir, copy, ignore=shutil.ignore_patterns("report"))
+    group = copy / "groups" / f"two-wheeler__{physics}"
+    action, reward = np.load(group / "action.npy"), np.load(group / "reward.npy")
+    codes = np.array([[code_to_letters(int(c), 3) for c in row] for row in
+                      action.astype(int) @ np.array([9, 3, 1])])  # fmt: skip
+    reward[codes == "RSS"] = 0.0305 * PERIOD_S
+    reward[codes == "SLR"] = 0.004 * PERIOD_S
+    np.save(group / "reward.npy", reward)
+    return copy
+
+
 def test_the_landscape_is_checked_against_the_velocities_the_trials_held(built, tmp_path):
     sweep_dir, out, _, _ = built
     summary = json.loads((out / "summary.json").read_text())
@@ -899,16 +915,7 @@ def test_the_landscape_is_checked_against_the_velocities_the_trials_held(built, 
     }
     assert {"SSS", "RSS"} <= held  # the random trials' two long runs
 
-    # make the ussr2008 two-wheeler's RSS as fast as the optimal set and its SLR slow when held
-    copy = tmp_path / "sweep"
-    shutil.copytree(sweep_dir, copy, ignore=shutil.ignore_patterns("report"))
-    group = copy / "groups" / "two-wheeler__ussr2008"
-    action, reward = np.load(group / "action.npy"), np.load(group / "reward.npy")
-    codes = np.array([[code_to_letters(int(c), 3) for c in row] for row in
-                      action.astype(int) @ np.array([9, 3, 1])])  # fmt: skip
-    reward[codes == "RSS"] = 0.0305 * PERIOD_S
-    reward[codes == "SLR"] = 0.004 * PERIOD_S
-    np.save(group / "reward.npy", reward)
+    copy = _disagreeing_copy(sweep_dir, tmp_path, "ussr2008")
     old = report._compute_landscape
     report._compute_landscape = lambda *a, **k: pytest.fail("the landscapes are cached")
     try:
@@ -941,6 +948,27 @@ def test_the_landscape_is_checked_against_the_velocities_the_trials_held(built, 
     assert held_pngs == ["s2-held-two-wheeler__ussr2008.png"]  # the one group that disagrees
     assert (out2 / held_pngs[0]).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert not list(out.glob("s2-held-*.png"))
+
+
+def test_only_the_convergence_rows_are_told_the_trials_dispute_the_landscape(
+    built, tmp_path, monkeypatch
+):
+    """The note naming the two-wheeler goes on the rows that count convergence over the six
+    robots; the wheeled-against-legged row after them compares learned velocities and has none.
+    """
+    sweep_dir, _, _, _ = built
+    copy = _disagreeing_copy(sweep_dir, tmp_path, "realistic")
+    monkeypatch.setattr(report, "LEGGED", ("quadrupedal-4active",))  # gives the wheeled row
+    out = report.write_report(copy, out_dir=tmp_path / "r", log=lambda m: None)
+    rows = json.loads((out / "summary.json").read_text())["paper_comparison"]
+    realistic = {r["result"]: r for r in rows if r["physics"] == "realistic"}
+    wheeled = realistic["wheeled (two-wheeler) faster than legged robots (learned window velocity)"]
+    assert wheeled["status"] != report.NOT_COMPARABLE
+    noted = {r for r, row in realistic.items() if "held controllers" in row["note"]}
+    assert noted == {
+        "six non-snake robots: trials converged within 60 min",
+        "six non-snake robots: mean convergence time under 15 min",
+    }
 
 
 def test_where_the_trials_ended_is_the_final_controllers_share_of_the_best(built):
