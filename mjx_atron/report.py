@@ -1315,6 +1315,7 @@ class Comparison:
     def build(self) -> list[dict]:
         for physics in self.presets():
             self.quad4(physics)
+            self.quad4_velocity(physics)
             self.table1(physics)
             self.seven(physics)
         return self.rows
@@ -1389,6 +1390,39 @@ class Comparison:
                 f"{a.mean():.0f} vs {b.mean():.0f} s)",
                 f"{a.mean() - b.mean():.0f} s",
                 "Welch t, two-sided",
+                self.limit(status),
+                self.short_note if self.too_short else "",
+            )
+        )
+
+    def quad4_velocity(self, physics):
+        """The paper's 'accelerated learning on average reaches a higher velocity' (Sec. 3.2)."""
+        label = "4-active quadrupedal: accelerated reaches a higher velocity than normal"
+        g = self.quad4_group(physics)
+        v = {}
+        if g is not None:
+            for s in LEARNING:
+                v[s] = np.array([g.trials[r]["velocity"] for r in self.main_rows(g, s)])
+        if g is None or min(x.size for x in v.values()) < 2:
+            why = self.lacks_quad4(physics) if g is None else "needs 2+ trials of both strategies"
+            self.rows.append(_row(label, physics, "yes", "-", "-", "-", NOT_COMPARABLE, why))
+            return
+        a, b = v["accelerated"], v["normal"]
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            p = float(stats.ttest_ind(a, b, equal_var=False, alternative="greater").pvalue)
+            p_rev = float(stats.ttest_ind(a, b, equal_var=False, alternative="less").pvalue)
+        status = AGREES if p < 0.05 else DIFFERS if p_rev < 0.05 else INCONCLUSIVE
+        w0, w1 = g.window
+        self.rows.append(
+            _row(
+                label,
+                physics,
+                "yes",
+                f"accelerated {a.mean():.4f} vs normal {b.mean():.4f} m/s over minutes "
+                f"{w0:g}-{w1:g}, P = {_p(p)}",
+                f"{a.mean() - b.mean():+.4f} m/s",
+                "Welch t, one-sided (accelerated > normal)",
                 self.limit(status),
                 self.short_note if self.too_short else "",
             )

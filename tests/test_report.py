@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
+from scipy import stats as scipy_stats
 
 from mjx_atron import report, results
 from mjx_atron.analysis import code_to_letters
@@ -381,6 +382,18 @@ def test_paper_comparison_statuses(built):
     assert real[welch]["status"] == "agrees"
     wheel = "two-wheeler: learning beats random (window velocity, one-sided Welch)"
     assert real[wheel]["status"] == "agrees"
+    # accelerated's higher velocity (Sec. 3.2): scipy's one-sided Welch on the window velocities
+    trials = json.loads((out / "summary.json").read_text())["trials"]
+    v = {s: [t["velocity"] for t in trials if t["robot"] == "quadrupedal-4active" and
+             t["strategy"] == s] for s in ("accelerated", "normal")}  # fmt: skip
+    p = scipy_stats.ttest_ind(v["accelerated"], v["normal"], equal_var=False,
+                              alternative="greater").pvalue  # fmt: skip
+    faster = real["4-active quadrupedal: accelerated reaches a higher velocity than normal"]
+    assert f"P = {report._p(p)}" in faster["ours"]
+    assert faster["status"] == ("agrees" if p < 0.05 else "inconclusive")
+    assert "lacks the 4-active quadrupedal" in next(
+        r["note"] for r in rows if r["physics"] == "ussr2008" and r["result"] == faster["result"]
+    )
     absent = next(r for r in real.values() if r["result"].startswith("snake-4, bipedal"))
     assert absent["status"] == "not comparable" and "lacks" in absent["note"]
     statuses = {r["status"] for r in rows}
