@@ -27,8 +27,10 @@ import hashlib
 import json
 import os
 import platform
+import shlex
 import shutil
 import subprocess
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -116,6 +118,19 @@ def _git(*args: str) -> str:
         ).stdout.strip()
     except (OSError, subprocess.SubprocessError):
         return ""
+
+
+def command_line(argv: list[str] | None = None) -> str:
+    """The command that made a run, as a user would type it again: `python -m mjx_atron ...`
+    and the installed script both read `mjx-atron ...`, quoted for a shell.
+    """
+    argv = list(sys.argv if argv is None else argv)
+    if argv and (
+        Path(argv[0]).name == "mjx-atron"
+        or (Path(argv[0]).name == "__main__.py" and Path(argv[0]).parent.name == "mjx_atron")
+    ):
+        argv[0] = "mjx-atron"
+    return shlex.join(argv)
 
 
 def environment() -> dict:

@@ -385,7 +385,7 @@ def execute_run(request: RunRequest, progress: bool = True):
     0 alone shows progress (of its own part) and prints the summary.
     """
     from mjx_atron import distributed
-    from mjx_atron.results import load_run
+    from mjx_atron.results import command_line, load_run
     from mjx_atron.runner import TrialSpec
     from mjx_atron.trial import TrialConfig
 
@@ -416,7 +416,7 @@ def execute_run(request: RunRequest, progress: bool = True):
             "epsilon": request.epsilon,
             "seed": request.seed,
             "q_init": list(request.q_init) if request.q_init else None,
-            "command": " ".join(sys.argv),
+            "command": command_line(),
         }
     }
     leader = distributed.is_leader()

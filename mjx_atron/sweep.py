@@ -32,7 +32,6 @@ from __future__ import annotations
 import contextlib
 import json
 import math
-import sys
 import time
 import tomllib
 from dataclasses import dataclass
@@ -381,6 +380,7 @@ def execute_sweep(
     from mjx_atron.results import (
         RunFolderError,
         call_record,
+        command_line,
         create_run_folder,
         environment,
         resume_record,
@@ -426,7 +426,7 @@ def execute_sweep(
             for g, cs in groups.items()
         },
         "environment": environment(),
-        "command": " ".join(sys.argv),
+        "command": command_line(),
         "pack": pack,
         "resumes": [],
     }
@@ -435,7 +435,7 @@ def execute_sweep(
     if not had_calls:  # started before commands were timed: how many ran untimed
         manifest["untimed_commands"] = len(manifest.get("resumes", [])) + 1
     if recorded is not None:
-        this = resume_record(environment()) | {"command": " ".join(sys.argv)}
+        this = resume_record(environment()) | {"command": command_line()}
         manifest["resumes"] = [*manifest.get("resumes", []), this]
     # every command's wall time (a stopped one's too), so that a resumed sweep's total is known
     manifest["calls"] = [*manifest.get("calls", []), call_record()]

@@ -377,7 +377,8 @@ def test_a_killed_sweep_resumes_keeping_its_complete_groups(sweep_reference, tmp
     assert r.returncode == 0, r.stderr
     assert (out / "groups" / kept / "reward.npy").stat().st_mtime_ns == before  # not rerun
     (resumed,) = json.loads((out / "sweep.json").read_text())["resumes"]
-    assert "--resume" in resumed["command"] and resumed["environment"]["platform"] == "cpu"
+    assert resumed["command"] == f"mjx-atron sweep {sweep} --out {out} --resume --quiet"
+    assert resumed["environment"]["platform"] == "cpu"
     for group in json.loads((ref / "sweep.json").read_text())["groups"]:
         assert_same_runs(ref / "groups" / group, out / "groups" / group)
     # killed before even its sweep.json was written (sweep.toml and cells.csv come first)

@@ -190,3 +190,19 @@ def test_fuzzed_grids_on_a_valid_file(grid):
         parse_sweep(data, "fuzz.toml")
     except SweepError as e:
         assert "\n" not in str(e)
+
+
+def test_the_recorded_command_reads_as_a_user_would_type_it():
+    from pathlib import Path
+
+    from mjx_atron.results import command_line
+
+    main = str(Path(mjx_atron.__file__).with_name("__main__.py"))  # python -m mjx_atron
+    assert command_line([main, "sweep", "my sweep.toml", "--out", "x"]) == (
+        "mjx-atron sweep 'my sweep.toml' --out x"
+    )
+    assert command_line(["/venv/bin/mjx-atron", "run", "--robot", "walker"]) == (
+        "mjx-atron run --robot walker"
+    )
+    assert command_line(["/usr/bin/pytest", "-q"]) == "/usr/bin/pytest -q"
+    assert command_line(["/x/other/__main__.py", "-q"]) == "/x/other/__main__.py -q"
