@@ -1420,7 +1420,7 @@ class Comparison:
                 physics,
                 "yes",
                 f"accelerated {a.mean():.4f} vs normal {b.mean():.4f} m/s over minutes "
-                f"{w0:g}-{w1:g}, P = {_p(p)}",
+                f"{w0:.3g}-{w1:.3g}, P = {_p(p)}",
                 f"{a.mean() - b.mean():+.4f} m/s",
                 "Welch t, one-sided (accelerated > normal)",
                 self.limit(status),
