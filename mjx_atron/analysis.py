@@ -123,6 +123,15 @@ def codes_to_digits(codes, n_active: int) -> np.ndarray:
     return (codes[..., None] // powers) % N_ACTIONS
 
 
+def digits_to_codes(digits) -> np.ndarray:
+    """Integer codes (...) of actions (..., n_active), first active module first: the inverse of
+    codes_to_digits.
+    """
+    digits = np.asarray(digits, dtype=np.int64)
+    powers = N_ACTIONS ** np.arange(digits.shape[-1] - 1, -1, -1, dtype=np.int64)
+    return digits @ powers
+
+
 def code_to_letters(code, n_active: int):
     """Letters of a code (str), or of an array of codes (array of str), e.g. (5, 3) -> "SRL"."""
     digits = codes_to_digits(code, n_active)
@@ -145,9 +154,8 @@ def controller_codes(q, active=None, letters: bool = False) -> np.ndarray:
     if q.ndim < 3 or q.shape[-1] != N_ACTIONS:
         raise ValueError(f"q must be (..., periods, modules, 3), got shape {q.shape}")
     idx = active_indices(active, q.shape[-2])
-    prefer = np.argmax(q[..., idx, :], axis=-1).astype(np.int64)  # ties: lowest index
-    powers = N_ACTIONS ** np.arange(idx.size - 1, -1, -1, dtype=np.int64)
-    codes = prefer @ powers if idx.size else np.zeros(prefer.shape[:-1], np.int64)
+    prefer = np.argmax(q[..., idx, :], axis=-1)  # ties: lowest index
+    codes = digits_to_codes(prefer) if idx.size else np.zeros(prefer.shape[:-1], np.int64)
     return code_to_letters(codes, idx.size) if letters else codes
 
 
@@ -157,8 +165,7 @@ def executed_codes(action, active=None) -> np.ndarray:
     if action.ndim < 2:
         raise ValueError(f"action must be (..., periods, modules), got shape {action.shape}")
     idx = active_indices(active, action.shape[-1])
-    powers = N_ACTIONS ** np.arange(idx.size - 1, -1, -1, dtype=np.int64)
-    return action[..., idx].astype(np.int64) @ powers
+    return digits_to_codes(action[..., idx])
 
 
 def optimal_codes(optimal_set: Iterable, n_active: int | None = None) -> np.ndarray:

@@ -1233,6 +1233,17 @@ def _row(result, physics, paper, ours, diff, test, status, note=""):
     }
 
 
+def _greater(a, b) -> tuple[float, str]:
+    """One-sided Welch P that a's mean exceeds b's, and the claim's status: agrees when it does
+    significantly, differs when b's exceeds a's significantly, else inconclusive.
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        p = float(stats.ttest_ind(a, b, equal_var=False, alternative="greater").pvalue)
+        p_rev = float(stats.ttest_ind(a, b, equal_var=False, alternative="less").pvalue)
+    return p, AGREES if p < 0.05 else DIFFERS if p_rev < 0.05 else INCONCLUSIVE
+
+
 def _status_one_sample(x, value) -> tuple[str, str, float]:
     """(status, test text, P) of a one-sample t test of x's mean against value."""
     x = np.asarray(x, float)
@@ -1408,11 +1419,7 @@ class Comparison:
             self.rows.append(_row(label, physics, "yes", "-", "-", "-", NOT_COMPARABLE, why))
             return
         a, b = v["accelerated"], v["normal"]
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            p = float(stats.ttest_ind(a, b, equal_var=False, alternative="greater").pvalue)
-            p_rev = float(stats.ttest_ind(a, b, equal_var=False, alternative="less").pvalue)
-        status = AGREES if p < 0.05 else DIFFERS if p_rev < 0.05 else INCONCLUSIVE
+        p, status = _greater(a, b)
         w0, w1 = g.window
         self.rows.append(
             _row(
@@ -1559,15 +1566,8 @@ class Comparison:
                     statuses.append(NOT_COMPARABLE)
                     parts.append(f"{s} {vl.mean():.4f} vs random {vr.mean():.4f} m/s (n < 2)")
                     continue
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore")
-                    p = float(
-                        stats.ttest_ind(vl, vr, equal_var=False, alternative="greater").pvalue
-                    )
-                    p_rev = float(
-                        stats.ttest_ind(vl, vr, equal_var=False, alternative="less").pvalue
-                    )
-                statuses.append(AGREES if p < 0.05 else DIFFERS if p_rev < 0.05 else INCONCLUSIVE)
+                p, status = _greater(vl, vr)
+                statuses.append(status)
                 parts.append(f"{s} {vl.mean():.4f} vs random {vr.mean():.4f} m/s, P = {_p(p)}")
                 diffs.append(f"{s} {vl.mean() - vr.mean():+.4f}")
             if not statuses:
@@ -1748,17 +1748,7 @@ class Comparison:
                 )
             else:
                 fastest = max(vl, key=lambda r: vl[r].mean())
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore")
-                    p = float(
-                        stats.ttest_ind(
-                            vw, vl[fastest], equal_var=False, alternative="greater"
-                        ).pvalue
-                    )
-                    p_rev = float(
-                        stats.ttest_ind(vw, vl[fastest], equal_var=False, alternative="less").pvalue
-                    )
-                st = AGREES if p < 0.05 else DIFFERS if p_rev < 0.05 else INCONCLUSIVE
+                p, st = _greater(vw, vl[fastest])
                 self.rows.append(
                     _row(
                         label,
@@ -2562,7 +2552,8 @@ def _landscape_check_table(doc, groups, out_dir, figures):
         f"every controller the trials' modules executed (exploration included) {HELD_PERIODS} "
         f"or more periods in a row, over at least {HELD_MIN_PERIODS} such periods of "
         f"{HELD_MIN_TRIALS} or more trials, the table "
-        "sets its mean velocity from the 10th period in a row on beside the landscape's. It "
+        f"sets its mean velocity from the {HELD_PERIODS}th period in a row on beside the "
+        "landscape's. It "
         f"disagrees where the two differ by more than {TOLERANCE:.0%} of the landscape's best. "
         "Held controllers are the ones learners preferred, so the sample leans to the fast ones; "
         "where it disagrees and a controller would change sides of the optimal set's edge, "
