@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Make ./.venv with a Python >= 3.12 and install mjx-atron into it (editable).
-#   bash setup.sh          the package (with CUDA jax when an NVIDIA GPU answers)
+#   bash setup.sh          the package (with CUDA jax and warp-lang when an NVIDIA GPU answers)
 #   bash setup.sh --test   the package and what the tests need
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -28,7 +28,7 @@ find_python() {
 extras="test"
 [ "${1:-}" = "--test" ] || extras=""
 if command -v nvidia-smi >/dev/null 2>&1 && nvidia-smi -L >/dev/null 2>&1; then
-  extras="${extras:+$extras,}cuda"
+  extras="${extras:+$extras,}cuda,warp"  # an NVIDIA GPU: CUDA jax and MuJoCo Warp (--engine warp)
 fi
 
 if [ ! -x .venv/bin/python ] || ! ok .venv/bin/python; then

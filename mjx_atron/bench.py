@@ -36,13 +36,14 @@ def mjx_throughput(
     calls: int = 2,
     overhead: bool = False,
     period_s: float = PERIOD_S,
+    engine: str = "jax",
 ):
     """Steps/s of the runner's compiled chunk of `periods` periods of period_s (the last of
     `calls` calls), compile apart. With overhead=True also the bare physics (see
     physics_only_seconds) of the same steps, and the share of the chunk's wall time outside it.
     """
     morph = get_robot(robot)
-    trial = Trial(build_robot(morph, physics), TrialConfig(period_s=period_s))
+    trial = Trial(build_robot(morph, physics), TrialConfig(period_s=period_s, engine=engine))
     keys, params = _batch(trial, batch)
     runner = BatchRunner(trial, periods)
     progress = runner.run(keys, params, calls, lambda c, r, p: None)
@@ -55,8 +56,8 @@ def mjx_throughput(
         settled = init(keys, params).data
         physics_s = physics_only_seconds(trial, settled, periods * trial.period_steps, calls)
         extra = {"physics_only_s": physics_s, "overhead_share": 1.0 - physics_s / run_s}
-    return extra | {
-        "engine": f"mjx-{jax.default_backend()}",
+    return extra | runner.trial.sized(batch).engine.describe(batch) | {
+        "engine": f"{engine}-{jax.default_backend()}",
         "robot": robot,
         "modules": morph.n_modules,
         "physics": physics,
@@ -100,7 +101,8 @@ def physics_only_seconds(trial: Trial, settled, n_steps: int, calls: int = 2) ->
 
         return jax.lax.scan(body, d, None, n_steps)[0]
 
-    run = jax.jit(jax.vmap(one), donate_argnums=0)
+    options = trial.engine.compiler_options if jax.default_backend() == "gpu" else None
+    run = jax.jit(jax.vmap(one), donate_argnums=0, compiler_options=options or None)
     times = []
     for _ in range(calls):
         t = time.perf_counter()
@@ -184,10 +186,11 @@ def run_bench(
     overhead_batch: int = 0,
     on_row=None,
     period_s: float = PERIOD_S,
+    engines=("jax",),
 ) -> dict:
     """Per robot: native MuJoCo on all host cores, MJX on the CPU (a subprocess), then MJX on
-    the default device at every batch (at overhead_batch also the bare physics, for the share of
-    time spent around it). on_row(result so far) after every row (to save partial results).
+    the default device with every engine at every batch (at overhead_batch also the bare
+    physics, for the share of time spent around it). on_row(result so far) after every row.
     Each robot's MJX rows run in a subprocess with a time
     limit, so one robot that compiles or runs too long is reported as skipped, not a hang.
     """
@@ -212,25 +215,30 @@ def run_bench(
     for robot in robots:
         if native_batch:
             add(native_throughput(robot, physics, native_batch, native_steps, period_s=period_s))
-        jobs = [("cpu", cpu_batch)] if cpu_batch else []
-        jobs += [("default", b) for b in batches]
-        for where, batch in jobs:
+        jobs = [("cpu", "jax", cpu_batch)] if cpu_batch else []
+        jobs += [("default", e, b) for e in engines for b in batches]
+        too_long = set()
+        for where, engine, batch in jobs:
+            if (where, engine) in too_long:
+                continue  # bigger batches of this robot would take longer still
             overhead = where == "default" and batch == overhead_batch
             row = _measure_in_subprocess(
-                robot, physics, batch, periods, where, timeout_s, overhead, period_s
+                robot, physics, batch, periods, where, timeout_s, overhead, period_s, engine
             )
             if row is None:
-                skipped.append({"robot": robot, "batch": batch, "where": where,
+                skipped.append({"robot": robot, "batch": batch, "where": where, "engine": engine,
                                 "reason": f"over {timeout_s:g} s"})  # fmt: skip
-                log(f"{robot} batch {batch} on {where}: skipped (over {timeout_s:g} s)")
-                break  # bigger batches of this robot would take longer still
+                log(f"{robot} {engine} batch {batch} on {where}: skipped (over {timeout_s:g} s)")
+                too_long.add((where, engine))
+                continue
             add(row)
     return result()
 
 
 def _measure_in_subprocess(
-    robot, physics, batch, periods, where, timeout_s, overhead=False, period_s=PERIOD_S
-):
+    robot, physics, batch, periods, where, timeout_s, overhead=False, period_s=PERIOD_S,
+    engine="jax",
+):  # fmt: skip
     import sys
 
     env = dict(os.environ)
@@ -239,7 +247,7 @@ def _measure_in_subprocess(
     code = (
         "import json; from mjx_atron import bench; "
         f"r = bench.mjx_throughput({robot!r}, {physics!r}, {batch}, {periods}, "
-        f"overhead={overhead}, period_s={period_s!r}); "
+        f"overhead={overhead}, period_s={period_s!r}, engine={engine!r}); "
         "print('ROW' + json.dumps(r))"
     )
     try:
@@ -255,21 +263,29 @@ def _measure_in_subprocess(
 
 
 def ratios(rows: list[dict]) -> dict:
-    """Best MJX steps/s over native steps/s, per robot (where both were measured)."""
+    """Best steps/s of each MJX engine on the default device over native steps/s, per robot
+    and engine (where both were measured): {robot: {engine: ratio record}}.
+    """
     out = {}
+    backend = jax.default_backend()
     for robot in dict.fromkeys(r["robot"] for r in rows):
-        here = f"mjx-{jax.default_backend()}"
-        mjx_rows = [r for r in rows if r["robot"] == robot and r["engine"] == here]
         nat = [r for r in rows if r["robot"] == robot and r["engine"].startswith("native")]
-        if mjx_rows and nat:
-            best = max(mjx_rows, key=lambda r: r["steps_per_s"])
-            out[robot] = {
-                "mjx_steps_per_s": best["steps_per_s"],
-                "mjx_batch": best["batch"],
-                "native_steps_per_s": nat[0]["steps_per_s"],
-                "ratio": best["steps_per_s"] / nat[0]["steps_per_s"],
-            }
+        here = [r for r in rows if r["robot"] == robot and r["engine"].endswith(f"-{backend}")]
+        for engine in dict.fromkeys(r["engine"] for r in here):
+            mjx_rows = [r for r in here if r["engine"] == engine]
+            if nat:
+                best = max(mjx_rows, key=lambda r: r["steps_per_s"])
+                out.setdefault(robot, {})[engine] = {
+                    "mjx_steps_per_s": best["steps_per_s"],
+                    "mjx_batch": best["batch"],
+                    "native_steps_per_s": nat[0]["steps_per_s"],
+                    "ratio": best["steps_per_s"] / nat[0]["steps_per_s"],
+                }
     return out
+
+
+def on_gpu() -> bool:
+    return jax.default_backend() == "gpu"
 
 
 HEADER = (
@@ -291,11 +307,12 @@ def format_table(result: dict) -> str:
     lines = [f"# {env['date']}  {env['device']}  commit {env['commit']}", HEADER]
     lines += [format_row(r) for r in result["rows"]]
     lines.append(f"wall time {result.get('wall_s', 0):.0f} s")
-    for robot, r in result["ratios"].items():
-        lines.append(
-            f"{robot}: MJX {r['mjx_steps_per_s']:,.0f} steps/s (batch {r['mjx_batch']}) / "
-            f"native {r['native_steps_per_s']:,.0f} = {r['ratio']:.2f}x"
-        )
+    for robot, by_engine in result["ratios"].items():
+        for engine, r in by_engine.items():
+            lines.append(
+                f"{robot}: {engine} {r['mjx_steps_per_s']:,.0f} steps/s (batch {r['mjx_batch']}) "
+                f"/ native {r['native_steps_per_s']:,.0f} = {r['ratio']:.2f}x"
+            )
     lines += [overhead_line(r) for r in result["rows"] if "overhead_share" in r]
     return "\n".join(lines)
 

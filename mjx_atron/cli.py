@@ -10,6 +10,7 @@ from pathlib import Path
 
 from mjx_atron import stopping
 from mjx_atron.cli_study import (
+    add_engine_options,
     add_output_options,
     add_study_commands,
     cmd_bench,
@@ -18,9 +19,10 @@ from mjx_atron.cli_study import (
     cmd_sweep,
     join_cluster,
     prepare_output,
+    resolve_engine,
 )
 from mjx_atron.cpu_cache_key import share_cpu_programs_between_devices
-from mjx_atron.defaults import PERIOD_S, REWARD, REWARD_MODES
+from mjx_atron.defaults import ENGINES, PERIOD_S, REWARD, REWARD_MODES
 
 EXIT_USAGE = 2
 
@@ -129,6 +131,7 @@ def build_parser() -> Parser:
     )
     run.add_argument("--out", type=Path, required=True, help="new folder for the results")
     add_output_options(run, _positive)
+    add_engine_options(run, _positive)
     run.add_argument("--quiet", action="store_true", help="no progress bar")
 
     sub.add_parser("robots", help="list the shipped robots")
@@ -190,6 +193,12 @@ def _add_clip_arguments(p, fps: int) -> None:
         type=_positive("fps", float, 1000),
         default=float(fps),
         help=f"frames a second (default {fps})",
+    )
+    p.add_argument(
+        "--engine",
+        choices=ENGINES,
+        default=None,
+        help="with --exact: the engine to re-run the trial with (default: the run's own)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -269,6 +278,9 @@ def cmd_run(args) -> int:
         out=args.out,
         resume=args.resume,
         lanes=args.lanes,
+        engine=resolve_engine(args.engine),
+        contacts=args.max_contacts,
+        rows=args.max_rows,
     )
     request.validate()
     execute_run(request, progress=not args.quiet)
@@ -284,7 +296,12 @@ def _clip(args):
         if args.period is not None:
             raise UsageError(f"{args.command}: --period comes from the run folder; leave it out")
         trial = 0 if args.trial is None else args.trial
-        return run_clip(args.run, trial, args.minutes, morph, args.physics, exact=args.exact)
+        if args.engine is not None and not args.exact:
+            raise UsageError(f"{args.command}: --engine goes with --exact (C MuJoCo replays "
+                             "otherwise)")  # fmt: skip
+        engine = resolve_engine(args.engine) if args.engine else None
+        return run_clip(args.run, trial, args.minutes, morph, args.physics, exact=args.exact,
+                        engine=engine)  # fmt: skip
     if args.exact:
         raise UsageError(f"{args.command}: --exact replays a --run trial; not for --controller")
     if morph is None:
@@ -416,6 +433,7 @@ def use_every_cpu_core() -> None:
 # The library's bad-input errors, by module: one of them can only be raised once its module is
 # imported, so a bad flag is reported before jax, scipy and mujoco load (0.08 s, not 2.5).
 USAGE_ERRORS = {
+    "mjx_atron.engine": "EngineError",
     "mjx_atron.morphology": "MorphologyError",
     "mjx_atron.report": "ReportError",
     "mjx_atron.results": "RunFolderError",

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mjx_atron.defaults import PERIOD_S
+from mjx_atron.defaults import ENGINES, PERIOD_S
 
 PACK_SIZE = 4  # robots per packed world: the fastest per robot on an H100 (benchmarks/NOTES.md)
 
@@ -15,6 +15,7 @@ def add_study_commands(sub, positive, float_in) -> None:
     sweep.add_argument("file", type=Path, help="a sweep .toml (see sweeps/)")
     sweep.add_argument("--out", type=Path, required=True, help="new folder for the results")
     add_output_options(sweep, positive)
+    add_engine_options(sweep, positive)
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
     sweep.add_argument(
         "--dry-run", action="store_true", help="check the file and print the cells; run nothing"
@@ -71,6 +72,7 @@ def add_study_commands(sub, positive, float_in) -> None:
         help="optimal set: within this fraction of the best (default 0.10)",
     )
     land.add_argument("--seed", type=positive("seed", int, 2**31), default=1)
+    add_engine_options(land, positive)
     land.add_argument("--out", type=Path, help="new folder (default landscape-ROBOT-PHYSICS)")
     land.add_argument(
         "--batch",
@@ -106,6 +108,10 @@ def add_study_commands(sub, positive, float_in) -> None:
         "--cpu-batch", type=int, default=0, help="also MJX on the CPU at this batch (0: skip)"
     )
     bench.add_argument("--physics", choices=("realistic", "ussr2008"), default="realistic")
+    bench.add_argument(
+        "--engine", default=None, metavar="LIST",
+        help="MJX engines to time, e.g. jax,warp (default: every engine this machine runs)",
+    )  # fmt: skip
     bench.add_argument(
         "--overhead-at", type=int, default=0, metavar="BATCH",
         help="at this MJX batch also time the bare physics: the share spent around it (0: skip)",
@@ -151,6 +157,34 @@ def add_study_commands(sub, positive, float_in) -> None:
         help="with --landscapes-only: only this group's ground truth (repeatable), e.g. to give "
         "each CPU core a process of its own",
     )
+    add_engine_options(rep, positive, budgets=False)
+
+
+def add_engine_options(p, positive, budgets: bool = True) -> None:
+    """--engine (and warp's --max-contacts/--max-rows): the MJX implementation of the physics."""
+    p.add_argument(
+        "--engine",
+        choices=ENGINES,
+        default=None,
+        help="physics engine: MJX's jax implementation or MuJoCo Warp (default: warp on a CUDA "
+        "GPU with warp-lang installed, else jax)",
+    )
+    if budgets:
+        p.add_argument(
+            "--max-contacts", type=positive("max-contacts", int, 10**7), default=0, metavar="N",
+            help="warp: contacts one world may hold (default: 4 per hemisphere)",
+        )  # fmt: skip
+        p.add_argument(
+            "--max-rows", type=positive("max-rows", int, 10**7), default=0, metavar="N",
+            help="warp: constraint rows one world may hold (default: 4 per contact)",
+        )  # fmt: skip
+
+
+def resolve_engine(name: str | None) -> str:
+    """The engine a command uses: `name`, or this machine's default (imports jax)."""
+    from mjx_atron.engine import resolve
+
+    return resolve(name)
 
 
 def add_output_options(p, positive) -> None:
@@ -263,6 +297,13 @@ def cmd_sweep(args, usage_error) -> int:
         raise usage_error("--pack runs in one process; leave out --processes")
     join_cluster(args, usage_error)
     prepare_output(args, usage_error)
+    engine = resolve_engine(args.engine or sweep.engine)
+    budgets = {k: v for k, v in (("max_contacts", args.max_contacts),
+                                 ("max_rows", args.max_rows)) if v}  # fmt: skip
+    if budgets:
+        import dataclasses
+
+        sweep = dataclasses.replace(sweep, **budgets)
     execute_sweep(
         sweep,
         args.out,
@@ -271,6 +312,7 @@ def cmd_sweep(args, usage_error) -> int:
         resume=args.resume,
         lanes=args.lanes,
         pack=args.pack,
+        engine=engine,
     )
     return 0
 
@@ -331,6 +373,10 @@ def cmd_landscape(args, usage_error, morphology_of) -> int:
         + (f" after {args.warmup} periods of random controllers" if args.warmup else "")
         + f", {args.physics} physics ..."
     )
+    from mjx_atron.trial import TrialConfig
+
+    config = TrialConfig(engine=resolve_engine(args.engine), contacts=args.max_contacts,
+                         rows=args.max_rows)  # fmt: skip
     try:
         land = compute_landscape(
             morph,
@@ -345,6 +391,7 @@ def cmd_landscape(args, usage_error, morphology_of) -> int:
             checkpoint=partial,
             log=lambda line: print(line, flush=True),
             warmup=args.warmup,
+            config=config,
         )
     except CheckpointError as e:
         raise usage_error(f"{e}; rerun with those options or choose a new --out") from None
@@ -384,6 +431,17 @@ def cmd_bench(args, usage_error) -> int:
         raise usage_error(f"--batches must be positive, not {args.batches!r}")
     if args.out is not None and args.out.exists():
         raise usage_error(f"{args.out} already exists; choose a new --out")
+    if args.engine is None:
+        from mjx_atron.engine import warp_available
+
+        engines = ["jax", "warp"] if bench.on_gpu() and warp_available() else ["jax"]
+    else:
+        engines = [e.strip() for e in args.engine.split(",") if e.strip()]
+        for e in engines:
+            if e not in ENGINES:
+                raise usage_error(f"--engine: unknown engine {e!r}; choose from "
+                                  f"{', '.join(ENGINES)}")  # fmt: skip
+            resolve_engine(e)
     print(bench.HEADER, flush=True)
     result = bench.run_bench(
         robots,
@@ -396,6 +454,7 @@ def cmd_bench(args, usage_error) -> int:
         timeout_s=args.timeout,
         log=lambda line: print(line, flush=True),
         overhead_batch=args.overhead_at,
+        engines=engines,
         on_row=None if args.out is None else lambda partial: bench.write(partial, args.out),
     )
     print(bench.format_table(result).split("\n", 2 + len(result["rows"]))[-1])
@@ -418,6 +477,7 @@ def cmd_report(args, usage_error) -> int:
             landscape_limit=args.landscape_limit,
             landscape_repeats=args.landscape_repeats,
             groups=args.group,
+            engine=resolve_engine(args.engine),
         )
         print("\n".join(lines))
         return 0
@@ -426,13 +486,16 @@ def cmd_report(args, usage_error) -> int:
         args.out,
         landscape_limit=args.landscape_limit,
         landscape_repeats=args.landscape_repeats,
+        engine=resolve_engine(args.engine),
     )
     print(f"wrote {out}/report.html, report.md, summary.json, summary.csv and figures")
     return 0
 
 
 __all__ = [
+    "add_engine_options",
     "add_output_options",
+    "resolve_engine",
     "join_cluster",
     "cmd_bench",
     "add_study_commands",

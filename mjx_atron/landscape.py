@@ -177,7 +177,13 @@ class Evaluator:
         self.active = np.flatnonzero(morph.active)
         self.earlier_s, self.calls = 0.0, 1  # of the last velocities(), see there
         self.batch = 0  # the batch size the last velocities() ran in
-        trial = self.trial
+        self.peak_usage = np.zeros(2, np.int64)  # engine.usage's peaks over every batch run
+        self._programs: dict[int, object] = {}  # compiled, by batch size (programs.py)
+
+    def _batched(self, batch: int):
+        """The vmapped evaluation of `batch` controllers (action, yaw[, warm]) -> velocities."""
+        trial = self.trial.sized(batch)
+        periods = self.periods
         qpos0 = jnp.asarray(trial.robot.mj_model.qpos0)
 
         def one(action, yaw, warm=None):
@@ -186,7 +192,7 @@ class Evaluator:
             turn = jnp.array([c, 0.0, 0.0, s])
             quat = _quat_mul(turn, qpos0[3:7])
             qpos = qpos0.at[3:7].set(quat)
-            d = mjx.make_data(trial.mx)
+            d = trial.engine.make_data(trial.robot.mj_model, trial.mx, trial.worlds)
             d = d.replace(qpos=qpos.astype(d.qpos.dtype))
             d = mjx.forward(trial.mx, d)
             d = trial.run_physics(d, jnp.zeros(trial.n_modules, jnp.int32), trial.settle_steps)
@@ -197,27 +203,36 @@ class Evaluator:
 
                 d, _ = jax.lax.scan(warm_period, d, warm)
 
-            def period(d, _):
+            def period(carry, _):
+                d, peak = carry
                 start = trial.com(d)
-                d = trial.run_physics(d, action, trial.period_steps)
-                return d, trial.distance(start, trial.com(d)) / trial.config.period_s
+                d, used = trial.run_physics(d, action, trial.period_steps, usage=True)
+                velocity = trial.distance(start, trial.com(d)) / trial.config.period_s
+                return (d, jnp.maximum(peak, used)), velocity
 
-            _, v = jax.lax.scan(period, d, None, periods)
-            return v
+            (_, peak), v = jax.lax.scan(period, (d, jnp.zeros(2, jnp.int32)), None, periods)
+            return v, peak
 
-        self._one = jax.vmap(one)
-        self._programs: dict[int, object] = {}  # compiled, by batch size (programs.py)
+        return trial, jax.vmap(one)
 
     def _run(self, a: np.ndarray, y: np.ndarray, w: np.ndarray | None = None) -> np.ndarray:
         args = (jnp.asarray(a), jnp.asarray(y)) + (() if w is None else (jnp.asarray(w),))
+        trial = self.trial.sized(len(a))
         if len(a) not in self._programs:
-            identity = f"{self.trial.fingerprint()}|{self.periods}"
+            identity = f"{trial.fingerprint()}|{self.periods}"
             if self.warmup:
                 identity += f"|warmup {self.warmup}"
-            export = programs.exported_on(jax.default_backend())
-            self._programs[len(a)], _ = programs.compiled("landscape", identity, self._one,
-                                                          args, export=export)  # fmt: skip
-        return np.asarray(self._programs[len(a)](*args))
+            export = trial.engine.exportable and programs.exported_on(jax.default_backend())
+            options = trial.engine.compiler_options if jax.default_backend() == "gpu" else {}
+            _, fn = self._batched(len(a))
+            self._programs[len(a)], _ = programs.compiled("landscape", identity, fn, args,
+                                                          export=export,
+                                                          compiler_options=options)  # fmt: skip
+        velocities, peak = self._programs[len(a)](*args)
+        peak = np.asarray(peak).max(axis=0)
+        self.peak_usage = np.maximum(self.peak_usage, peak)
+        trial.engine.check(peak, len(a))
+        return np.asarray(velocities)
 
     def velocities(
         self,

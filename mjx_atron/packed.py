@@ -21,6 +21,7 @@ frozen (the robots share a solver, so a non-finite robot makes the whole world n
 from __future__ import annotations
 
 import contextlib
+import copy
 import dataclasses
 import os
 from functools import cached_property
@@ -153,6 +154,7 @@ class PackedTrial:
         self.robot = robot
         self.config = config = config or TrialConfig()
         self.physics = Trial(robot, config)  # the step, controller and damping of the world
+        self.engine = self.physics.engine
         self.mx = self.physics.mx
         self.n_members = len(robot.members)
         self.n_modules = robot.n_modules
@@ -162,9 +164,19 @@ class PackedTrial:
         self._ranges = robot.module_ranges
         self._roots = jnp.asarray(robot.root_bodies)
 
+    def sized(self, worlds: int) -> PackedTrial:
+        """The pack for programs that batch `worlds` worlds (Trial.sized)."""
+        physics = self.physics.sized(worlds)
+        if physics is self.physics:
+            return self
+        other = copy.copy(self)
+        other.physics = physics
+        return other
+
     def fingerprint(self) -> str:
         """Everything the world's programs are traced from besides the code (programs.py)."""
-        return repr((type(self).__name__, self.robot, self.config, self.block_solve))
+        return repr((type(self).__name__, self.robot, self.config, self.block_solve,
+                     self.physics.worlds))  # fmt: skip
 
     def _solving(self):
         """The context the world's physics is traced in (block-wise factorizations or not)."""
@@ -195,7 +207,8 @@ class PackedTrial:
             draws = learner.draw(jax.random.fold_in(ms.key, ls.period), b - a)
             chosen.append(learner.select(ls, params[r], draws))
         with self._solving():
-            d = self.physics.run_physics(state.data, jnp.concatenate(chosen), self.period_steps)
+            d, used = self.physics.run_physics(state.data, jnp.concatenate(chosen),
+                                               self.period_steps, usage=True)  # fmt: skip
         coms = self.coms(d)
         period = state.members[0].learner.period  # the same in every member
         frozen, diverged_at = freeze(state.diverged_at, self.physics.sane(d), period)
@@ -208,9 +221,9 @@ class PackedTrial:
             new_ls = jax.tree.map(keep, ls, new_ls).replace(period=ls.period + 1)
             com = keep(ms.com, coms[r])
             reward = jnp.where(frozen, jnp.nan, reward)
-            records.append(PeriodRecord(reward, chosen[r], new_ls.q, com, frozen))
+            records.append(PeriodRecord(reward, chosen[r], new_ls.q, com, frozen, used))
             members.append(ms.replace(learner=new_ls, com=com))
-        d = jax.tree.map(keep, state.data, d)
+        d = self.engine.keep(frozen, state.data, d)
         state = state.replace(data=d, members=tuple(members), diverged_at=diverged_at)
         return state, tuple(records)
 
@@ -287,6 +300,7 @@ def execute_pack(
         jax_backend,
         module_rows,
         resume_check,
+        usage_record,
     )
     from mjx_atron.runner import (
         BatchRunner,
@@ -308,7 +322,7 @@ def execute_pack(
     names = [Path(o).name for o in outs]
     solve = {"solve": "blocks"} if trial.block_solve else {}  # (dense: as recorded before)
     metas = [
-        group_meta(m, morph, robot, config, n_periods, chunk, n)
+        group_meta(m, morph, robot, config, n_periods, chunk, n, trial)
         | {"pack": {"members": names, "index": r} | solve}
         for r, (m, morph, robot, n) in enumerate(zip(metas, morphs, robots, counts, strict=True))
     ]
@@ -401,5 +415,6 @@ def execute_pack(
         for r in reversed(range(len(outs))):  # member 0, holding the checkpoints, last
             share = prog.physics_steps * counts[r] // sum(counts)  # its trials' part
             results[r] = finish_group(writers[r], morphs[r].name, config, bar, wall,
-                                      prog.compile_s, rate, share, already, pack=pack)  # fmt: skip
+                                      prog.compile_s, rate, share, already, pack=pack,
+                                      **usage_record(runner))  # fmt: skip
         return results

@@ -136,7 +136,8 @@ class CompiledProgram:
 _memory: dict[str, Exported] = {}  # this process's programs, by key
 
 
-def compiled(name: str, identity: str, fn, args, donate_argnums=(), *, export: bool):
+def compiled(name: str, identity: str, fn, args, donate_argnums=(), *, export: bool,
+             compiler_options: dict | None = None):  # fmt: skip
     """(program, output specs) of fn(*args), compiled for the devices of args: through export
     (`exported`) when `export`, else traced by jax.jit as usual. The one place a caller's
     programs take one road or the other (callers pass `exported_on(their platform)`).
@@ -147,7 +148,8 @@ def compiled(name: str, identity: str, fn, args, donate_argnums=(), *, export: b
     if export:
         exp = exported(name, identity, fn, args, donate_argnums)
         return exp.compile(*args), exp.out_specs()
-    program = jax.jit(fn, donate_argnums=donate_argnums).lower(*args).compile()
+    jitted = jax.jit(fn, donate_argnums=donate_argnums, compiler_options=compiler_options or None)
+    program = jitted.lower(*args).compile()
     return program, program.out_info  # (the lowering's outputs: no second trace of fn)
 
 

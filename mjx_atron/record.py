@@ -162,11 +162,13 @@ def run_clip(
     morph: Morphology | None = None,
     physics: str | None = None,
     exact: bool = False,
+    engine: str | None = None,
 ) -> Clip:
     """One trial of a run folder: its robot, physics, period, and recorded actions and rewards.
 
     `morph` and `physics`, when given, must be the run's. `minutes` keeps the first periods only.
-    exact: replay the run's own MJX physics (replay.exact_trajectory) instead of C MuJoCo.
+    exact: replay the run's own MJX physics (replay.exact_trajectory) instead of C MuJoCo, with
+    the run's engine and budgets (or `engine`, which is then no longer the run's own motion).
     """
     from mjx_atron.results import Run, RunFolderError, load_run
 
@@ -187,6 +189,13 @@ def run_clip(
         period_s = float(config["period_s"])
         settle_s = float(config.get("settle_s", SETTLE_S))
         reward = str(config.get("reward", REWARD))
+        budget = config.get("budget") or {}
+        trial_config = dict(
+            period_s=period_s, settle_s=settle_s, reward=reward,
+            engine=engine or str(config.get("engine", "jax")),
+            contacts=int(budget.get("contacts_per_world", 0)),
+            rows=int(budget.get("rows_per_world", 0)),
+        )  # fmt: skip
     except (RunFolderError, ClipError):
         raise
     except (OSError, ValueError, KeyError, TypeError) as e:
@@ -220,7 +229,7 @@ def run_clip(
     clip = Clip(
         morph=run_morph,
         physics=run_physics,
-        config=TrialConfig(period_s=period_s, settle_s=settle_s, reward=reward),
+        config=TrialConfig(**trial_config),
         actions=actions,
         recorded={
             "reward": np.asarray(run.reward[trial, :n]),

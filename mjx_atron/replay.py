@@ -46,8 +46,8 @@ def trial_spec(row: dict) -> TrialSpec:
 def exact_trajectory(clip, run) -> Trajectory:
     """Replay the block of run's trial clip.trial for clip.n_periods periods; keep its lane."""
     robot, morph = clip.robot, clip.morph
-    trial = Trial(robot, clip.config)
     lanes = int(run.meta.get("lanes") or len(run.trials))
+    trial = Trial(robot, clip.config).sized(lanes)
     block, lane = divmod(clip.trial, lanes)
     rows = run.trials[block * lanes : (block + 1) * lanes]
     specs = [trial_spec(r) for r in rows]

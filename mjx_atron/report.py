@@ -496,13 +496,16 @@ def read_landscape_cache(
 
 
 def _trial_config(config: dict):
-    """The TrialConfig of a landscape: the sweep's period, settle time and reward."""
+    """The TrialConfig of a landscape: the sweep's period, settle time and reward, and the
+    engine the report was asked to compute landscapes with (not the run's: `landscape_engine`).
+    """
     from mjx_atron.trial import TrialConfig
 
     return TrialConfig(
         period_s=float(config.get("period_s", PERIOD_S)),
         settle_s=float(config.get("settle_s", SETTLE_S)),
         reward=str(config.get("reward", REWARD)),
+        engine=str(config.get("landscape_engine", "jax")),
     )
 
 
@@ -1845,11 +1848,12 @@ def write_report(
     landscape_periods: int = 3,
     landscape_repeats: int = 2,
     log=_log_default,
+    engine: str = "jax",
 ) -> Path:
     """Write the report of a sweep folder into out_dir (default sweep_dir/report); returns it.
 
     Refuses (ReportError) an out_dir that exists. Landscapes are read from, or computed into,
-    sweep_dir/landscapes/ (computing runs physics: minutes on a CPU).
+    sweep_dir/landscapes/ (computing runs physics with `engine`: minutes on a CPU).
     """
     from mjx_atron.morphology import MorphologyError, parse_morphology
 
@@ -1871,7 +1875,7 @@ def write_report(
     # groups: runs, morphologies, landscapes, per-trial analysis
     groups: list[Group] = []
     for name, run in sweep.runs.items():
-        cfg = run.meta.get("config", {})
+        cfg = dict(run.meta.get("config", {}), landscape_engine=engine)
         try:
             morph = parse_morphology(cfg["morphology"])
         except (KeyError, MorphologyError) as e:
@@ -2154,6 +2158,7 @@ def prepare_landscapes(
     landscape_repeats: int = 2,
     log=_log_default,
     groups: list[str] | None = None,
+    engine: str = "jax",
 ) -> list[str]:
     """Compute the ground truth of every group in a sweep folder's sweep.toml into its
     landscapes/ cache, whether the group has run yet or not, so that the report only reads it.
@@ -2191,7 +2196,7 @@ def prepare_landscapes(
             lines.append(f"{name}: cached already")
             continue
         cfg = {"period_s": sweep.period_s, "settle_s": sweep.settle_s, "reward": sweep.reward,
-               "timestep": PRESETS[physics].timestep}  # fmt: skip
+               "timestep": PRESETS[physics].timestep, "landscape_engine": engine}  # fmt: skip
         if space > landscape_limit:
             log(f"computing the sample of the landscape of {morph.name} ({physics}): "
                 f"{landscape_limit} of {space} controllers x {landscape_repeats} repeats x "

@@ -35,6 +35,9 @@ class RunRequest:
     out: Path = Path("run")
     resume: bool = False
     lanes: int = 0  # trials per compiled block; 0: chosen for the device (runner.choose_lanes)
+    engine: str = "jax"  # engine.ENGINES (the CLI resolves its default: engine.resolve)
+    contacts: int = 0  # warp's contact budget a world (0: from the model)
+    rows: int = 0  # warp's constraint-row budget a world (0: from the model)
 
     @property
     def n_periods(self) -> int:
@@ -174,7 +177,6 @@ def execute_group(
         BatchRunner,
         choose_lanes,
         plan_chunks,
-        run_blocks,
         spec_params,
         trial_keys,
     )
@@ -185,7 +187,7 @@ def execute_group(
     _, chunk = plan_chunks(n_periods, chunk_periods)
     params = spec_params(specs, morph)
     keys = trial_keys(specs)
-    meta = group_meta(meta, morph, robot, config, n_periods, chunk, len(specs))
+    meta = group_meta(meta, morph, robot, config, n_periods, chunk, len(specs), trial)
     trial_rows = [s.as_dict() for s in specs]
     recorded = resume_check(out, meta) if resume else None
     if recorded is None:
@@ -223,15 +225,47 @@ def execute_group(
                 n_real * periods, f"{morph.name}: {BatchRunner.steps_per_s(prog):,.0f} steps/s"
             )
 
-        prog = run_blocks(runner, keys, params, n_periods, writer, on_chunk)
+        prog = run_budgeted(runner, keys, params, n_periods, writer, on_chunk, out, resume)
         wall = time.perf_counter() - start
         return finish_group(
             writer, morph.name, config, bar, wall, prog.compile_s,
             BatchRunner.steps_per_s(prog), prog.physics_steps, already,
+            **usage_record(runner),
         )  # fmt: skip
 
 
-def group_meta(meta: dict, morph, robot, config, n_periods: int, chunk: int, n_trials: int):
+def run_budgeted(runner, keys, params, n_periods, writer, on_chunk, out, resume):
+    """runner.run_blocks into `writer`; a step past the engine's budget (engine.BudgetError) in
+    a folder this call started and wrote nothing to removes the folder, so that the same
+    command with a larger budget can simply be run again.
+    """
+    import shutil
+
+    from mjx_atron.engine import BudgetError
+    from mjx_atron.runner import run_blocks
+
+    try:
+        return run_blocks(runner, keys, params, n_periods, writer, on_chunk)
+    except BudgetError as e:
+        if resume or writer.trial_periods_done():
+            raise BudgetError(f"{e}; the chunks written before are kept (the budget is part of "
+                              "the run's settings: rerun with --force)") from None  # fmt: skip
+        shutil.rmtree(out, ignore_errors=True)
+        raise BudgetError(f"{e}; nothing was kept") from None
+
+
+def usage_record(runner) -> dict:
+    """run.json's record of what the engine's budgets were and what the steps used of them."""
+    engine = runner.trial.engine
+    if engine.budget is None:
+        return {}
+    contacts, rows = (int(v) for v in runner.peak_usage)
+    return {"budget_use": {"peak_contacts_of_batch": contacts, "peak_rows_of_world": rows,
+                           "worlds": runner.lanes}}  # fmt: skip
+
+
+def group_meta(meta: dict, morph, robot, config, n_periods: int, chunk: int, n_trials: int,
+               trial=None):  # fmt: skip
     """The run.json of one robot and physics: `meta` with the group's configuration added."""
     from mjx_atron import small_cholesky
 
@@ -249,7 +283,10 @@ def group_meta(meta: dict, morph, robot, config, n_periods: int, chunk: int, n_t
         chunk_periods=chunk,
         n_trials=n_trials,
         factorization=small_cholesky.kernels(),  # float rounding differs: resume with the same
+        engine=config.engine,
     )
+    if trial is not None and trial.engine.budget is not None:
+        meta["config"]["budget"] = trial.engine.budget.as_dict()
     return meta
 
 
@@ -360,13 +397,16 @@ def resume_check(out: Path, meta: dict) -> dict | None:
     for key, value in meta["config"].items():
         if key == "command":
             continue
-        if json.loads(json.dumps(recorded["config"].get(key))) != json.loads(json.dumps(value)):
+        was = recorded["config"].get(key, "jax" if key == "engine" else None)  # (before engines)
+        if json.loads(json.dumps(was)) != json.loads(json.dumps(value)):
             hint = ""
             if key == "factorization":
-                on = recorded["config"].get(key) == "small-kernels"
+                on = was == "small-kernels"
                 hint = f" (MJX_ATRON_SMALL_CHOLESKY={int(on)})"
+            if key == "engine":
+                hint = f" (--engine {was})"
             raise RunFolderError(
-                f"{out} was started with {key}={recorded['config'].get(key)!r}, not {value!r}; "
+                f"{out} was started with {key}={was!r}, not {value!r}; "
                 f"resume with the same settings{hint}"
             )
     return recorded
@@ -391,8 +431,9 @@ def execute_run(request: RunRequest, progress: bool = True):
 
     morph = request.morph
     config = TrialConfig(
-        period_s=request.period_s, settle_s=request.settle_s, reward=request.reward
-    )
+        period_s=request.period_s, settle_s=request.settle_s, reward=request.reward,
+        engine=request.engine, contacts=request.contacts, rows=request.rows,
+    )  # fmt: skip
     epsilon = 1.0 if request.strategy == "random" else request.epsilon  # recorded as in effect
     specs = [
         TrialSpec(
@@ -424,7 +465,7 @@ def execute_run(request: RunRequest, progress: bool = True):
     if progress:
         print(
             f"compiling {morph.name} ({morph.n_modules} modules, {request.trials} trials, "
-            f"{request.physics} physics) ...",
+            f"{request.physics} physics, engine {request.engine}) ...",
             file=sys.stderr,
         )
     bar = Bar(

@@ -170,14 +170,11 @@ class BatchRunner:
         self.chunk_periods = chunk_periods
         self.lanes = lanes
         self.devices = list(devices or jax.local_devices())
-
-        def chunk(state, params):
-            return jax.lax.scan(lambda s, _: trial.step(s, params), state, None, chunk_periods)
-
-        self._init_fn, self._chunk_fn = jax.vmap(trial.init), jax.vmap(chunk)
-        self.exported = programs.exported_on(self.devices[0].platform)
+        platform = self.devices[0].platform
+        self.exported = trial.engine.exportable and programs.exported_on(platform)
         self._compiled: dict[int, tuple] = {}
         self.compile_s = 0.0
+        self.peak_usage = np.zeros(2, np.int64)  # of every chunk run so far (engine.usage)
 
     def put(self, tree, device: int):
         return jax.device_put(tree, self.devices[device])
@@ -188,19 +185,37 @@ class BatchRunner:
         """
         if device not in self._compiled:
             t = time.perf_counter()
+            trial = self.trial.sized(keys.shape[0])
+            chunk_periods = self.chunk_periods
+
+            def chunk(state, params):
+                return jax.lax.scan(lambda s, _: trial.step(s, params), state, None, chunk_periods)
+
             sharding = jax.sharding.SingleDeviceSharding(self.devices[device])
             on_device = lambda x: jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=sharding)  # noqa: E731
-            identity = self.trial.fingerprint()
-            init, state = programs.compiled("trial-init", identity, self._init_fn, (keys, params),
-                                            export=self.exported)  # fmt: skip
+            identity = trial.fingerprint()
+            options = trial.engine.compiler_options if self.devices[0].platform == "gpu" else {}
+            init, state = programs.compiled("trial-init", identity, jax.vmap(trial.init),
+                                            (keys, params), export=self.exported,
+                                            compiler_options=options)  # fmt: skip
             state = jax.tree.map(on_device, state)
             chunk, _ = programs.compiled(
-                "trial-chunk", f"{identity}|{self.chunk_periods}", self._chunk_fn, (state, params),
-                donate_argnums=(0,), export=self.exported,
+                "trial-chunk", f"{identity}|{self.chunk_periods}", jax.vmap(chunk),
+                (state, params), donate_argnums=(0,), export=self.exported,
+                compiler_options=options,
             )  # fmt: skip
             self._compiled[device] = (init, chunk, state)
             self.compile_s += time.perf_counter() - t
         return self._compiled[device]
+
+    def check_usage(self, records) -> None:
+        """Keep the peak budget use of chunk records (PeriodRecords or tuples of them, as host
+        arrays) and raise engine.BudgetError where a step went past the engine's budget.
+        """
+        for record in records if isinstance(records, tuple | list) else [records]:
+            usage = np.asarray(record.usage).reshape(-1, 2).max(axis=0)
+            self.peak_usage = np.maximum(self.peak_usage, usage)
+            self.trial.engine.check(usage, int(np.shape(record.usage)[0]))
 
     def memory_lanes(self, keys, params, limit_bytes: int | None = None) -> int:
         """The widest block (at most self.lanes) whose compiled program fits MEMORY_FRACTION of
@@ -236,6 +251,7 @@ class BatchRunner:
             state, record = chunk(state, params)
             record = jax.device_get(record)
             progress.chunk_times.append(time.perf_counter() - t)
+            self.check_usage(record)
             progress.periods_done += self.chunk_periods
             progress.physics_steps += steps_per_chunk
             progress.wall_s = time.perf_counter() - t0
@@ -313,6 +329,8 @@ def run_blocks(
                 states = [o[0] for o in out]
                 host = jax.device_get([(o[1], state_to_arrays(o[0])) for o in out])
                 progress.chunk_times.append(time.perf_counter() - t)
+                for record, _ in host:  # before anything is written: a chunk past the budget
+                    runner.check_usage(record)  # has dropped contacts, so it is not kept
                 for b, (record, saved) in zip(blocks, host, strict=True):
                     writer.add_chunk(b, c * chunk, record, saved)
                 done = min(chunk, n_periods - c * chunk)

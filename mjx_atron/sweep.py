@@ -10,6 +10,10 @@ A sweep file:
     settle_s = 2.0                 # optional, default 2
     reward = "3d"                  # or "horizontal"
     chunk_periods = 16             # periods per compiled chunk
+    engine = "warp"                # optional: "jax" or "warp" (default: warp on a CUDA GPU with
+                                   # warp-lang, else jax; --engine overrides it)
+    max_contacts = 0               # optional, warp: contacts a world may hold (0: from the model)
+    max_rows = 0                   # optional, warp: constraint rows a world may hold
 
     [[grid]]                       # one or more grids; each is a full product
     robots = ["two-wheeler"]       # shipped names, millipede-N, or morphology files (relative to
@@ -38,7 +42,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from mjx_atron import stopping
-from mjx_atron.defaults import PERIOD_S, REWARD, REWARD_MODES, SETTLE_S
+from mjx_atron.defaults import ENGINES, PERIOD_S, REWARD, REWARD_MODES, SETTLE_S
 from mjx_atron.morphology import Morphology, MorphologyError, get_robot, load_morphology
 
 FORMAT = "mjx-atron-sweep/1"
@@ -53,6 +57,9 @@ TOP_KEYS = {
     "settle_s",
     "reward",
     "chunk_periods",
+    "engine",
+    "max_contacts",
+    "max_rows",
     "grid",
 }
 GRID_KEYS = {"robots", "physics", "strategies", "alpha", "epsilon", "trials", "q_init", "disabled"}
@@ -91,6 +98,9 @@ class Sweep:
     chunk_periods: int
     cells: tuple[Cell, ...]
     morphologies: dict  # robot name -> Morphology
+    engine: str | None = None  # None: the machine's default (engine.resolve)
+    max_contacts: int = 0
+    max_rows: int = 0
 
     @property
     def n_periods(self) -> int:
@@ -187,6 +197,11 @@ def parse_sweep(data: object, source: str = "<sweep>", base: Path = Path(".")) -
     )
     if minutes * 60.0 / period_s < 1:
         _fail(source, f"minutes {minutes:g} is shorter than one {period_s:g} s period")
+    engine = data.get("engine")
+    if engine is not None and engine not in ENGINES:
+        _fail(source, f"engine must be one of {', '.join(ENGINES)}, not {engine!r}")
+    budgets = [_number(source, k, data.get(k, 0), 0, 10**7, integer=True)
+               for k in ("max_contacts", "max_rows")]  # fmt: skip
     grids = data.get("grid")
     if not isinstance(grids, list) or not grids or not all(isinstance(g, dict) for g in grids):
         _fail(source, "at least one [[grid]] table is required")
@@ -267,6 +282,8 @@ def parse_sweep(data: object, source: str = "<sweep>", base: Path = Path(".")) -
         int(chunk),
         tuple(cells),
         morphs,
+        engine,
+        *budgets,
     )
 
 
@@ -370,6 +387,7 @@ def execute_sweep(
     resume: bool = False,
     lanes: int = 0,
     pack: int = 0,
+    engine: str = "jax",
 ) -> Path:
     """Run every group of the sweep into `out` (or continue an interrupted sweep there with
     resume=True: complete groups are kept, the others continue from their last chunk). With
@@ -428,6 +446,7 @@ def execute_sweep(
         "environment": environment(),
         "command": command_line(),
         "pack": pack,
+        "engine": engine,
         "resumes": [],
     }
     had_resumes = "resumes" in manifest  # a folder from before resumes were recorded has none
@@ -450,7 +469,9 @@ def execute_sweep(
 
     save_manifest()
     distributed.barrier("sweep started")
-    config = TrialConfig(period_s=sweep.period_s, settle_s=sweep.settle_s, reward=sweep.reward)
+    config = TrialConfig(period_s=sweep.period_s, settle_s=sweep.settle_s, reward=sweep.reward,
+                         engine=engine, contacts=sweep.max_contacts,
+                         rows=sweep.max_rows)  # fmt: skip
     bar = Bar(sweep.n_periods * sweep.n_trials, progress, f"{sweep.name}", "trial-period")
     start = time.perf_counter()
     lines = []

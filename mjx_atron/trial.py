@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 
 import jax
@@ -10,8 +11,9 @@ import numpy as np
 
 from mjx_atron import actions, learner
 from mjx_atron.defaults import PERIOD_S, REWARD, REWARD_MODES, SETTLE_S
+from mjx_atron.engine import ENGINES, physics_of
 from mjx_atron.mjx_import import mjx
-from mjx_atron.model import Robot, put_mjx
+from mjx_atron.model import Robot
 from mjx_atron.pytree import dataclass
 
 STRATEGIES = ("normal", "accelerated", "random")
@@ -24,6 +26,9 @@ class TrialConfig:
     period_s: float = PERIOD_S
     settle_s: float = SETTLE_S
     reward: str = REWARD  # one of REWARD_MODES
+    engine: str = "jax"  # one of engine.ENGINES
+    contacts: int = 0  # warp: contacts a world may hold (0: from the model, engine.budget_for)
+    rows: int = 0  # warp: constraint rows a world may hold (0: from the model)
 
     def period_steps(self, robot: Robot) -> int:
         return int(round(self.period_s / robot.preset.timestep))
@@ -48,6 +53,7 @@ class PeriodRecord:
     q: jax.Array  # (M, 3) after the update
     com: jax.Array  # (3,) centre of mass at the end of the period
     diverged: jax.Array  # () bool: the trial is frozen (reward NaN) from its divergence on
+    usage: jax.Array  # (2,) int32: the period's peak (contacts of the batch, rows of a world)
 
 
 # Physics counted as diverged: non-finite, or beyond these (an ATRON robot moves ~0.1 m/s).
@@ -89,9 +95,13 @@ class Trial:
     def __init__(self, robot: Robot, config: TrialConfig = TrialConfig()):
         if config.reward not in REWARD_MODES:
             raise ValueError(f"unknown reward {config.reward!r}; choose from {REWARD_MODES}")
+        if config.engine not in ENGINES:
+            raise ValueError(f"unknown engine {config.engine!r}; choose from {ENGINES}")
         self.robot = robot
         self.config = config
-        self.mx = put_mjx(robot.mj_model)
+        self.engine = physics_of(robot, config)
+        self.mx = self.engine.put_model(robot.mj_model)
+        self.worlds = 1  # trials in the batch that a program of this trial is traced for
         self.n_modules = robot.n_modules
         self.period_steps = config.period_steps(robot)
         self.settle_steps = config.settle_steps(robot)
@@ -106,9 +116,20 @@ class Trial:
             robot.mj_model.body_rootid[robot.mj_model.geom_bodyid[robot.hemisphere_geoms]]
         )
 
+    def sized(self, worlds: int) -> Trial:
+        """The trial for programs that batch `worlds` trials (warp's contact pool is the
+        batch's); itself where the engine does not depend on it.
+        """
+        if self.engine.budget is None or worlds == self.worlds:
+            return self
+        other = copy.copy(self)
+        other.worlds = worlds
+        return other
+
     def fingerprint(self) -> str:
         """Everything the trial's programs are traced from besides the code (programs.py)."""
-        return repr((type(self).__name__, self.robot, self.config))
+        sized = () if self.engine.budget is None else (self.worlds,)
+        return repr((type(self).__name__, self.robot, self.config, *sized))
 
     # -- physics -----------------------------------------------------------------------------
 
@@ -133,19 +154,26 @@ class Trial:
             d = d.replace(qfrc_applied=self.linear_damping(d))
         return mjx.step(self.mx, d), gave_up
 
-    def run_physics(self, d: mjx.Data, action, n_steps: int, trace_every: int = 0):
+    def run_physics(self, d: mjx.Data, action, n_steps: int, trace_every: int = 0,
+                    usage: bool = False):  # fmt: skip
         """Run n_steps physics steps of one period's actions. Returns d, or (d, qpos trace) with
-        the qpos after every trace_every-th step, (n_steps // trace_every, nq), if trace_every.
+        the qpos after every trace_every-th step, (n_steps // trace_every, nq), if trace_every;
+        with usage=True (d, peak budget use of the steps, engine.usage) instead.
         """
         base = actions.period_base(jnp, d.qpos[self._qpos])
         gave_up = jnp.zeros(self.n_modules, bool)
+        peak = jnp.zeros(2, jnp.int32)
 
         def body(carry, i):
-            d, gave_up = carry
+            d, gave_up, peak = carry
             d, gave_up = self.physics_step(d, action, i * self.dt, base, gave_up)
-            return (d, gave_up), (d.qpos if trace_every else None)
+            if usage:
+                peak = jnp.maximum(peak, self.engine.usage(d))
+            return (d, gave_up, peak), (d.qpos if trace_every else None)
 
-        (d, _), qpos = jax.lax.scan(body, (d, gave_up), jnp.arange(n_steps))
+        (d, _, peak), qpos = jax.lax.scan(body, (d, gave_up, peak), jnp.arange(n_steps))
+        if usage:
+            return d, peak
         if not trace_every:
             return d
         return d, qpos[trace_every - 1 :: trace_every]
@@ -181,7 +209,7 @@ class Trial:
         """The model as assembled after settle_s with every module holding home: its data, or
         (data, qpos trace) with trace_every > 0 (see run_physics).
         """
-        d = mjx.make_data(self.mx)
+        d = self.engine.make_data(self.robot.mj_model, self.mx, self.worlds)
         d = d.replace(qpos=jnp.asarray(self.robot.mj_model.qpos0, d.qpos.dtype))
         d = mjx.forward(self.mx, d)
         hold = jnp.zeros(self.n_modules, jnp.int32)
@@ -201,8 +229,11 @@ class Trial:
         ls = state.learner
         draws = learner.draw(jax.random.fold_in(state.key, ls.period), self.n_modules)
         action = learner.select(ls, params, draws)
-        out = self.run_physics(state.data, action, self.period_steps, trace_every)
-        d = out[0] if trace_every else out
+        if trace_every:
+            out = self.run_physics(state.data, action, self.period_steps, trace_every)
+            d, used = out[0], jnp.zeros(2, jnp.int32)
+        else:
+            d, used = self.run_physics(state.data, action, self.period_steps, usage=True)
         com = self.com(d)
         reward = self.distance(state.com, com)
         new_ls = learner.update(ls, params, action, reward)
@@ -210,10 +241,11 @@ class Trial:
         # learning, NaN rewards, and the period recorded; the other trials of a batch go on.
         frozen, diverged_at = freeze(state.diverged_at, self.sane(d), ls.period)
         keep = lambda old, new: jnp.where(frozen, old, new)  # noqa: E731
-        d = jax.tree.map(keep, state.data, d)
+        d = self.engine.keep(frozen, state.data, d)
         new_ls = jax.tree.map(keep, ls, new_ls).replace(period=ls.period + 1)
         com = keep(state.com, com)
         reward = jnp.where(frozen, jnp.nan, reward)
-        record = PeriodRecord(reward=reward, action=action, q=new_ls.q, com=com, diverged=frozen)
+        record = PeriodRecord(reward=reward, action=action, q=new_ls.q, com=com, diverged=frozen,
+                              usage=used)  # fmt: skip
         state = state.replace(data=d, learner=new_ls, com=com, diverged_at=diverged_at)
         return (state, record, out[1]) if trace_every else (state, record)

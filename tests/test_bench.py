@@ -17,7 +17,7 @@ def test_bench_measures_mjx_and_native_mujoco_and_writes_json(tmp_path):
     assert r.returncode == 0, r.stderr
     result = json.loads(out.read_text())
     engines = [row["engine"] for row in result["rows"]]
-    assert engines == [f"native-{os.cpu_count()}threads", "mjx-cpu"]
+    assert engines == [f"native-{os.cpu_count()}threads", "jax-cpu"]  # warp: only on a GPU
     for row in result["rows"]:
         assert row["robot"] == "two-wheeler" and row["timestep"] == 0.005
         assert row["period_s"] == 1.0
@@ -26,7 +26,7 @@ def test_bench_measures_mjx_and_native_mujoco_and_writes_json(tmp_path):
         np.testing.assert_allclose(row["periods_per_s"], row["steps_per_s"] / 200)
         sim_h = row["steps"] * row["timestep"] / 3600
         np.testing.assert_allclose(row["trial_hours_per_hour"], sim_h / (row["run_s"] / 3600))
-    mjx_row = next(row for row in result["rows"] if row["engine"] == "mjx-cpu")
+    mjx_row = next(row for row in result["rows"] if row["engine"] == "jax-cpu")
     assert mjx_row["compile_s"] > 0 and mjx_row["batch"] == 2 and mjx_row["steps"] == 2 * 200
     # the bare physics of the same number of steps was timed beside the chunk (on a CPU, where
     # MJX's solver exits early, its share is noise: the bare steps take other contacts)
@@ -36,10 +36,10 @@ def test_bench_measures_mjx_and_native_mujoco_and_writes_json(tmp_path):
     )
     sign = "outside bare physics" if mjx_row["overhead_share"] >= 0 else "no overhead share"
     assert sign in r.stdout
-    ratio = result["ratios"]["two-wheeler"]
+    ratio = result["ratios"]["two-wheeler"]["jax-cpu"]
     assert ratio["ratio"] == mjx_row["steps_per_s"] / ratio["native_steps_per_s"]
     assert result["environment"]["device"].startswith("cpu") and "commit" in result["environment"]
-    assert "two-wheeler: MJX" in r.stdout and "native-" in r.stdout
+    assert "two-wheeler: jax-cpu" in r.stdout and "native-" in r.stdout
 
 
 def test_the_overhead_line_says_when_bare_physics_was_slower_than_the_chunk():

@@ -70,8 +70,9 @@ def test_the_exported_program_gives_the_traced_numbers_and_a_new_process_loads_i
     # would cost another compile of MJX for the settling alone (33 s of this test on a 2-core CPU).
     real = programs.compiled
 
-    def chunk_traced(name, identity, fn, args, donate_argnums=(), *, export):
-        return real(name, identity, fn, args, donate_argnums, export=name == "trial-init")
+    def chunk_traced(name, identity, fn, args, donate_argnums=(), *, export, **options):
+        return real(name, identity, fn, args, donate_argnums, export=name == "trial-init",
+                    **options)  # fmt: skip
 
     monkeypatch.setattr(programs, "compiled", chunk_traced)
     traced = namespace["runner"]()

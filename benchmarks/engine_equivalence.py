@@ -1,0 +1,163 @@
+"""Do the engines agree? Landscape velocities of C MuJoCo against MJX's jax and warp engines.
+
+`native` runs every controller of a robot in C MuJoCo (float64, `reference.NativeSim`, the
+engine's own action rules) from the same headings, settle and periods as `mjx-atron landscape`
+(its seed 1 and the first period dropped), and writes a landscape.csv of the same form.
+`compare` reads two or more landscape.csv files and prints, per pair of engines, how far the
+controllers' mean velocities lie apart in units of their noise: the standard error of a mean
+over `repeats` runs from random headings (a run's periods are not independent samples, so the
+runs are the units), and whether the best controller and the optimal sets agree.
+
+    python benchmarks/engine_equivalence.py native two-wheeler --repeats 8 --out tw-native.csv
+    python benchmarks/engine_equivalence.py native quadrupedal --disable y1,y2,y3,y4 ...
+    python benchmarks/engine_equivalence.py compare --repeats 8 native=tw-native.csv \
+        jax=land-tw-jax/landscape.csv warp=land-tw-warp/landscape.csv
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import math
+import multiprocessing
+import sys
+
+import numpy as np
+
+from mjx_atron.landscape import _digits, letters
+from mjx_atron.model import build_robot
+from mjx_atron.morphology import get_robot
+from mjx_atron.reference import NativeSim
+from mjx_atron.trial import TrialConfig
+
+
+def _quat_mul(a, b):
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return np.array([
+        w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+        w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+        w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+        w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+    ])  # fmt: skip
+
+
+def _robot(name: str, disable: str, physics: str):
+    morph = get_robot(name)
+    if disable:
+        morph = morph.with_disabled([n for n in disable.split(",") if n])
+    return morph, build_robot(morph, physics)
+
+
+def _run(job):
+    """Velocities (periods,) of one controller from one heading, as landscape.Evaluator runs it."""
+    import mujoco
+
+    name, disable, physics, periods, action, yaw = job
+    _, robot = _robot(name, disable, physics)
+    config = TrialConfig()
+    sim = NativeSim(robot, config)
+    q0 = robot.mj_model.qpos0
+    sim.data.qpos[:] = q0
+    sim.data.qpos[3:7] = _quat_mul([math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)], q0[3:7])
+    mujoco.mj_forward(sim.model, sim.data)
+    sim.settle()
+    out = []
+    for _ in range(periods):
+        start = sim.data.subtree_com[0].copy()
+        sim.run(action, config.period_steps(robot))
+        out.append(np.linalg.norm(sim.data.subtree_com[0] - start) / config.period_s)
+    return out
+
+
+def native(args) -> None:
+    morph, _ = _robot(args.robot, args.disable, args.physics)
+    active = np.flatnonzero(morph.active)
+    k = len(active)
+    codes = np.arange(3**k)
+    digits = _digits(codes, k)
+    yaw = np.random.default_rng(args.seed + 1).uniform(0, 2 * math.pi, len(codes) * args.repeats)
+    jobs = []
+    for c, r in itertools.product(range(len(codes)), range(args.repeats)):
+        action = np.zeros(morph.n_modules, int)
+        action[active] = digits[c]
+        jobs.append((args.robot, args.disable, args.physics, args.periods, action,
+                     float(np.float32(yaw[c * args.repeats + r]))))  # fmt: skip
+    with multiprocessing.Pool(args.processes) as pool:
+        v = np.asarray(pool.map(_run, jobs, chunksize=4))
+    v = v[:, 1:].reshape(len(codes), args.repeats * (args.periods - 1))
+    mean, std = v.mean(axis=1), v.std(axis=1)
+    optimal = mean >= mean.max() * 0.9
+    names = letters(digits)
+    with open(args.out, "w") as f:
+        f.write("controller,mean_velocity,std_velocity,optimal\n")
+        for i in np.argsort(-mean, kind="stable"):
+            f.write(f"{names[i]},{mean[i]:.6g},{std[i]:.6g},{int(optimal[i])}\n")
+    print(f"wrote {args.out}: {len(codes)} controllers x {args.repeats} repeats")
+
+
+def _read(path: str) -> dict[str, tuple[float, float, bool]]:
+    rows = {}
+    with open(path) as f:
+        next(f)
+        for line in f:
+            c, m, s, o = line.strip().split(",")
+            rows[c] = (float(m), float(s), o == "1")
+    return rows
+
+
+def compare(args) -> None:
+    tables = {}
+    for spec in args.files:
+        label, _, path = spec.partition("=")
+        tables[label] = _read(path)
+    labels = list(tables)
+    controllers = sorted(set.intersection(*(set(t) for t in tables.values())))
+    print(f"{len(controllers)} controllers; noise: standard error of a mean over {args.repeats} "
+          "runs (sd / sqrt(runs))\n")  # fmt: skip
+    print("| engines | mean abs z | share abs z < 2 | max abs z | corr | best | optimal sets "
+          "(shared / union) |")  # fmt: skip
+    print("| --- | --- | --- | --- | --- | --- | --- |")
+    for a, b in itertools.combinations(labels, 2):
+        ta, tb = tables[a], tables[b]
+        ma = np.array([ta[c][0] for c in controllers])
+        mb = np.array([tb[c][0] for c in controllers])
+        se = np.sqrt(np.array([ta[c][1] ** 2 + tb[c][1] ** 2 for c in controllers]) / args.repeats)
+        z = (ma - mb) / np.maximum(se, 1e-12)
+        oa = {c for c in controllers if ta[c][2]}
+        ob = {c for c in controllers if tb[c][2]}
+        best = (controllers[int(ma.argmax())], controllers[int(mb.argmax())])
+        print(f"| {a} vs {b} | {np.abs(z).mean():.2f} | {np.mean(np.abs(z) < 2):.0%} | "
+              f"{np.abs(z).max():.1f} | {np.corrcoef(ma, mb)[0, 1]:.3f} | "
+              f"{best[0]} / {best[1]} | {len(oa & ob)} / {len(oa | ob)} |")  # fmt: skip
+    for label in labels:
+        t = tables[label]
+        s = np.array([t[c][1] for c in controllers])
+        m = np.array([t[c][0] for c in controllers])
+        print(f"\n{label}: best {max(t, key=lambda c: t[c][0])} {m.max():.4f} m/s; median sd of "
+              f"a controller's runs {np.median(s):.4f} m/s, median standard error "
+              f"{np.median(s) / math.sqrt(args.repeats):.4f}")  # fmt: skip
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="cmd", required=True)
+    n = sub.add_parser("native")
+    n.add_argument("robot")
+    n.add_argument("--disable", default="")
+    n.add_argument("--physics", default="realistic")
+    n.add_argument("--repeats", type=int, default=8)
+    n.add_argument("--periods", type=int, default=3)
+    n.add_argument("--seed", type=int, default=1)
+    n.add_argument("--processes", type=int, default=multiprocessing.cpu_count())
+    n.add_argument("--out", required=True)
+    c = sub.add_parser("compare")
+    c.add_argument("files", nargs="+", help="LABEL=landscape.csv")
+    c.add_argument("--repeats", type=int, default=8)
+    args = p.parse_args(argv)
+    native(args) if args.cmd == "native" else compare(args)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

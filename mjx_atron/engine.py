@@ -1,0 +1,222 @@
+"""Physics engines: the MJX implementation a trial steps with (`jax` or `warp`), and its budgets.
+
+Everything above the physics (actions, learner, reward, chunking, resume, divergence, the run
+folder) is the same code for both; an engine only puts the model on the device, makes the
+data of one trial, freezes a diverged trial and reports how much of its budgets a step used.
+
+- `jax`: MJX's own implementation, XLA programs on any jax device (the CPU tests use it).
+- `warp`: MJX's MuJoCo Warp implementation (warp-lang), called through XLA FFI with CUDA-graph
+  capture: about 100 kernels a physics step where `jax` launches about 800. Its contacts live
+  in one pool for the whole batch (`contacts` per world x worlds) and its constraint rows in
+  fixed per-world arrays (`rows`); a step past either budget would drop contacts silently, so
+  every step records the peak it used and the runner stops with a one-line `BudgetError`
+  naming the flag that raises the budget.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import io
+import os
+from functools import cache
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+
+from mjx_atron.defaults import ENGINES
+from mjx_atron.mjx_import import mjx
+
+# MuJoCo Warp's plane-mesh collider writes at most this many contacts for one hemisphere and the
+# floor (its primitive collider), and a pyramidal friction cone of condim 3 takes 2 (3 - 1)
+# constraint rows a contact. Every hemisphere may touch the floor (a robot can tip over), so
+# these budgets cannot overflow with the floor-only contacts of today's models.
+CONTACTS_PER_PAIR = 4
+ROWS_PER_CONTACT = 4
+WARP_CACHE = Path.home() / ".cache" / "mjx-atron" / "warp"
+
+
+class EngineError(ValueError):
+    """An engine that was asked for but cannot run here, or a budget too small; one line."""
+
+
+class BudgetError(EngineError):
+    """A physics step needed more contacts or constraint rows than its budget; one line."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Budget:
+    """Per-world capacities of the warp engine: contacts and constraint rows."""
+
+    contacts: int
+    rows: int
+
+    def as_dict(self) -> dict:
+        return {"contacts_per_world": self.contacts, "rows_per_world": self.rows}
+
+
+def floor_pairs(robot) -> int:
+    """Geom pairs that can touch: every hemisphere with the floor (hemispheres never collide
+    with one another in these models, model.py).
+    """
+    return len(robot.hemisphere_geoms)
+
+
+def budget_for(robot, contacts: int = 0, rows: int = 0) -> Budget:
+    """The warp budgets of a robot (or packed world): from the model unless given (> 0)."""
+    contacts = contacts or CONTACTS_PER_PAIR * floor_pairs(robot)
+    return Budget(contacts, rows or ROWS_PER_CONTACT * contacts)
+
+
+@cache
+def warp_available() -> bool:
+    """Whether MJX's warp implementation can be used: warp-lang imports and MJX found it."""
+    with contextlib.redirect_stdout(io.StringIO()):
+        from mujoco.mjx import warp as mjx_warp
+    return bool(mjx_warp.WARP_INSTALLED)
+
+
+def default_engine() -> str:
+    """`warp` where a CUDA GPU and warp-lang are present, `jax` elsewhere."""
+    return "warp" if jax.default_backend() == "gpu" and warp_available() else "jax"
+
+
+def resolve(name: str | None) -> str:
+    """The engine to use for a request (None: `default_engine()`); EngineError if unusable."""
+    if name is None or name == "auto":
+        return default_engine()
+    if name not in ENGINES:
+        raise EngineError(f"unknown engine {name!r}; choose from {', '.join(ENGINES)}")
+    if name == "warp" and not warp_available():
+        raise EngineError(
+            "engine warp needs the warp-lang package (pip install 'mjx-atron[warp]', or "
+            "bash setup.sh on a machine with an NVIDIA GPU); use --engine jax"
+        )
+    return name
+
+
+class JaxPhysics:
+    """MJX's jax implementation: programs exported on CPU, no budgets."""
+
+    name = "jax"
+    exportable = True  # jax.export can save its programs (programs.py)
+    compiler_options: dict = {}
+
+    def __init__(self, robot, config):
+        self.budget = None
+
+    def put_model(self, mj_model):
+        return _put(mj_model, impl="jax")
+
+    def make_data(self, mj_model, mx, worlds: int):
+        return mjx.make_data(mx)
+
+    def keep(self, frozen, old, new):
+        """`old` where `frozen`, else `new` (one trial, inside the batch's vmap)."""
+        return jax.tree.map(lambda a, b: jnp.where(frozen, a, b), old, new)
+
+    def usage(self, d) -> jax.Array:
+        return jnp.zeros(2, jnp.int32)
+
+    def check(self, usage, worlds: int) -> None:
+        pass
+
+    def describe(self, worlds: int) -> dict:
+        return {"engine": self.name}
+
+
+class WarpPhysics:
+    """MJX's MuJoCo Warp implementation: contacts and rows within a Budget."""
+
+    name = "warp"
+    exportable = False  # its FFI targets are registered per process; always traced
+    # XLA puts even short runs of kernels into CUDA graphs (as MJX's own warp benchmark does)
+    compiler_options = {"xla_gpu_graph_min_graph_size": 1}
+
+    def __init__(self, robot, config):
+        configure_warp()
+        self.budget = budget_for(robot, config.contacts, config.rows)
+
+    def put_model(self, mj_model):
+        mx = _put(mj_model, impl="warp")
+        # Overflows are detected from the step's counts (usage/check) and reported once as an
+        # error; MuJoCo Warp's own warnings would print from every world of every step.
+        opt = mx.opt.replace(_impl=mx.opt._impl.replace(warn_overflow=0))
+        return mx.replace(opt=opt)
+
+    def make_data(self, mj_model, mx, worlds: int):
+        return mjx.make_data(mj_model, impl="warp", naconmax=self.budget.contacts * worlds,
+                             njmax=self.budget.rows)  # fmt: skip
+
+    def keep(self, frozen, old, new):
+        """`old` where `frozen`, else `new`, for the trial's own fields: the state MuJoCo steps
+        from (and what it derived from it). The contact pool of the batch is shared by every
+        world and rebuilt by each step, so it is left as the step wrote it.
+        """
+        where = lambda a, b: jnp.where(frozen, a, b)  # noqa: E731
+        names = [f.name for f in dataclasses.fields(new) if f.name != "_impl"]
+        return new.replace(**{n: where(getattr(old, n), getattr(new, n)) for n in names})
+
+    def usage(self, d) -> jax.Array:
+        """(contacts of the whole batch, constraint rows of this world) after a step."""
+        impl = d._impl
+        return jnp.stack([impl.nacon.reshape(()), impl.nefc.reshape(())]).astype(jnp.int32)
+
+    def check(self, usage, worlds: int) -> None:
+        """BudgetError if a step of the chunk needed more than its budget; usage: the peaks
+        (contacts of the batch, rows of a world) over the chunk, from `usage`.
+        """
+        contacts, rows = int(usage[0]), int(usage[1])
+        if contacts > self.budget.contacts * worlds:
+            raise BudgetError(
+                f"a physics step needed {contacts} contacts for {worlds} worlds, more than the "
+                f"budget of {self.budget.contacts} a world; raise it with --max-contacts "
+                f"(at least {-(-contacts // worlds)}), or max_contacts in the sweep file"
+            )
+        if rows > self.budget.rows:
+            raise BudgetError(
+                f"a physics step needed {rows} constraint rows in one world, more than the "
+                f"budget of {self.budget.rows}; raise it with --max-rows (at least {rows}), "
+                "or max_rows in the sweep file"
+            )
+
+    def describe(self, worlds: int) -> dict:
+        return {"engine": self.name, **self.budget.as_dict(), "worlds": worlds}
+
+
+PHYSICS = {"jax": JaxPhysics, "warp": WarpPhysics}
+
+
+def physics_of(robot, config):
+    """The engine object that steps `robot` under `config` (its `engine` and budgets)."""
+    return PHYSICS[config.engine](robot, config)
+
+
+def _put(mj_model, impl: str):
+    """The MJX model on this process's first device (MJX's default is global device 0, which
+    in a jax.distributed cluster is process 0's).
+    """
+    import warnings
+
+    with warnings.catch_warnings():
+        # The dome's flat base is one 24-gon face; only plane-convex collisions are used, which
+        # read vertices, not faces.
+        warnings.filterwarnings("ignore", message=".*coplanar face with more than 20")
+        return mjx.put_model(mj_model, device=jax.local_devices()[0], impl=impl)
+
+
+@cache
+def configure_warp() -> None:
+    """Warp's kernel cache beside jax's compilation cache (~/.cache/mjx-atron/warp, or
+    MJX_ATRON_CACHE_DIR's sibling), and no start-up banner on stdout.
+    """
+    import warp
+
+    jax_cache = jax.config.jax_compilation_cache_dir
+    where = Path(jax_cache).parent / "warp" if jax_cache else WARP_CACHE
+    warp.config.kernel_cache_dir = str(where)
+    warp.config.quiet = True
+    warp.config.log_level = max(warp.config.log_level, warp.LOG_WARNING)  # no module-load lines
+    with contextlib.suppress(OSError):  # a cache that cannot be made is only slower
+        os.makedirs(where, exist_ok=True)
