@@ -6,8 +6,9 @@
 #   bash benchmarks/warp_gpu.sh STAGE...
 #
 # Stages:
-#   install    the carried wheels (.whl, or .whlkeep from an earlier call) into /tmp/site
-#   keep-part  keep the warp part this call carried (.wp) in .wpkeep; assemble: join them
+#   install    keep what this call carried in .dev (site.tar.xz: mujoco, mujoco-mjx, trimesh and
+#              mcap unpacked from their wheels; warp-lang's parts) in .wpkeep, and unpack each into
+#              /tmp/site once it is all there
 #   jax-a/-b   the jax engine's bench (and native MuJoCo on all cores): two robots each
 #   smoke      two identical warp runs (cold and warm caches): compile times, rerun identity
 #   land       warp landscapes of the two-wheeler (27) and the 4-active quadrupedal (81)
@@ -41,19 +42,19 @@ stage() {  # $1: name; the rest: the command, its output in runs/warp-gpu/$1.log
 }
 for s in "$@"; do
     case $s in
-    install)
-        if [ -d .whl ]; then rm -rf .whlkeep && cp -r .whl .whlkeep; fi
-        [ -d /tmp/site/mujoco ] || python3 -m pip install -q --no-index --no-deps --no-compile \
-            --no-cache-dir --upgrade --target /tmp/site .whlkeep/*.whl
+    install)  # what this call carried in .dev (the site packages, warp's parts), kept in .wpkeep
+        mkdir -p .wpkeep /tmp/site
+        if [ -d .dev ]; then cp .dev/* .wpkeep/; fi
+        if [ ! -d /tmp/site/mujoco ] && [ -f .wpkeep/site.tar.xz ]; then
+            tar xJf .wpkeep/site.tar.xz -C /tmp/site
+        fi
+        if [ ! -d /tmp/site/warp ] && [ "$(ls .wpkeep/warp.part.* 2>/dev/null | wc -l)" -eq 3 ]; then
+            bash .wpkeep/assemble.sh /tmp/site 2>&1 | tail -1
+        fi
+        ls .wpkeep
         nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader
-        "$py" -c "import jax; print('jax', jax.__version__, jax.devices())"
-        ;;
-    keep-part)  # the warp part this call carried, kept for the call that assembles them
-        mkdir -p .wpkeep && cp .wp/warp.part.* .wpkeep/ && ls -la .wpkeep
-        ;;
-    assemble)
-        [ -d /tmp/site/warp ] || bash .wp/assemble.sh
-        "$py" -c "import warp, mujoco.mjx.warp as w; print('warp', warp.__version__, w.WARP_INSTALLED)"
+        "$py" -c "import jax, mujoco; print('jax', jax.__version__, jax.devices(), 'mujoco', mujoco.__version__)"
+        "$py" -c "import warp, mujoco.mjx.warp as w; print('warp', warp.__version__, w.WARP_INSTALLED)" 2>&1 | tail -1
         ;;
     jax-a)
         rm -f "$w/bench-jax-a.json"

@@ -227,6 +227,15 @@ def join_cluster(args, usage_error) -> None:
     if args.processes == 1 and args.coordinator is None:
         if args.process_id != 0:
             raise usage_error("--process-id needs --processes N and --coordinator HOST:PORT")
+        scheduler = distributed.scheduler_job()
+        if scheduler is None:
+            return
+        try:  # jax.distributed's own cluster detection finds count, id and coordinator
+            distributed.initialize(None)
+        except Exception as e:
+            first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+            raise usage_error(f"cannot join the {scheduler} job's cluster: {first}") from None
+        distributed.barrier("joined")
         return
     if args.coordinator is None or ":" not in args.coordinator:
         raise usage_error("--processes N needs --coordinator HOST:PORT (the address of process 0)")
@@ -296,6 +305,11 @@ def cmd_sweep(args, usage_error) -> int:
     if args.pack and args.processes > 1:
         raise usage_error("--pack runs in one process; leave out --processes")
     join_cluster(args, usage_error)
+    if args.pack:
+        from mjx_atron import distributed
+
+        if distributed.process_count() > 1:  # (a scheduler's job of several tasks)
+            raise usage_error("--pack runs in one process; run it as one task")
     prepare_output(args, usage_error)
     engine = resolve_engine(args.engine or sweep.engine)
     budgets = {k: v for k, v in (("max_contacts", args.max_contacts),

@@ -33,16 +33,45 @@ class Cluster:
     process_id: int
 
 
-def initialize(cluster: Cluster, timeout_s: int = 300) -> None:
-    """Join the jax.distributed cluster (before anything else touches jax)."""
+# What a batch scheduler sets in every task of a job of several tasks (as jax.distributed's own
+# cluster detection reads them): SLURM (srun), Open MPI (mpirun), a Kubernetes indexed Job.
+SCHEDULERS = {
+    "SLURM": ("SLURM_NTASKS", ("SLURM_JOB_ID", "SLURM_STEP_NODELIST", "SLURM_PROCID",
+                               "SLURM_LOCALID")),
+    "Open MPI": ("OMPI_COMM_WORLD_SIZE", ("OMPI_COMM_WORLD_RANK", "OMPI_COMM_WORLD_LOCAL_RANK")),
+    "Kubernetes": ("JOB_COMPLETION_INDEX", ("KUBERNETES_SERVICE_HOST",)),
+}  # fmt: skip
+
+
+def scheduler_job(environ=None) -> str | None:
+    """The batch scheduler whose job of several processes this process is a task of (its name),
+    or None: a lone process, or a job of one task.
+    """
+    import os
+
+    env = os.environ if environ is None else environ
+    for name, (count, others) in SCHEDULERS.items():
+        if count in env and all(v in env for v in others):
+            if name == "Kubernetes" or int(env[count] or 1) > 1:
+                return name
+    return None
+
+
+def initialize(cluster: Cluster | None, timeout_s: int = 300) -> None:
+    """Join the jax.distributed cluster (before anything else touches jax): the one `cluster`
+    names, or (None) the one jax.distributed detects from the batch scheduler's environment.
+    """
     import jax
 
-    jax.distributed.initialize(
-        cluster.coordinator,
-        num_processes=cluster.processes,
-        process_id=cluster.process_id,
-        initialization_timeout=timeout_s,
-    )
+    if cluster is None:
+        jax.distributed.initialize(initialization_timeout=timeout_s)
+    else:
+        jax.distributed.initialize(
+            cluster.coordinator,
+            num_processes=cluster.processes,
+            process_id=cluster.process_id,
+            initialization_timeout=timeout_s,
+        )
     # constants (the MJX model, index arrays) go to this process's own first device, not to
     # global device 0, which belongs to process 0
     jax.config.update("jax_default_device", jax.local_devices()[0])

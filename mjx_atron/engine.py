@@ -220,3 +220,21 @@ def configure_warp() -> None:
     warp.config.log_level = max(warp.config.log_level, warp.LOG_WARNING)  # no module-load lines
     with contextlib.suppress(OSError):  # a cache that cannot be made is only slower
         os.makedirs(where, exist_ok=True)
+    if jax.default_backend() != "gpu":
+        # warp's native library reports a missing CUDA driver on stderr as it starts; without
+        # a GPU (its CPU kernels: the tests) that is expected, and not a line for the user
+        with _stderr_to_devnull():
+            warp.init()
+
+
+@contextlib.contextmanager
+def _stderr_to_devnull():
+    """File descriptor 2 to /dev/null (a C library's own prints included), then back."""
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)

@@ -57,7 +57,7 @@ def assert_usage_error(result, *words):
     """Exit code 2, no traceback, one line on stderr holding every word."""
     assert result.returncode == 2, (result.returncode, result.stderr)
     assert "Traceback" not in result.stderr
-    lines = [ln for ln in result.stderr.splitlines() if ln.strip() and "warp" not in ln]
+    lines = [ln for ln in result.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1, result.stderr
     for w in words:
         assert w in lines[0], lines[0]
@@ -69,25 +69,31 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def cluster(args, n: int):
-    """The same command as n processes of one jax.distributed cluster; their CompletedProcesses."""
+def cluster(args, n: int, scheduler: str | None = None):
+    """The same command as n processes of one jax.distributed cluster; their CompletedProcesses.
+    scheduler None: joined with --coordinator/--processes/--process-id; "slurm" or "ompi": no
+    flags, each process in the environment that srun / mpirun (Open MPI 4) gives its tasks.
+    """
     port = free_port()
     env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONWARNINGS="ignore", **ONE_DEVICE)
+    flags = lambda i: ["--coordinator", f"localhost:{port}", "--processes", str(n),  # noqa: E731
+                       "--process-id", str(i)]  # fmt: skip
+    task_env = {
+        None: lambda i: {},
+        "slurm": lambda i: {"SLURM_JOB_ID": "4242", "SLURM_STEP_NODELIST": "localhost",
+                            "SLURM_NTASKS": str(n), "SLURM_PROCID": str(i),
+                            "SLURM_LOCALID": str(i)},
+        "ompi": lambda i: {"OMPI_MCA_orte_hnp_uri": "4096.0;tcp://127.0.0.1:1",
+                           "OMPI_COMM_WORLD_SIZE": str(n), "OMPI_COMM_WORLD_RANK": str(i),
+                           "OMPI_COMM_WORLD_LOCAL_RANK": str(i)},
+    }[scheduler]  # fmt: skip
+    if scheduler is not None:
+        env["JAX_COORDINATOR_PORT"] = str(port)  # (jax's detection would hash the job id)
     procs = [
         subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "mjx_atron",
-                *map(str, args),
-                "--coordinator",
-                f"localhost:{port}",
-                "--processes",
-                str(n),
-                "--process-id",
-                str(i),
-            ],
-            env=env,
+            [sys.executable, "-m", "mjx_atron", *map(str, args),
+             *(flags(i) if scheduler is None else [])],
+            env=dict(env, **task_env(i)),
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,

@@ -84,10 +84,10 @@ def test_bench_refuses_an_unknown_engine():
 @needs_warp
 def test_warp_steps_the_physics_of_native_mujoco():
     """The warp engine's step (vmapped, one world) against C MuJoCo, as the jax engine's is in
-    test_physics: every module turning for 2 s of the two-wheeler.
+    test_physics: every module turning for a 3.5 s period of the two-wheeler.
     """
     robot = build_robot(get_robot("two-wheeler"))
-    config = TrialConfig(period_s=2.0, settle_s=0.3, engine="warp")
+    config = TrialConfig(period_s=3.5, settle_s=0.3, engine="warp")
     acts = np.ones((1, robot.n_modules), int)
     q_native, _ = native_rollout(robot, config, acts)
     trial = Trial(robot, config)

@@ -149,6 +149,23 @@ def test_a_run_over_two_processes_gives_the_run_folder_of_one_process(reference,
     assert results[1].stdout == ""
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("scheduler,n", [("slurm", 2), ("ompi", 3)])
+def test_a_scheduler_job_joins_its_cluster_without_flags(reference, tmp_path, scheduler, n):
+    """Under srun or mpirun every task finds the process count, its id and the coordinator in
+    the scheduler's environment (jax.distributed's detection): the run of one process.
+    """
+    one, _ = reference
+    many = tmp_path / "many"
+    results = cluster([*RUN, "--out", many], n, scheduler)
+    for r in results:
+        assert r.returncode == 0, r.stderr
+    assert_same_runs(one, many, trials=True)
+    meta = load_run(many).meta
+    assert meta["processes"] == n
+    assert [t["process"] for t in meta["timing"]["per_process"]] == list(range(n))
+
+
 def test_sigterm_outside_a_run_ends_the_command_at_once(tmp_path):
     """Only a run's chunk loop defers SIGTERM; a landscape (or a report) dies as by default."""
     env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONWARNINGS="ignore")
