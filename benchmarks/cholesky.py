@@ -7,7 +7,7 @@ potrf on a GPU) and solves with it (two cuBLAS triangular solves) in every itera
 scan of `--reps` factor-and-solves for a batch of matrices: one robot alone (nv 14, 18), the
 paper's eight robots packed in one world (nv 99), and the same world as eight padded 18 x 18
 diagonal blocks (what a block-aware solve would do); each with the library calls and with
-mjx_atron.small_cholesky's one-kernel factor and solve.
+mjx_atron.batch.small_cholesky's one-kernel factor and solve.
 """
 
 import argparse
@@ -18,7 +18,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjx_atron import small_cholesky
+from mjx_atron.batch import small_cholesky
 
 SHAPES = [("quadrupedal alone", 40, 14), ("walker alone", 40, 18), ("4 packed", 40, 51),
           ("8 packed", 40, 99), ("8 packed as blocks", 320, 18)]  # fmt: skip

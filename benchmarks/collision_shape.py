@@ -14,10 +14,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjx_atron.model import COLLISION_SHAPES, build_robot, put_mjx
-from mjx_atron.morphology import get_robot
-from mjx_atron.reference import NativeSim
-from mjx_atron.trial import Trial, TrialConfig
+from mjx_atron.core.reference import NativeSim
+from mjx_atron.core.trial import Trial, TrialConfig
+from mjx_atron.sim.model import COLLISION_SHAPES, build_robot, put_mjx
+from mjx_atron.sim.morphology import get_robot
 
 # (robot, controller letters per module, description)
 GAITS = [
@@ -54,7 +54,7 @@ def speed(robot_name, shape, physics, batch, periods=1):
         return trial.run_physics(d, a, trial.period_steps)
 
     f = jax.jit(jax.vmap(roll))
-    from mjx_atron.mjx_import import mjx
+    from mjx_atron.sim.mjx import mjx
 
     d0 = jax.vmap(lambda _: mjx.forward(mx, mjx.make_data(mx)))(jnp.arange(batch))
     a = jnp.ones((batch, m), jnp.int32)

@@ -28,10 +28,10 @@ def child(args):
     enable_compilation_cache()
     import jax
 
-    from mjx_atron.model import build_robot
-    from mjx_atron.morphology import get_robot
-    from mjx_atron.runner import BatchRunner, stack_params, trial_key
-    from mjx_atron.trial import Trial, strategy_params
+    from mjx_atron.batch.runner import BatchRunner, stack_params, trial_key
+    from mjx_atron.core.trial import Trial, strategy_params
+    from mjx_atron.sim.model import build_robot
+    from mjx_atron.sim.morphology import get_robot
 
     morph = get_robot(args.robot)
     trial = Trial(build_robot(morph, args.physics))
@@ -96,10 +96,10 @@ def threads(args, n: int) -> dict:
     """Drive n Python threads in this process, each driving its own batch through one executable."""
     import jax
 
-    from mjx_atron.model import build_robot
-    from mjx_atron.morphology import get_robot
-    from mjx_atron.runner import BatchRunner, stack_params, trial_key
-    from mjx_atron.trial import Trial, strategy_params
+    from mjx_atron.batch.runner import BatchRunner, stack_params, trial_key
+    from mjx_atron.core.trial import Trial, strategy_params
+    from mjx_atron.sim.model import build_robot
+    from mjx_atron.sim.morphology import get_robot
 
     morph = get_robot(args.robot)
     trial = Trial(build_robot(morph, args.physics))

@@ -24,11 +24,11 @@ import sys
 
 import numpy as np
 
-from mjx_atron.landscape import _digits, letters
-from mjx_atron.model import build_robot
-from mjx_atron.morphology import get_robot
-from mjx_atron.reference import NativeSim
-from mjx_atron.trial import TrialConfig
+from mjx_atron.core.reference import NativeSim
+from mjx_atron.core.trial import TrialConfig
+from mjx_atron.sim.model import build_robot
+from mjx_atron.sim.morphology import get_robot
+from mjx_atron.study.landscape import _digits, letters
 
 
 def _quat_mul(a, b):

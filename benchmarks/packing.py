@@ -33,10 +33,11 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from mjx_atron import model, small_cholesky
-from mjx_atron.mjx_import import mjx
-from mjx_atron.morphology import get_robot
-from mjx_atron.packed import PackedRobot
+from mjx_atron.batch import small_cholesky
+from mjx_atron.core.packed import PackedRobot
+from mjx_atron.sim import model
+from mjx_atron.sim.mjx import mjx
+from mjx_atron.sim.morphology import get_robot
 
 PAPER_PACK = ["quadrupedal", "two-wheeler", "snake-4", "bipedal", "tripedal", "quadrupedal",
               "crawler", "walker"]  # fmt: skip

@@ -16,10 +16,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjx_atron import bench, solver_loop
-from mjx_atron.model import build_robot
-from mjx_atron.morphology import get_robot
-from mjx_atron.trial import Trial, strategy_params
+from mjx_atron.batch import solver_loop
+from mjx_atron.core.trial import Trial, strategy_params
+from mjx_atron.sim.model import build_robot
+from mjx_atron.sim.morphology import get_robot
+from mjx_atron.study import bench
 
 
 def invariance(robot_name: str, batches, steps: int = 200) -> list[dict]:
@@ -100,7 +101,7 @@ def main():
             " --xla_gpu_graph_min_graph_size=1"
         )
         code = (
-            "import json,sys; from mjx_atron import bench; "
+            "import json,sys; from mjx_atron.study import bench; "
             f"r=bench.mjx_throughput('{a.robot}','realistic',{batches[1]}); "
             "print('ROW'+json.dumps(r))"
         )

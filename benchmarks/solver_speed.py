@@ -14,10 +14,10 @@ import time
 import jax
 import numpy as np
 
-from mjx_atron import model
-from mjx_atron.morphology import get_robot
-from mjx_atron.runner import BatchRunner, stack_params, trial_key
-from mjx_atron.trial import Trial, TrialConfig, strategy_params
+from mjx_atron.batch.runner import BatchRunner, stack_params, trial_key
+from mjx_atron.core.trial import Trial, TrialConfig, strategy_params
+from mjx_atron.sim import model
+from mjx_atron.sim.morphology import get_robot
 
 
 def main():

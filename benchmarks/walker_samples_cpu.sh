@@ -19,7 +19,7 @@ py=${PYTHON:-.venv/bin/python}
 dir=runs/land-cpu
 docs=docs/paper-gpu/landscapes
 progress() {  # runs done in a checkpoint, -1 when there is none
-    PYTHONPATH=. "$py" -c "import sys; from mjx_atron.landscape import checkpoint_progress as p
+    PYTHONPATH=. "$py" -c "import sys; from mjx_atron.study.landscape import checkpoint_progress as p
 r = p(sys.argv[1]); print(r[0] if r else -1)" "$1"
 }
 further() {  # copy $1 over $2 when $1 holds more runs

@@ -8,7 +8,7 @@ def load_run(path, robot=None, physics=None):
 
     See results.py for the formats.
     """
-    from mjx_atron.results import load_run as _load_run
+    from mjx_atron.study.results import load_run as _load_run
 
     return _load_run(path, robot=robot, physics=physics)
 

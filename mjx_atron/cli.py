@@ -8,7 +8,8 @@ import os
 import sys
 from pathlib import Path
 
-from mjx_atron import stopping
+from mjx_atron.batch import stopping
+from mjx_atron.batch.cpu_cache_key import share_cpu_programs_between_devices
 from mjx_atron.cli_study import (
     add_engine_options,
     add_output_options,
@@ -21,8 +22,7 @@ from mjx_atron.cli_study import (
     prepare_output,
     resolve_engine,
 )
-from mjx_atron.cpu_cache_key import share_cpu_programs_between_devices
-from mjx_atron.defaults import ENGINES, PERIOD_S, REWARD, REWARD_MODES
+from mjx_atron.core.defaults import ENGINES, PERIOD_S, REWARD, REWARD_MODES
 
 EXIT_USAGE = 2
 
@@ -204,7 +204,7 @@ def _add_clip_arguments(p, fps: int) -> None:
 
 
 def _morphology(args):
-    from mjx_atron.morphology import get_robot, load_morphology
+    from mjx_atron.sim.morphology import get_robot, load_morphology
 
     return load_morphology(args.morphology) if args.morphology else get_robot(args.robot)
 
@@ -218,7 +218,7 @@ def _new_file(path: Path) -> Path:
 
 
 def cmd_robots(args) -> int:
-    from mjx_atron.morphology import get_robot, robot_names
+    from mjx_atron.sim.morphology import get_robot, robot_names
 
     print(f"{'robot':<16} {'modules':>7} {'active':>6}  description")
     for name in robot_names():
@@ -242,14 +242,14 @@ def cmd_show(args) -> int:
     mjcf = _new_file(args.mjcf) if args.mjcf else None
     if out and out.suffix.lower() != ".png":
         raise UsageError(f"show: --out must end in .png, not {out.name}")
-    from mjx_atron.model import build_robot
+    from mjx_atron.sim.model import build_robot
 
     robot = build_robot(_morphology(args), args.physics)
     if mjcf:
         mjcf.write_text(robot.mjcf)
         print(f"wrote {mjcf}")
     if out:
-        from mjx_atron.render import render_robot_png
+        from mjx_atron.viz.render import render_robot_png
 
         render_robot_png(robot, out, width=w, height=h)
         print(f"wrote {out}")
@@ -257,7 +257,7 @@ def cmd_show(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from mjx_atron.run import RunRequest, execute_run
+    from mjx_atron.study.run import RunRequest, execute_run
 
     morph = _morphology(args)
     join_cluster(args, UsageError)
@@ -289,7 +289,7 @@ def cmd_run(args) -> int:
 
 def _clip(args):
     """The clip that `record` or `render` was asked for."""
-    from mjx_atron.record import controller_clip, run_clip
+    from mjx_atron.viz.record import controller_clip, run_clip
 
     morph = _morphology(args) if (args.robot or args.morphology) else None
     if args.run is not None:
@@ -318,7 +318,7 @@ def _clip(args):
 
 
 def cmd_record(args) -> int:
-    from mjx_atron.record import ClipError, check_fps, write_mcap
+    from mjx_atron.viz.record import ClipError, check_fps, write_mcap
 
     out = _new_file(args.out)
     if out.suffix.lower() != ".mcap":
@@ -328,7 +328,7 @@ def cmd_record(args) -> int:
         check_fps(clip, args.fps)
     except ClipError as e:
         raise UsageError(f"record: {e}") from None
-    from mjx_atron.run import Bar
+    from mjx_atron.study.run import Bar
 
     bar = Bar(clip.n_periods, not args.quiet, f"recording {clip.morph.name}")
     try:
@@ -344,8 +344,8 @@ def cmd_record(args) -> int:
 
 
 def cmd_render(args) -> int:
-    from mjx_atron.record import ClipError, check_fps
-    from mjx_atron.video import DEFAULT_SIZE, check_render, render_clip
+    from mjx_atron.viz.record import ClipError, check_fps
+    from mjx_atron.viz.video import DEFAULT_SIZE, check_render, render_clip
 
     out = _new_file(args.out)
     suffix = out.suffix.lower()
@@ -364,7 +364,7 @@ def cmd_render(args) -> int:
         clip = _clip(args)
         check_fps(clip, args.fps)
         check_render(clip, out, args.fps, w, h)
-        from mjx_atron.run import Bar
+        from mjx_atron.study.run import Bar
 
         bar = Bar(clip.n_periods, not args.quiet, f"rendering {clip.morph.name}")
         try:
@@ -433,11 +433,11 @@ def use_every_cpu_core() -> None:
 # The library's bad-input errors, by module: one of them can only be raised once its module is
 # imported, so a bad flag is reported before jax, scipy and mujoco load (0.08 s, not 2.5).
 USAGE_ERRORS = {
-    "mjx_atron.engine": "EngineError",
-    "mjx_atron.morphology": "MorphologyError",
-    "mjx_atron.report": "ReportError",
-    "mjx_atron.results": "RunFolderError",
-    "mjx_atron.sweep": "SweepError",
+    "mjx_atron.sim.physics": "EngineError",
+    "mjx_atron.sim.morphology": "MorphologyError",
+    "mjx_atron.analysis.report": "ReportError",
+    "mjx_atron.study.results": "RunFolderError",
+    "mjx_atron.study.sweep": "SweepError",
 }
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mjx_atron.defaults import ENGINES, PERIOD_S
+from mjx_atron.core.defaults import ENGINES, PERIOD_S
 
 PACK_SIZE = 4  # robots per packed world: the fastest per robot on an H100 (benchmarks/NOTES.md)
 
@@ -182,7 +182,7 @@ def add_engine_options(p, positive, budgets: bool = True) -> None:
 
 def resolve_engine(name: str | None) -> str:
     """The engine a command uses: `name`, or this machine's default (imports jax)."""
-    from mjx_atron.engine import resolve
+    from mjx_atron.sim.physics import resolve
 
     return resolve(name)
 
@@ -222,7 +222,7 @@ def join_cluster(args, usage_error) -> None:
     """Join the jax.distributed cluster that --coordinator/--processes/--process-id name (before
     jax is used), and wait for every process, so none writes before all have checked --out.
     """
-    from mjx_atron import distributed
+    from mjx_atron.batch import cluster as distributed
 
     if args.processes == 1 and args.coordinator is None:
         if args.process_id != 0:
@@ -258,7 +258,7 @@ def prepare_output(args, usage_error) -> None:
     """
     import shutil
 
-    from mjx_atron import distributed
+    from mjx_atron.batch import cluster as distributed
 
     out = args.out
     if not out.exists() or args.resume:
@@ -268,8 +268,8 @@ def prepare_output(args, usage_error) -> None:
         raise usage_error(
             f"output folder {out} already exists; choose a new --out, or --resume / --force"
         )
-    from mjx_atron.results import unstarted_run_folder
-    from mjx_atron.sweep import unstarted_sweep_folder
+    from mjx_atron.study.results import unstarted_run_folder
+    from mjx_atron.study.sweep import unstarted_sweep_folder
 
     ours = (
         (out / "run.json").is_file()
@@ -286,7 +286,7 @@ def prepare_output(args, usage_error) -> None:
 
 
 def cmd_sweep(args, usage_error) -> int:
-    from mjx_atron.sweep import execute_sweep, load_sweep
+    from mjx_atron.study.sweep import execute_sweep, load_sweep
 
     sweep = load_sweep(args.file)
     if args.dry_run:
@@ -306,7 +306,7 @@ def cmd_sweep(args, usage_error) -> int:
         raise usage_error("--pack runs in one process; leave out --processes")
     join_cluster(args, usage_error)
     if args.pack:
-        from mjx_atron import distributed
+        from mjx_atron.batch import cluster as distributed
 
         if distributed.process_count() > 1:  # (a scheduler's job of several tasks)
             raise usage_error("--pack runs in one process; run it as one task")
@@ -335,9 +335,9 @@ def _final_controllers(folder: Path) -> list[str]:
     """Letters of the preferred controller every trial of a run or sweep folder ended on."""
     import numpy as np
 
-    from mjx_atron.analysis import code_to_letters, controller_codes
-    from mjx_atron.morphology import parse_morphology
-    from mjx_atron.results import SweepResults, load_run
+    from mjx_atron.analysis.stats import code_to_letters, controller_codes
+    from mjx_atron.sim.morphology import parse_morphology
+    from mjx_atron.study.results import SweepResults, load_run
 
     loaded = load_run(folder)
     runs = loaded.runs.values() if isinstance(loaded, SweepResults) else [loaded]
@@ -350,14 +350,14 @@ def _final_controllers(folder: Path) -> list[str]:
 
 
 def cmd_landscape(args, usage_error, morphology_of) -> int:
-    from mjx_atron.landscape import (
+    from mjx_atron.study.landscape import (
         PARTIAL,
         CheckpointError,
         checkpoint_files,
         compute_landscape,
         write_landscape,
     )
-    from mjx_atron.results import create_run_folder
+    from mjx_atron.study.results import create_run_folder
 
     morph = morphology_of(args)
     if args.disable:
@@ -387,7 +387,7 @@ def cmd_landscape(args, usage_error, morphology_of) -> int:
         + (f" after {args.warmup} periods of random controllers" if args.warmup else "")
         + f", {args.physics} physics ..."
     )
-    from mjx_atron.trial import TrialConfig
+    from mjx_atron.core.trial import TrialConfig
 
     config = TrialConfig(engine=resolve_engine(args.engine), contacts=args.max_contacts,
                          rows=args.max_rows)  # fmt: skip
@@ -429,8 +429,8 @@ def cmd_landscape(args, usage_error, morphology_of) -> int:
 
 
 def cmd_bench(args, usage_error) -> int:
-    from mjx_atron import bench
-    from mjx_atron.morphology import get_robot
+    from mjx_atron.sim.morphology import get_robot
+    from mjx_atron.study import bench
 
     robots = [r.strip() for r in args.robots.split(",") if r.strip()]
     for r in robots:
@@ -446,7 +446,7 @@ def cmd_bench(args, usage_error) -> int:
     if args.out is not None and args.out.exists():
         raise usage_error(f"{args.out} already exists; choose a new --out")
     if args.engine is None:
-        from mjx_atron.engine import warp_available
+        from mjx_atron.sim.physics import warp_available
 
         engines = ["jax", "warp"] if bench.on_gpu() and warp_available() else ["jax"]
     else:
@@ -479,7 +479,7 @@ def cmd_bench(args, usage_error) -> int:
 
 
 def cmd_report(args, usage_error) -> int:
-    from mjx_atron.report import prepare_landscapes, write_report
+    from mjx_atron.analysis.report import prepare_landscapes, write_report
 
     if args.group and not args.landscapes_only:
         raise usage_error("--group needs --landscapes-only (a report covers every group)")

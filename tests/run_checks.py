@@ -4,7 +4,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mjx_atron.results import ARRAYS, load_run
+from mjx_atron.study.results import ARRAYS, load_run
 
 
 def assert_same_runs(a, b, trials: bool = False) -> None:

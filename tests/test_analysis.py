@@ -1,11 +1,11 @@
-"""mjx_atron.analysis on synthetic sequences with known answers, and scipy cross-checks."""
+"""mjx_atron.analysis.stats on synthetic sequences with known answers, and scipy cross-checks."""
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mjx_atron import analysis as an
+from mjx_atron.analysis import stats as an
 
 A, B, C = 0, 1, 2
 

@@ -6,7 +6,7 @@ import os
 import numpy as np
 from cli_helpers import assert_usage_error, cli
 
-from mjx_atron.bench import overhead_line
+from mjx_atron.study.bench import overhead_line
 
 
 def test_bench_measures_mjx_and_native_mujoco_and_writes_json(tmp_path):

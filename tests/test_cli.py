@@ -13,7 +13,7 @@ from PIL import Image
 
 import mjx_atron
 from mjx_atron.cli import build_parser
-from mjx_atron.reference import greedy_replay_mismatches
+from mjx_atron.core.reference import greedy_replay_mismatches
 
 
 def test_robots_lists_the_seven_paper_robots_with_module_counts():

@@ -4,7 +4,7 @@ import jax
 import pytest
 from jax._src.lib import xla_client
 
-from mjx_atron.cpu_cache_key import cpu_machine, proto_fields, topology_without_devices
+from mjx_atron.batch.cpu_cache_key import cpu_machine, proto_fields, topology_without_devices
 
 
 def field(number: int, payload: bytes) -> bytes:

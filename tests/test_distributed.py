@@ -8,7 +8,7 @@ import json
 from cli_helpers import ONE_DEVICE, RUN, assert_usage_error, cli, cluster
 from run_checks import assert_same_runs
 
-from mjx_atron.results import load_run
+from mjx_atron.study.results import load_run
 
 SWEEP = """
 name = "tiny"

@@ -4,10 +4,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjx_atron.model import build_robot
-from mjx_atron.morphology import get_robot
-from mjx_atron.runner import BatchRunner, stack_params, trial_key
-from mjx_atron.trial import Trial, TrialConfig, strategy_params
+from mjx_atron.batch.runner import BatchRunner, stack_params, trial_key
+from mjx_atron.core.trial import Trial, TrialConfig, strategy_params
+from mjx_atron.sim.model import build_robot
+from mjx_atron.sim.morphology import get_robot
 
 
 def test_one_diverging_trial_is_frozen_and_the_others_are_untouched():

@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 from cli_helpers import ROOT, assert_usage_error, cli
 
-from mjx_atron import engine
-from mjx_atron.model import build_robot
-from mjx_atron.morphology import get_robot
-from mjx_atron.reference import native_rollout
-from mjx_atron.run import resume_check
-from mjx_atron.sweep import SweepError, parse_sweep
-from mjx_atron.trial import Trial, TrialConfig
+from mjx_atron.core.reference import native_rollout
+from mjx_atron.core.trial import Trial, TrialConfig
+from mjx_atron.sim import physics as engine
+from mjx_atron.sim.model import build_robot
+from mjx_atron.sim.morphology import get_robot
+from mjx_atron.study.run import resume_check
+from mjx_atron.study.sweep import SweepError, parse_sweep
 
 needs_warp = pytest.mark.skipif(not engine.warp_available(), reason="warp-lang not installed")
 # warp on a CPU: a few 1 s periods of the two-wheeler in blocks of 2 (its kernels compile once
@@ -70,7 +70,7 @@ def test_a_run_resumes_only_with_the_engine_it_was_started_with(tmp_path):
     (tmp_path / "run.json").write_text(json.dumps(recorded))
     # a folder from before engines were recorded ran the jax engine
     assert resume_check(tmp_path, {"config": {"robot": "two-wheeler", "engine": "jax"}})
-    from mjx_atron.results import RunFolderError
+    from mjx_atron.study.results import RunFolderError
 
     with pytest.raises(RunFolderError, match=r"engine='jax', not 'warp'.*\(--engine jax\)"):
         resume_check(tmp_path, {"config": {"robot": "two-wheeler", "engine": "warp"}})
@@ -96,7 +96,7 @@ def test_warp_steps_the_physics_of_native_mujoco():
     @jax.vmap
     def roll(_):
         d = trial.engine.make_data(robot.mj_model, trial.mx, 1)
-        from mjx_atron.mjx_import import mjx
+        from mjx_atron.sim.mjx import mjx
 
         d = mjx.forward(trial.mx, d)
         d = trial.run_physics(d, jnp.zeros(trial.n_modules, jnp.int32), trial.settle_steps)

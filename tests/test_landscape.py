@@ -6,8 +6,9 @@ import time
 import numpy as np
 import pytest
 
-from mjx_atron.analysis import code_to_letters
-from mjx_atron.landscape import (
+from mjx_atron.analysis.stats import code_to_letters
+from mjx_atron.sim.morphology import get_robot
+from mjx_atron.study.landscape import (
     CheckpointError,
     checkpoint_files,
     checkpoint_progress,
@@ -18,7 +19,6 @@ from mjx_atron.landscape import (
     sampled_codes,
     write_landscape,
 )
-from mjx_atron.morphology import get_robot
 
 
 def test_controller_space_enumerates_or_samples_with_extras():
@@ -117,7 +117,7 @@ def test_a_warm_up_runs_its_actions_before_the_controller():
     """A warm-up of W periods of the controller itself gives the last periods of a run W periods
     longer without one; warm-up actions are each run's own, drawn from its code and repeat.
     """
-    from mjx_atron.landscape import Evaluator, warmup_actions
+    from mjx_atron.study.landscape import Evaluator, warmup_actions
 
     morph = get_robot("two-wheeler")
     codes = np.array([[0, 2, 1], [0, 1, 2], [1, 1, 1]], np.int32)

@@ -6,11 +6,11 @@ import jax
 import numpy as np
 from scipy import stats
 
-from mjx_atron.model import build_robot
-from mjx_atron.morphology import get_robot
-from mjx_atron.reference import greedy_replay_mismatches
-from mjx_atron.runner import BatchRunner, plan_chunks, stack_params, trial_key
-from mjx_atron.trial import Trial, TrialConfig, strategy_params
+from mjx_atron.batch.runner import BatchRunner, plan_chunks, stack_params, trial_key
+from mjx_atron.core.reference import greedy_replay_mismatches
+from mjx_atron.core.trial import Trial, TrialConfig, strategy_params
+from mjx_atron.sim.model import build_robot
+from mjx_atron.sim.morphology import get_robot
 
 # 42 learning periods, as 5 minutes of the paper's 7 s periods would be, at half their physics
 # (the suite's costliest test on a 2-core CPU); at 3.5 s learning still beats random 2:1, P < 0.001.

@@ -1,4 +1,4 @@
-"""Tests for mjx_atron.morphology: validation, kinematic tree, shipped robots, fuzzing."""
+"""Tests for mjx_atron.sim.morphology: validation, kinematic tree, shipped robots, fuzzing."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from mjx_atron.morphology import (
+from mjx_atron.sim.morphology import (
     AXES,
     LATTICE_UNIT,
     MAX_MODULES,

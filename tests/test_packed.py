@@ -10,15 +10,16 @@ import pytest
 from run_checks import assert_same_runs
 
 import mjx_atron
-from mjx_atron import learner, programs
-from mjx_atron.model import MOTOR_SPEED, build_mjcf, build_robot
-from mjx_atron.morphology import get_robot
-from mjx_atron.packed import PackedRobot, PackedTrial, pack_order
-from mjx_atron.reference import NativeSim, native_rollout
-from mjx_atron.results import RunFolderError
-from mjx_atron.runner import stack_params, trial_key
-from mjx_atron.sweep import execute_sweep, pack_groups, parse_sweep
-from mjx_atron.trial import TrialConfig, strategy_params
+from mjx_atron.batch import programs
+from mjx_atron.batch.runner import stack_params, trial_key
+from mjx_atron.core import learner
+from mjx_atron.core.packed import PackedRobot, PackedTrial, pack_order
+from mjx_atron.core.reference import NativeSim, native_rollout
+from mjx_atron.core.trial import TrialConfig, strategy_params
+from mjx_atron.sim.model import MOTOR_SPEED, build_mjcf, build_robot
+from mjx_atron.sim.morphology import get_robot
+from mjx_atron.study.results import RunFolderError
+from mjx_atron.study.sweep import execute_sweep, pack_groups, parse_sweep
 
 PACK = ["walker", "two-wheeler", "quadrupedal"]
 
@@ -153,7 +154,7 @@ def test_packed_sweep_writes_ordinary_group_folders_and_resumes_bit_identically(
 
     # stopped just after the pack finished, before the loop reached its second member: sweep.json
     # says both are complete (its programs are compiled already: ~12 s on the 2-core CPU)
-    import mjx_atron.run as run_mod
+    import mjx_atron.study.run as run_mod
 
     def stop(*args, **kwargs):
         raise KeyboardInterrupt
@@ -170,7 +171,7 @@ def test_packed_sweep_writes_ordinary_group_folders_and_resumes_bit_identically(
     }
 
     # stop after the first chunk (the first of two), then resume: the same numbers
-    import mjx_atron.packed as packed_mod
+    import mjx_atron.core.packed as packed_mod
 
     out = tmp_path / "out"
     real_add = packed_mod.PackWriter.add_chunk
@@ -214,7 +215,7 @@ def test_packed_sweep_writes_ordinary_group_folders_and_resumes_bit_identically(
 
     # stopped while the pack's folders were being started: the first member has its run.json,
     # the second's folder is still empty; resume starts it in the first one's lanes
-    import mjx_atron.results as results_mod
+    import mjx_atron.study.results as results_mod
 
     out = tmp_path / "out-starting"
     real_init, made = results_mod.RunWriter.__init__, []

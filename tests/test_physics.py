@@ -8,13 +8,13 @@ import mujoco
 import numpy as np
 import pytest
 
-from mjx_atron import actions
-from mjx_atron.learner import HOME_STOP, LEFT_ROTATE, RIGHT_ROTATE
-from mjx_atron.mjx_import import mjx
-from mjx_atron.model import MOTOR_SPEED, build_robot, put_mjx
-from mjx_atron.morphology import get_robot, parse_morphology, robot_names
-from mjx_atron.reference import NativeSim, native_rollout
-from mjx_atron.trial import Trial, TrialConfig
+from mjx_atron.core.learner import HOME_STOP, LEFT_ROTATE, RIGHT_ROTATE
+from mjx_atron.core.reference import NativeSim, native_rollout
+from mjx_atron.core.trial import Trial, TrialConfig
+from mjx_atron.sim import actions
+from mjx_atron.sim.mjx import mjx
+from mjx_atron.sim.model import MOTOR_SPEED, build_robot, put_mjx
+from mjx_atron.sim.morphology import get_robot, parse_morphology, robot_names
 
 ROBOTS = robot_names()
 

@@ -12,10 +12,10 @@ import jax
 import numpy as np
 import pytest
 
-from mjx_atron import programs
-from mjx_atron.model import build_robot
-from mjx_atron.morphology import get_robot
-from mjx_atron.trial import Trial, TrialConfig
+from mjx_atron.batch import programs
+from mjx_atron.core.trial import Trial, TrialConfig
+from mjx_atron.sim.model import build_robot
+from mjx_atron.sim.morphology import get_robot
 from tests.cli_helpers import ROOT
 
 # The shared run's program (cli_helpers.RUN: two-wheeler, 1 s periods, chunks of 3, 8 lanes),
@@ -23,10 +23,10 @@ from tests.cli_helpers import ROOT
 SCRIPT = """
 import json, sys
 import jax, numpy as np
-from mjx_atron.model import build_robot
-from mjx_atron.morphology import get_robot
-from mjx_atron.runner import BatchRunner, pad_lanes, stack_params, trial_key
-from mjx_atron.trial import Trial, TrialConfig, strategy_params
+from mjx_atron.sim.model import build_robot
+from mjx_atron.sim.morphology import get_robot
+from mjx_atron.batch.runner import BatchRunner, pad_lanes, stack_params, trial_key
+from mjx_atron.core.trial import Trial, TrialConfig, strategy_params
 
 def programs_of(runner):
     morph = get_robot("two-wheeler")
@@ -49,7 +49,7 @@ def runner():
 """
 # run in a new process: the suite's cache folder (conftest.py) holds the files written here
 CHILD = """
-from mjx_atron import programs
+from mjx_atron.batch import programs
 from mjx_atron.cli import enable_compilation_cache
 enable_compilation_cache()
 np.savez(sys.argv[1], *programs_of(runner()))
@@ -188,7 +188,7 @@ def test_the_key_follows_the_cholesky_kernels_not_the_routing():
     behind), a program is the one traced without the routing: the same file. The small kernels
     trace another program: another file.
     """
-    from mjx_atron import small_cholesky
+    from mjx_atron.batch import small_cholesky
 
     x, tree = [jax.ShapeDtypeStruct((8, 3), np.float32)], jax.tree.structure([0])
     was, on = small_cholesky.SMALL, jax.scipy.linalg.cho_factor is small_cholesky.cho_factor

@@ -99,7 +99,7 @@ def by_topic(messages, topic):
 
 def simulate_qpos(robot, config, action, n_periods):
     """The qpos after every step since t = 0 (index = step), from a fresh NativeSim."""
-    from mjx_atron.reference import NativeSim
+    from mjx_atron.core.reference import NativeSim
 
     sim = NativeSim(robot, config)
     trace = [sim.data.qpos.copy()]
@@ -170,9 +170,9 @@ def test_record_has_the_foxglove_channels_and_counts(controller_mcap):
 
 
 def test_record_poses_and_rewards_match_the_simulation(controller_mcap):
-    from mjx_atron.model import build_robot
-    from mjx_atron.morphology import get_robot
-    from mjx_atron.trial import TrialConfig
+    from mjx_atron.core.trial import TrialConfig
+    from mjx_atron.sim.model import build_robot
+    from mjx_atron.sim.morphology import get_robot
 
     robot = build_robot(get_robot("two-wheeler"), "ussr2008")
     config = TrialConfig(period_s=1.5)
@@ -214,7 +214,7 @@ def test_record_poses_and_rewards_match_the_simulation(controller_mcap):
 
 
 def test_replay_of_a_run_trial_publishes_the_recorded_numbers(tmp_path):
-    from mjx_atron.results import load_run
+    from mjx_atron.study.results import load_run
 
     run_dir = tmp_path / "run"
     # the program of test_cli's run and test_reliability's ussr2008 groups (1 s periods, chunks

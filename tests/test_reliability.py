@@ -17,11 +17,11 @@ import pytest
 from cli_helpers import ONE_DEVICE, ROOT, RUN, assert_usage_error, cli, cluster
 from run_checks import assert_same_runs
 
+from mjx_atron.batch.runner import TrialSpec
 from mjx_atron.cli import MAX_CPU_DEVICES
-from mjx_atron.results import ARRAYS, load_run
-from mjx_atron.run import Bar, execute_group
-from mjx_atron.runner import TrialSpec
-from mjx_atron.trial import TrialConfig
+from mjx_atron.core.trial import TrialConfig
+from mjx_atron.study.results import ARRAYS, load_run
+from mjx_atron.study.run import Bar, execute_group
 
 
 @pytest.fixture(scope="module")
@@ -269,7 +269,7 @@ def test_unwritable_output_is_a_one_line_error(tmp_path):
 
 
 def _group(tmp_path, name, specs, chunk):
-    from mjx_atron.morphology import get_robot
+    from mjx_atron.sim.morphology import get_robot
 
     out = tmp_path / name
     execute_group(out, get_robot("two-wheeler"), "realistic", TrialConfig(period_s=1.0),
@@ -419,9 +419,9 @@ def test_sigterm_in_a_groups_last_chunk_or_its_join_lets_it_finish_then_the_swee
     """
     import threading
 
-    from mjx_atron import stopping
-    from mjx_atron.results import RunWriter
-    from mjx_atron.sweep import execute_sweep, parse_sweep
+    from mjx_atron.batch import stopping
+    from mjx_atron.study.results import RunWriter
+    from mjx_atron.study.sweep import execute_sweep, parse_sweep
 
     assert threading.current_thread() is threading.main_thread()  # SIGTERM is caught here
     ref = sweep_reference

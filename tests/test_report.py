@@ -17,11 +17,12 @@ import numpy as np
 import pytest
 from scipy import stats as scipy_stats
 
-from mjx_atron import report, results
-from mjx_atron.analysis import code_to_letters
-from mjx_atron.morphology import get_robot, parse_morphology
-from mjx_atron.results import RunWriter, create_run_folder, write_csv, write_json
-from mjx_atron.run import module_rows
+from mjx_atron.analysis import report
+from mjx_atron.analysis.stats import code_to_letters
+from mjx_atron.sim.morphology import get_robot, parse_morphology
+from mjx_atron.study import results
+from mjx_atron.study.results import RunWriter, create_run_folder, write_csv, write_json
+from mjx_atron.study.run import module_rows
 
 PERIOD_S = 7.0
 MINUTES = 60.0
@@ -480,7 +481,7 @@ def test_landscapes_only_computes_the_ground_truth_of_groups_not_run_yet(tmp_pat
     """
     from cli_helpers import assert_usage_error, cli
 
-    from mjx_atron.landscape import checkpoint_progress
+    from mjx_atron.study.landscape import checkpoint_progress
 
     sweep_dir = tmp_path / "sweep"
     sweep_dir.mkdir()
@@ -704,7 +705,7 @@ def test_a_landscape_checkpoint_of_other_settings_is_kept_and_the_report_says_wh
     """A report that finds a checkpoint started with other settings (another --landscape-limit,
     say: hours of compute) renders without that landscape and leaves the file as it was.
     """
-    from mjx_atron.landscape import _save_checkpoint
+    from mjx_atron.study.landscape import _save_checkpoint
 
     sweep_dir = tmp_path / "sweep"
     partial = report.landscape_checkpoint(sweep_dir, "two-wheeler", "realistic")
@@ -794,7 +795,7 @@ def test_a_sampled_landscape_keeps_its_sample_and_adds_later_extras_with_the_sam
     extras' is removed): computed again with more extras, it runs only those, and the extras
     both computations share get the same numbers (each one's headings come from its own code).
     """
-    from mjx_atron.landscape import checkpoint_files, checkpoint_progress, sampled_codes
+    from mjx_atron.study.landscape import checkpoint_files, checkpoint_progress, sampled_codes
 
     morph = get_robot("two-wheeler")
     sample = {code_to_letters(int(c), 3) for c in sampled_codes(3, 10)}
@@ -855,7 +856,7 @@ def test_a_cached_landscape_of_other_settings_is_used_and_the_report_says_so(tmp
 
 
 def test_a_cached_sample_is_checked_against_the_sample_the_limit_draws():
-    from mjx_atron.landscape import sampled_codes
+    from mjx_atron.study.landscape import sampled_codes
 
     codes = sampled_codes(5, 40)
     land = report.GroundTruth(

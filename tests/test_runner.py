@@ -3,10 +3,16 @@
 import jax
 import numpy as np
 
-from mjx_atron.model import build_robot
-from mjx_atron.morphology import get_robot
-from mjx_atron.runner import BatchRunner, lanes_that_fit, program_bytes, stack_params, trial_key
-from mjx_atron.trial import Trial, TrialConfig, strategy_params
+from mjx_atron.batch.runner import (
+    BatchRunner,
+    lanes_that_fit,
+    program_bytes,
+    stack_params,
+    trial_key,
+)
+from mjx_atron.core.trial import Trial, TrialConfig, strategy_params
+from mjx_atron.sim.model import build_robot
+from mjx_atron.sim.morphology import get_robot
 
 
 def test_memory_sizing_narrows_a_block_that_does_not_fit():

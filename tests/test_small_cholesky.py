@@ -5,7 +5,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjx_atron import small_cholesky
+from mjx_atron.batch import small_cholesky
 
 
 @pytest.mark.parametrize("n", [3, 18, 33])
@@ -65,10 +65,10 @@ def test_block_diagonal_factor_and_solve_match_the_dense_ones(small):
 
 def test_a_run_records_which_kernels_factor_its_matrices():
     """config.factorization in run.json, so a resume with the other kernels is refused."""
-    from mjx_atron.model import build_robot
-    from mjx_atron.morphology import get_robot
-    from mjx_atron.run import group_meta
-    from mjx_atron.trial import TrialConfig
+    from mjx_atron.core.trial import TrialConfig
+    from mjx_atron.sim.model import build_robot
+    from mjx_atron.sim.morphology import get_robot
+    from mjx_atron.study.run import group_meta
 
     morph = get_robot("two-wheeler")
     robot = build_robot(morph, "realistic")

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import mjx_atron
-from mjx_atron.runner import TrialSpec
-from mjx_atron.sweep import SweepError, execute_sweep, load_sweep, parse_sweep
+from mjx_atron.batch.runner import TrialSpec
+from mjx_atron.study.sweep import SweepError, execute_sweep, load_sweep, parse_sweep
 
 GOOD = {
     "name": "t",
@@ -195,7 +195,7 @@ def test_fuzzed_grids_on_a_valid_file(grid):
 def test_the_recorded_command_reads_as_a_user_would_type_it():
     from pathlib import Path
 
-    from mjx_atron.results import command_line
+    from mjx_atron.study.results import command_line
 
     main = str(Path(mjx_atron.__file__).with_name("__main__.py"))  # python -m mjx_atron
     assert command_line([main, "sweep", "my sweep.toml", "--out", "x"]) == (

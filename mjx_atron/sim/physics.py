@@ -25,8 +25,8 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 
-from mjx_atron.defaults import ENGINES
-from mjx_atron.mjx_import import mjx
+from mjx_atron.core.defaults import ENGINES
+from mjx_atron.sim.mjx import mjx
 
 # MuJoCo Warp's plane-mesh collider writes at most this many contacts for one hemisphere and the
 # floor (its primitive collider), and a pyramidal friction cone of condim 3 takes 2 (3 - 1)

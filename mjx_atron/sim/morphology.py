@@ -591,9 +591,11 @@ def millipede(n: int) -> Morphology:
     return parse_morphology(data, f"millipede({n})")
 
 
-_HERE = Path(__file__).resolve().parent
+_PACKAGE = Path(__file__).resolve().parent.parent  # mjx_atron/ (an install ships the robots there)
 ROBOT_DIR = (
-    _HERE / "morphologies" if (_HERE / "morphologies").is_dir() else (_HERE.parent / "morphologies")
+    _PACKAGE / "morphologies"
+    if (_PACKAGE / "morphologies").is_dir()
+    else (_PACKAGE.parent / "morphologies")
 )
 _MILLIPEDE_EXAMPLES = ("millipede-2", "millipede-6", "millipede-12")
 

@@ -14,8 +14,8 @@ from types import SimpleNamespace
 import jax
 import numpy as np
 
-from mjx_atron.runner import TrialSpec, pad_lanes, spec_params, trial_keys
-from mjx_atron.trial import Trial
+from mjx_atron.batch.runner import TrialSpec, pad_lanes, spec_params, trial_keys
+from mjx_atron.core.trial import Trial
 
 REPLAY_CHUNK = 8  # periods per compiled replay chunk (memory: chunk x period steps x nq x lanes)
 

@@ -12,8 +12,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjx_atron import learner, programs, stopping
-from mjx_atron.trial import PeriodRecord, Trial
+from mjx_atron.batch import programs, stopping
+from mjx_atron.core import learner
+from mjx_atron.core.trial import PeriodRecord, Trial
 
 
 @dataclass(frozen=True)
@@ -73,7 +74,7 @@ def stack_params(params: list[learner.LearnerParams]) -> learner.LearnerParams:
 
 def spec_params(specs: list[TrialSpec], morph) -> learner.LearnerParams:
     """The stacked learner parameters of the trials (their strategies, ALPHA, EPSILON, Q)."""
-    from mjx_atron.trial import strategy_params
+    from mjx_atron.core.trial import strategy_params
 
     return stack_params(
         [

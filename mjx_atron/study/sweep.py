@@ -41,9 +41,9 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from mjx_atron import stopping
-from mjx_atron.defaults import ENGINES, PERIOD_S, REWARD, REWARD_MODES, SETTLE_S
-from mjx_atron.morphology import Morphology, MorphologyError, get_robot, load_morphology
+from mjx_atron.batch import stopping
+from mjx_atron.core.defaults import ENGINES, PERIOD_S, REWARD, REWARD_MODES, SETTLE_S
+from mjx_atron.sim.morphology import Morphology, MorphologyError, get_robot, load_morphology
 
 FORMAT = "mjx-atron-sweep/1"
 STRATEGIES = ("normal", "accelerated", "random")
@@ -319,7 +319,7 @@ def cell_rows(sweep: Sweep) -> list[dict]:
 
 def group_specs(sweep: Sweep, cells) -> list:
     """The TrialSpec of every trial of one group's cells, in the group's trial order."""
-    from mjx_atron.runner import TrialSpec
+    from mjx_atron.batch.runner import TrialSpec
 
     return [
         TrialSpec(i, c.robot, c.strategy, c.alpha, c.epsilon, sweep.seed, c.q_init, c.index,
@@ -331,7 +331,7 @@ def group_specs(sweep: Sweep, cells) -> list:
 
 def pack_groups(sweep: Sweep, size: int) -> dict[str, list[list[str]]]:
     """The packs of each physics preset: its groups, most trials first, `size` at a time."""
-    from mjx_atron.packed import pack_order
+    from mjx_atron.core.packed import pack_order
 
     groups = sweep.groups()
     by_physics: dict[str, list[str]] = {}
@@ -349,7 +349,7 @@ def unstarted_sweep_folder(out: Path) -> bool:
     """Whether out is a sweep folder killed before it wrote its sweep.json (it holds only what
     _start_folder writes first): a resume starts it afresh.
     """
-    from mjx_atron.results import folder_holds_only
+    from mjx_atron.study.results import folder_holds_only
 
     return folder_holds_only(out, {"sweep.toml", "cells.csv", ".cells.csv.tmp", ".sweep.json.tmp"})
 
@@ -358,7 +358,7 @@ def _start_folder(out: Path, source_text: str, sweep: Sweep) -> None:
     """The new sweep folder's sweep.toml and cells.csv; if they cannot be written, the folder
     is taken away again (it holds nothing else), so the same command can simply be rerun.
     """
-    from mjx_atron.results import RunFolderError, write_csv
+    from mjx_atron.study.results import RunFolderError, write_csv
 
     rows = cell_rows(sweep)
     writes = {
@@ -393,9 +393,10 @@ def execute_sweep(
     resume=True: complete groups are kept, the others continue from their last chunk). With
     pack=N the groups of each physics preset run N at a time in one world per trial (packed.py).
     """
-    from mjx_atron import distributed
-    from mjx_atron.packed import execute_pack
-    from mjx_atron.results import (
+    from mjx_atron.batch import cluster as distributed
+    from mjx_atron.core.packed import execute_pack
+    from mjx_atron.core.trial import TrialConfig
+    from mjx_atron.study.results import (
         RunFolderError,
         call_record,
         command_line,
@@ -406,8 +407,7 @@ def execute_sweep(
         write_errors,
         write_json,
     )
-    from mjx_atron.run import Bar, describe_velocity, group_result, run_group
-    from mjx_atron.trial import TrialConfig
+    from mjx_atron.study.run import Bar, describe_velocity, group_result, run_group
 
     out = Path(out)
     groups = sweep.groups()

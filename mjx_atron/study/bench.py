@@ -13,11 +13,11 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from mjx_atron.mjx_import import mjx
-from mjx_atron.model import MOTOR_SPEED, build_robot
-from mjx_atron.morphology import get_robot
-from mjx_atron.runner import BatchRunner, stack_params, trial_key
-from mjx_atron.trial import Trial, TrialConfig, strategy_params
+from mjx_atron.batch.runner import BatchRunner, stack_params, trial_key
+from mjx_atron.core.trial import Trial, TrialConfig, strategy_params
+from mjx_atron.sim.mjx import mjx
+from mjx_atron.sim.model import MOTOR_SPEED, build_robot
+from mjx_atron.sim.morphology import get_robot
 
 TRIAL_HOURS = 3600.0  # simulated seconds in a trial-hour
 PERIOD_S = TrialConfig.period_s  # the default learning period: the paper's 7 s
@@ -160,7 +160,7 @@ def native_throughput(
 
 def environment() -> dict:
     """The run folder's environment record (versions, commit, device) plus the bench's own."""
-    from mjx_atron.results import environment as run_environment
+    from mjx_atron.study.results import environment as run_environment
 
     env = run_environment()
     return dict(
@@ -245,7 +245,7 @@ def _measure_in_subprocess(
     if where == "cpu":
         env["JAX_PLATFORMS"] = "cpu"
     code = (
-        "import json; from mjx_atron import bench; "
+        "import json; from mjx_atron.study import bench; "
         f"r = bench.mjx_throughput({robot!r}, {physics!r}, {batch}, {periods}, "
         f"overhead={overhead}, period_s={period_s!r}, engine={engine!r}); "
         "print('ROW' + json.dumps(r))"

@@ -9,12 +9,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjx_atron import actions, learner
-from mjx_atron.defaults import PERIOD_S, REWARD, REWARD_MODES, SETTLE_S
-from mjx_atron.engine import ENGINES, physics_of
-from mjx_atron.mjx_import import mjx
-from mjx_atron.model import Robot
-from mjx_atron.pytree import dataclass
+from mjx_atron.core import learner
+from mjx_atron.core.defaults import PERIOD_S, REWARD, REWARD_MODES, SETTLE_S
+from mjx_atron.core.pytree import dataclass
+from mjx_atron.sim import actions
+from mjx_atron.sim.mjx import mjx
+from mjx_atron.sim.model import Robot
+from mjx_atron.sim.physics import ENGINES, physics_of
 
 STRATEGIES = ("normal", "accelerated", "random")
 

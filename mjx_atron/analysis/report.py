@@ -10,13 +10,13 @@ which must not exist yet):
     summary.csv   one row per cell
 
 The ground truth of every (robot, physics) group is its controller landscape
-(``mjx_atron.landscape``): every controller when 3^k <= landscape_limit, else a uniform sample
+(``mjx_atron.study.landscape``): every controller when 3^k <= landscape_limit, else a uniform sample
 plus every controller a trial ended on. It is cached in ``sweep_dir/landscapes/`` as
 ``landscape-ROBOT-PHYSICS.csv/.json`` (computing it runs physics, minutes on a CPU) and reused
 when present. Its optimal set (within the tolerance of the best) defines convergence, as in
-``mjx_atron.analysis``: the first period from which the censored preferred controller (blips of
-1-2 periods absorbed) stays in the set. Trials without an explicit initial Q skip the initial
-phase (one period per action) before controllers are read. Paper figures come from
+``mjx_atron.analysis.stats``: the first period from which the censored preferred controller
+(blips of 1-2 periods absorbed) stays in the set. Trials without an explicit initial Q skip the
+initial phase (one period per action) before controllers are read. Paper figures come from
 ``paper_numbers.json`` beside this file, each with its source.
 """
 
@@ -38,11 +38,11 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
-from mjx_atron import analysis as an
-from mjx_atron.defaults import PERIOD_S, REWARD, SETTLE_S
-from mjx_atron.learner import INIT_PERIODS
+from mjx_atron.analysis import stats as an
+from mjx_atron.core.defaults import PERIOD_S, REWARD, SETTLE_S
+from mjx_atron.core.learner import INIT_PERIODS
 
-PAPER_NUMBERS = Path(__file__).with_name("paper_numbers.json")
+PAPER_NUMBERS = Path(__file__).with_name("paper_numbers.json")  # (beside this file)
 FORMAT = "mjx-atron-report/1"
 MAX_BLIP = 2
 TOLERANCE = 0.10
@@ -437,7 +437,7 @@ def landscape_checkpoint(sweep_dir: Path, robot: str, physics: str) -> Path:
 
 
 def write_landscape_cache(land: GroundTruth, csv_path: Path, json_path: Path, extra: dict):
-    from mjx_atron.landscape import write_landscape_csv
+    from mjx_atron.study.landscape import write_landscape_csv
 
     csv_path.parent.mkdir(parents=True, exist_ok=True)
     write_landscape_csv(land, csv_path)
@@ -499,7 +499,7 @@ def _trial_config(config: dict):
     """The TrialConfig of a landscape: the sweep's period, settle time and reward, and the
     engine the report was asked to compute landscapes with (not the run's: `landscape_engine`).
     """
-    from mjx_atron.trial import TrialConfig
+    from mjx_atron.core.trial import TrialConfig
 
     return TrialConfig(
         period_s=float(config.get("period_s", PERIOD_S)),
@@ -511,10 +511,10 @@ def _trial_config(config: dict):
 
 def _compute_landscape(morph, physics, config: dict, limit, extra, periods, repeats,
                        checkpoint=None, log=None):  # fmt: skip
-    """Run mjx_atron.landscape for one robot (imports jax; minutes on a CPU), continuing from
+    """Run mjx_atron.study.landscape for one robot (imports jax; minutes on a CPU), continuing from
     and saving to `checkpoint` (landscape.CheckpointError when it belongs to other settings).
     """
-    from mjx_atron import landscape as ls
+    from mjx_atron.study import landscape as ls
 
     trial_config = _trial_config(config)
     land = ls.compute_landscape(
@@ -1809,7 +1809,7 @@ class Comparison:
 
 
 def _load(sweep_dir: Path):
-    from mjx_atron.results import RunFolderError, load_run
+    from mjx_atron.study.results import RunFolderError, load_run
 
     try:
         res = load_run(sweep_dir)
@@ -1855,7 +1855,7 @@ def write_report(
     Refuses (ReportError) an out_dir that exists. Landscapes are read from, or computed into,
     sweep_dir/landscapes/ (computing runs physics with `engine`: minutes on a CPU).
     """
-    from mjx_atron.morphology import MorphologyError, parse_morphology
+    from mjx_atron.sim.morphology import MorphologyError, parse_morphology
 
     t_start = time.perf_counter()
     sweep_dir = Path(sweep_dir)
@@ -1937,7 +1937,7 @@ def write_report(
     title = f"Sweep report: {man.get('name', sweep_dir.name)}"
     intro = [
         f"Folder `{sweep_dir}`; generated {time.strftime('%Y-%m-%d %H:%M:%S')} by "
-        f"`mjx_atron.report` in {time.perf_counter() - t_start:.0f} s.",
+        f"`mjx_atron.analysis.report` in {time.perf_counter() - t_start:.0f} s.",
         "Ground truth: each robot's controller landscape; its optimal set defines convergence. "
         f"Controller changes lasting {MAX_BLIP} periods or less are censored (as in the paper).",
     ]
@@ -2059,7 +2059,7 @@ def _cache_settings_differ(land: GroundTruth, k: int, limit, periods, repeats,
     """How a cached landscape falls short of, or differs from, the settings asked ('' where it
     does not): more repeats or a larger sample than asked are not flagged.
     """
-    from mjx_atron.landscape import sampled_codes
+    from mjx_atron.study.landscape import sampled_codes
 
     out = []
     if land.periods != periods:
@@ -2081,7 +2081,7 @@ def _cache_settings_differ(land: GroundTruth, k: int, limit, periods, repeats,
 def _landscape_into_cache(morph, physics, cfg, limit, extra, periods, repeats, active, sweep_dir,
                           log):  # fmt: skip
     """Compute a landscape and cache it in sweep_dir/landscapes: (landscape or None, a note)."""
-    from mjx_atron.landscape import CheckpointError, checkpoint_files
+    from mjx_atron.study.landscape import CheckpointError, checkpoint_files
 
     csv_path, json_path = landscape_paths(sweep_dir, morph.name, physics)
     # An interrupted computation (a GPU call's time limit, say) continues from here next time.
@@ -2124,7 +2124,7 @@ def _landscape_into_cache(morph, physics, cfg, limit, extra, periods, repeats, a
 
 
 def _stale_checkpoint_hint(partial: Path) -> str:
-    from mjx_atron.landscape import checkpoint_files
+    from mjx_atron.study.landscape import checkpoint_files
 
     extras = checkpoint_files(partial)[1]
     also = f" and `{extras.name}` beside it" if extras.exists() else ""
@@ -2136,7 +2136,7 @@ def _sample_into_checkpoint(morph, physics, cfg, limit, periods, repeats, sweep_
     """Compute the sample of a sampled landscape into its checkpoint in sweep_dir/landscapes,
     where the report's landscape continues from it: a note saying what was done.
     """
-    from mjx_atron import landscape as ls
+    from mjx_atron.study import landscape as ls
 
     partial = landscape_checkpoint(sweep_dir, morph.name, physics)
     before = ls.checkpoint_progress(partial)
@@ -2169,8 +2169,8 @@ def prepare_landscapes(
     alone, e.g. to use two CPU cores with two processes. Returns one line per group saying what
     was done.
     """
-    from mjx_atron.model import PRESETS
-    from mjx_atron.sweep import SweepError, load_sweep
+    from mjx_atron.sim.model import PRESETS
+    from mjx_atron.study.sweep import SweepError, load_sweep
 
     sweep_dir = Path(sweep_dir)
     if not (sweep_dir / "sweep.json").is_file() or not (sweep_dir / "sweep.toml").is_file():

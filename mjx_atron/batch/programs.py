@@ -51,7 +51,7 @@ def _versions() -> tuple[str, ...]:
 
     import jaxlib
 
-    from mjx_atron.results import source_digest
+    from mjx_atron.study.results import source_digest
 
     def version(dist):
         try:
@@ -65,7 +65,7 @@ def _versions() -> tuple[str, ...]:
 
 def _tracing_context() -> tuple:
     """What changes the traced program besides the function and its arguments."""
-    from mjx_atron import small_cholesky
+    from mjx_atron.batch import small_cholesky
 
     names = ("jax_enable_x64", "jax_default_matmul_precision", "jax_threefry_partitionable",
              "jax_default_prng_impl", "jax_numpy_dtype_promotion",

@@ -34,13 +34,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjx_atron import programs
-from mjx_atron.analysis import codes_to_digits, letters_to_code
-from mjx_atron.learner import ACTION_LETTERS
-from mjx_atron.mjx_import import mjx
-from mjx_atron.model import build_robot
-from mjx_atron.morphology import Morphology
-from mjx_atron.trial import Trial, TrialConfig
+from mjx_atron.analysis.stats import codes_to_digits, letters_to_code
+from mjx_atron.batch import programs
+from mjx_atron.core.learner import ACTION_LETTERS
+from mjx_atron.core.trial import Trial, TrialConfig
+from mjx_atron.sim.mjx import mjx
+from mjx_atron.sim.model import build_robot
+from mjx_atron.sim.morphology import Morphology
 
 
 @dataclass

@@ -10,7 +10,7 @@ from xml.sax.saxutils import quoteattr
 import mujoco
 import numpy as np
 
-from mjx_atron.morphology import Morphology
+from mjx_atron.sim.morphology import Morphology
 
 # The module (shared/reference/atron-and-ussr.md).
 HEMISPHERE_MASS = 0.4  # kg
@@ -373,7 +373,7 @@ def put_mjx(mj_model: mujoco.MjModel):
 
     import jax
 
-    from mjx_atron.mjx_import import mjx
+    from mjx_atron.sim.mjx import mjx
 
     with warnings.catch_warnings():
         # The dome's flat base is one 24-gon face; only plane-convex collisions are used, which

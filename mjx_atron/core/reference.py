@@ -148,7 +148,7 @@ class NativeSim:
         """Execute one period's (or the settle phase's) actions for n_steps physics steps."""
         import mujoco
 
-        from mjx_atron import actions
+        from mjx_atron.sim import actions
 
         robot, model, data = self.robot, self.model, self.data
         qadr, dadr = robot.joint_qpos, robot.joint_dof

@@ -5,7 +5,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from mjx_atron.pytree import dataclass
+from mjx_atron.core.pytree import dataclass
 
 N_ACTIONS = 3
 HOME_STOP, RIGHT_ROTATE, LEFT_ROTATE = 0, 1, 2

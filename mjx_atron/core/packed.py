@@ -31,10 +31,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjx_atron import learner, small_cholesky
-from mjx_atron.model import PACK_PREFIX, Robot, build_packed_mjcf
-from mjx_atron.pytree import dataclass
-from mjx_atron.trial import PeriodRecord, Trial, TrialConfig, freeze
+from mjx_atron.batch import small_cholesky
+from mjx_atron.core import learner
+from mjx_atron.core.pytree import dataclass
+from mjx_atron.core.trial import PeriodRecord, Trial, TrialConfig, freeze
+from mjx_atron.sim.model import PACK_PREFIX, Robot, build_packed_mjcf
 
 
 @dataclasses.dataclass(frozen=True)
@@ -283,8 +284,17 @@ def execute_pack(
     """  # fmt: skip
     import time
 
-    from mjx_atron.model import build_robot
-    from mjx_atron.results import (
+    from mjx_atron.batch.runner import (
+        BatchRunner,
+        choose_lanes,
+        pad_lanes,
+        plan_chunks,
+        run_blocks,
+        spec_params,
+        trial_keys,
+    )
+    from mjx_atron.sim.model import build_robot
+    from mjx_atron.study.results import (
         MANIFEST,
         RunFolderError,
         RunWriter,
@@ -293,7 +303,7 @@ def execute_pack(
         run_complete,
         write_errors,
     )
-    from mjx_atron.run import (
+    from mjx_atron.study.run import (
         finish_group,
         group_meta,
         group_result,
@@ -301,15 +311,6 @@ def execute_pack(
         module_rows,
         resume_check,
         usage_record,
-    )
-    from mjx_atron.runner import (
-        BatchRunner,
-        choose_lanes,
-        pad_lanes,
-        plan_chunks,
-        run_blocks,
-        spec_params,
-        trial_keys,
     )
 
     counts = [len(s) for s in specs]

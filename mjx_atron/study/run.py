@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from mjx_atron.defaults import PERIOD_S, REWARD, SETTLE_S
-from mjx_atron.morphology import Morphology
+from mjx_atron.core.defaults import PERIOD_S, REWARD, SETTLE_S
+from mjx_atron.sim.morphology import Morphology
 
 SUMMARY_MINUTES = 10.0  # the summary's "last minutes" (the paper's Fig. 4 uses minutes 50-60)
 
@@ -171,16 +171,16 @@ def execute_group(
     """
     import jax
 
-    from mjx_atron.model import build_robot
-    from mjx_atron.results import RunWriter, create_run_folder, environment, write_errors
-    from mjx_atron.runner import (
+    from mjx_atron.batch.runner import (
         BatchRunner,
         choose_lanes,
         plan_chunks,
         spec_params,
         trial_keys,
     )
-    from mjx_atron.trial import Trial
+    from mjx_atron.core.trial import Trial
+    from mjx_atron.sim.model import build_robot
+    from mjx_atron.study.results import RunWriter, create_run_folder, environment, write_errors
 
     robot = build_robot(morph, physics)
     trial = Trial(robot, config)
@@ -241,8 +241,8 @@ def run_budgeted(runner, keys, params, n_periods, writer, on_chunk, out, resume)
     """
     import shutil
 
-    from mjx_atron.engine import BudgetError
-    from mjx_atron.runner import run_blocks
+    from mjx_atron.batch.runner import run_blocks
+    from mjx_atron.sim.physics import BudgetError
 
     try:
         return run_blocks(runner, keys, params, n_periods, writer, on_chunk)
@@ -267,7 +267,7 @@ def usage_record(runner) -> dict:
 def group_meta(meta: dict, morph, robot, config, n_periods: int, chunk: int, n_trials: int,
                trial=None):  # fmt: skip
     """The run.json of one robot and physics: `meta` with the group's configuration added."""
-    from mjx_atron import small_cholesky
+    from mjx_atron.batch import small_cholesky
 
     meta = dict(meta)
     meta["config"] = dict(
@@ -330,7 +330,7 @@ def finish_group(
 
 def run_group(*args, **kwargs) -> GroupResult:
     """execute_group in this process, or over every process of a jax.distributed cluster."""
-    from mjx_atron import distributed
+    from mjx_atron.batch import cluster as distributed
 
     if distributed.process_count() > 1:
         return distributed.execute_group_parts(*args, **kwargs)
@@ -339,7 +339,7 @@ def run_group(*args, **kwargs) -> GroupResult:
 
 def group_result(folder: Path, period_s: float) -> GroupResult:
     """The GroupResult of a complete group folder, read back."""
-    from mjx_atron.results import load_run
+    from mjx_atron.study.results import load_run
 
     run = load_run(folder)
     velocity, window_min = summary_velocity(run.reward, period_s)
@@ -363,7 +363,7 @@ def resume_check(out: Path, meta: dict) -> dict | None:
     """
     import json
 
-    from mjx_atron.results import RunFolderError, unstarted_run_folder
+    from mjx_atron.study.results import RunFolderError, unstarted_run_folder
 
     path = Path(out) / "run.json"
     if not path.is_file():
@@ -424,10 +424,10 @@ def execute_run(request: RunRequest, progress: bool = True):
     """Run the request and write its run folder; returns the loaded Run. In a cluster, process
     0 alone shows progress (of its own part) and prints the summary.
     """
-    from mjx_atron import distributed
-    from mjx_atron.results import command_line, load_run
-    from mjx_atron.runner import TrialSpec
-    from mjx_atron.trial import TrialConfig
+    from mjx_atron.batch import cluster as distributed
+    from mjx_atron.batch.runner import TrialSpec
+    from mjx_atron.core.trial import TrialConfig
+    from mjx_atron.study.results import command_line, load_run
 
     morph = request.morph
     config = TrialConfig(

@@ -45,11 +45,11 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from mjx_atron.defaults import PERIOD_S, REWARD, SETTLE_S
-from mjx_atron.morphology import Morphology, parse_morphology
+from mjx_atron.core.defaults import PERIOD_S, REWARD, SETTLE_S
+from mjx_atron.sim.morphology import Morphology, parse_morphology
 
 if TYPE_CHECKING:
-    from mjx_atron.trial import TrialConfig
+    from mjx_atron.core.trial import TrialConfig
 
 ACTION_NAMES = ("HomeStop", "RightRotate", "LeftRotate")
 ACTION_LETTERS = {"S": 0, "R": 1, "L": 2}
@@ -88,7 +88,7 @@ class Clip:
     @property
     def robot(self):
         if not hasattr(self, "_robot"):
-            from mjx_atron.model import build_robot
+            from mjx_atron.sim.model import build_robot
 
             self._robot = build_robot(self.morph, self.physics)
         return self._robot
@@ -144,7 +144,7 @@ def controller_clip(
     if n < 1:
         raise ClipError(f"--minutes {minutes:g} is shorter than one {period_s:g} s period")
     letters = "".join(LETTER_OF_ACTION[a] for a in action)
-    from mjx_atron.trial import TrialConfig
+    from mjx_atron.core.trial import TrialConfig
 
     return Clip(
         morph=morph,
@@ -170,7 +170,7 @@ def run_clip(
     exact: replay the run's own MJX physics (replay.exact_trajectory) instead of C MuJoCo, with
     the run's engine and budgets (or `engine`, which is then no longer the run's own motion).
     """
-    from mjx_atron.results import Run, RunFolderError, load_run
+    from mjx_atron.study.results import Run, RunFolderError, load_run
 
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
@@ -224,7 +224,7 @@ def run_clip(
     actions = np.asarray(run.action[trial, :n], np.int32)
     if actions.shape[1] != run_morph.n_modules or actions.min() < 0 or actions.max() > 2:
         raise ClipError(f"{run_dir}: action.npy does not fit {run_morph.name}")
-    from mjx_atron.trial import TrialConfig
+    from mjx_atron.core.trial import TrialConfig
 
     clip = Clip(
         morph=run_morph,
@@ -241,7 +241,7 @@ def run_clip(
         run_path=run_dir,
     )
     if exact:
-        from mjx_atron.replay import exact_trajectory
+        from mjx_atron.viz.replay import exact_trajectory
 
         clip.trajectory = exact_trajectory(clip, run)
         how = "bit-identical to" if clip.trajectory.matches_run else "NOT identical to (device?)"
@@ -299,7 +299,7 @@ def playback(clip: Clip, fps: float, include_settle: bool = True) -> Iterator[Fr
     """Re-simulate the clip: Frames at `fps` (from t = 0, or from the first period) in time order,
     and a PeriodEnd after each period, yielded before the frame of the period's last step.
     """
-    from mjx_atron.reference import NativeSim
+    from mjx_atron.core.reference import NativeSim
 
     check_fps(clip, fps)
     robot, config = clip.robot, clip.config
@@ -310,7 +310,7 @@ def playback(clip: Clip, fps: float, include_settle: bool = True) -> Iterator[Fr
     n_total = n_settle + clip.n_periods * n_period
     steps = frame_steps(0 if include_settle else n_settle, n_total, fps, dt)
     if clip.trajectory is not None:
-        from mjx_atron.replay import TrajectorySim
+        from mjx_atron.viz.replay import TrajectorySim
 
         sim = TrajectorySim(clip.trajectory)
     else:

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mjx_atron.record import LETTER_OF_ACTION, Clip, ClipError, Frame, PeriodEnd, playback
+from mjx_atron.viz.record import LETTER_OF_ACTION, Clip, ClipError, Frame, PeriodEnd, playback
 
 FORMATS = (".mp4", ".gif", ".png")
 DEFAULT_SIZE = {".gif": (480, 360), ".mp4": (640, 480), ".png": (640, 480)}
@@ -123,7 +123,7 @@ class FollowCamera:
     """Fixed azimuth, elevation and distance; looks at the smoothed centre of mass."""
 
     def __init__(self, robot, data, fps: float):
-        from mjx_atron.render import camera_for
+        from mjx_atron.viz.render import camera_for
 
         self.cam = camera_for(robot, data, elevation=-28.0)
         self.z = float(data.subtree_com[0][2])
@@ -330,7 +330,7 @@ def _render_in_subprocess(gl: str, clip, path: Path, fps, width, height) -> tupl
 
     env = dict(os.environ, MUJOCO_GL=gl, PYOPENGL_PLATFORM=gl)
     code = (
-        "import pickle, sys; from mjx_atron.video import _render_clip; "
+        "import pickle, sys; from mjx_atron.viz.video import _render_clip; "
         "a = pickle.load(open(sys.argv[1], 'rb')); print(_render_clip(*a))"
     )
     with tempfile.NamedTemporaryFile(suffix=".pickle") as spec:

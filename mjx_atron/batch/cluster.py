@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mjx_atron import stopping
+from mjx_atron.batch import stopping
 
 BARRIER_TIMEOUT_S = 7 * 24 * 3600  # a part may run for days; a dead process is jax's to report
 _counter = {"n": 0}
@@ -138,15 +138,15 @@ def execute_group_parts(out, morph, physics, config, specs, n_periods, chunk_per
     """execute_group over every process of the cluster (see the module docstring)."""
     import jax
 
-    from mjx_atron.results import (
+    from mjx_atron.batch.runner import choose_lanes
+    from mjx_atron.study.results import (
         FORMAT,
         RunFolderError,
         create_run_folder,
         run_complete,
         write_json,
     )
-    from mjx_atron.run import execute_group, group_result, jax_backend
-    from mjx_atron.runner import choose_lanes
+    from mjx_atron.study.run import execute_group, group_result, jax_backend
 
     out = Path(out)
     me, n_proc = jax.process_index(), process_count()
@@ -192,9 +192,9 @@ def _memory_lanes(morph, physics, config, specs, chunk_periods, n_periods, lanes
     """The block width that fits this process's first device (GPU), at most lanes."""
     import jax
 
-    from mjx_atron.model import build_robot
-    from mjx_atron.runner import BatchRunner, plan_chunks, spec_params, trial_keys
-    from mjx_atron.trial import Trial
+    from mjx_atron.batch.runner import BatchRunner, plan_chunks, spec_params, trial_keys
+    from mjx_atron.core.trial import Trial
+    from mjx_atron.sim.model import build_robot
 
     _, chunk = plan_chunks(n_periods, chunk_periods)
     runner = BatchRunner(Trial(build_robot(morph, physics), config), chunk, lanes,
@@ -204,7 +204,14 @@ def _memory_lanes(morph, physics, config, specs, chunk_periods, n_periods, lanes
 
 def _join(out: Path, specs, lanes: int, n_proc: int) -> None:
     """Process 0: the complete parts as one run folder in `out` (trial order), parts deleted."""
-    from mjx_atron.results import ARRAYS, TRIAL_FIELDS, load_run, write_csv, write_json, write_npy
+    from mjx_atron.study.results import (
+        ARRAYS,
+        TRIAL_FIELDS,
+        load_run,
+        write_csv,
+        write_json,
+        write_npy,
+    )
 
     trials = {p: part_trials(p, len(specs), lanes, n_proc) for p in range(n_proc)}
     parts = {p: load_run(_part(out, p)) for p, t in trials.items() if t}

@@ -13,7 +13,7 @@ converged) makes its own loop faster (0.37 against 0.53 s for 200 quadrupedal st
 the 2-core CPU, bit-identical results), so `solve` keeps MJX's loop when tracing for the CPU.
 
 `install()` swaps it into MJX (`mujoco.mjx._src.solver.solve`, looked up at each call by
-`forward.py`); `mjx_atron.mjx_import` calls it, so every trial this package traces uses it.
+`forward.py`); `mjx_atron.sim.mjx` calls it, so every trial this package traces uses it.
 The body of `solve` follows MJX's (Apache-2.0, mujoco/mjx/_src/solver.py).
 """
 

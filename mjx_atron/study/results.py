@@ -100,7 +100,7 @@ def source_digest(package: Path | None = None) -> str:
     by relative path and content. It names the code that ran where git cannot: a working tree
     with uncommitted changes, or a copy whose .git is at another commit (a device machine's).
     """
-    root = Path(package or Path(__file__).resolve().parent)
+    root = Path(package or Path(__file__).resolve().parent.parent)
     h = hashlib.sha256()
     for f in sorted(p for p in root.rglob("*") if p.suffix in (".py", ".json") and p.is_file()):
         h.update(f.relative_to(root).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")

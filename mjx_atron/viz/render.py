@@ -41,8 +41,8 @@ def _frame(robot, data, width: int, height: int):
 
 def robot_image(robot, width: int = 960, height: int = 720) -> np.ndarray:
     """The robot as assembled, after settling on the floor with every module at home (RGB)."""
-    from mjx_atron.reference import NativeSim
-    from mjx_atron.trial import TrialConfig
+    from mjx_atron.core.reference import NativeSim
+    from mjx_atron.core.trial import TrialConfig
 
     sim = NativeSim(robot, TrialConfig()).settle()
     return _frame(robot, sim.data, width, height)
@@ -64,8 +64,9 @@ def render_robot_png(robot, path: Path, width: int = 960, height: int = 720) -> 
             raise RuntimeError(f"offscreen rendering failed: {first}") from None
     env = dict(os.environ, MUJOCO_GL="osmesa", PYOPENGL_PLATFORM="osmesa")
     code = (
-        "import sys; from mjx_atron.model import build_robot; from mjx_atron.morphology import "
-        "parse_morphology; import json; from mjx_atron.render import save_png, robot_image; "
+        "import sys; from mjx_atron.sim.model import build_robot; "
+        "from mjx_atron.sim.morphology import parse_morphology; import json; "
+        "from mjx_atron.viz.render import save_png, robot_image; "
         "m = parse_morphology(json.loads(sys.argv[1])); r = build_robot(m, sys.argv[2]); "
         "save_png(robot_image(r, int(sys.argv[3]), int(sys.argv[4])), sys.argv[5])"
     )

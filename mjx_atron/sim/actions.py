@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import math
 
-from mjx_atron.learner import HOME_STOP, LEFT_ROTATE, RIGHT_ROTATE
-from mjx_atron.model import MOTOR_KV, MOTOR_SPEED, MOTOR_TORQUE
+from mjx_atron.core.learner import HOME_STOP, LEFT_ROTATE, RIGHT_ROTATE
+from mjx_atron.sim.model import MOTOR_KV, MOTOR_SPEED, MOTOR_TORQUE
 
 TURN = 2 * math.pi
 AHEAD_LIMIT = TURN / 8  # further ahead of the rhythm than this: brake and wait

@@ -60,7 +60,7 @@ from collections.abc import Callable, Iterable
 import numpy as np
 from scipy import stats
 
-from mjx_atron.defaults import PERIOD_S
+from mjx_atron.core.defaults import PERIOD_S
 
 N_ACTIONS = 3
 LETTERS = "SRL"  # 0 HomeStop, 1 RightRotate, 2 LeftRotate (as in learner.ACTION_LETTERS)

@@ -1,0 +1,1 @@
+"""The batched runner: the one jit/vmap entry, compiled programs, caches, clusters."""

@@ -1,0 +1,1 @@
+"""The simulated robot: morphologies, the MuJoCo model and its presets, actions, engines."""

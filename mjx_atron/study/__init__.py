@@ -1,0 +1,1 @@
+"""Studies: sweep files, the group driver, run folders, landscapes, benchmarks."""

@@ -1,0 +1,1 @@
+"""What a user watches: recordings for Foxglove, videos, pictures, exact replays."""
