@@ -17,8 +17,7 @@ import time
 import jax
 import jax.numpy as jnp
 import numpy as np
-
-from mjx_atron.batch import small_cholesky
+import small_cholesky  # (beside this script: the experiment, not the product)
 
 SHAPES = [("quadrupedal alone", 40, 14), ("walker alone", 40, 18), ("4 packed", 40, 51),
           ("8 packed", 40, 99), ("8 packed as blocks", 320, 18)]  # fmt: skip

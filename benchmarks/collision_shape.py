@@ -14,10 +14,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjx_atron.core.reference import NativeSim
 from mjx_atron.core.trial import Trial, TrialConfig
-from mjx_atron.sim.model import COLLISION_SHAPES, build_robot, put_mjx
+from mjx_atron.sim.model import COLLISION_SHAPES, build_robot
 from mjx_atron.sim.morphology import get_robot
+from mjx_atron.sim.native import NativeSim
+from mjx_atron.sim.physics import put_model
 
 # (robot, controller letters per module, description)
 GAITS = [
@@ -47,7 +48,7 @@ def fidelity(robot_name, letters, shape, physics):
 def speed(robot_name, shape, physics, batch, periods=1):
     robot = build_robot(get_robot(robot_name), physics, collision=shape)
     trial = Trial(robot, TrialConfig(period_s=2.0))
-    mx = put_mjx(robot.mj_model)
+    mx = put_model(robot.mj_model)
     m = robot.n_modules
 
     def roll(d, a):

@@ -23,13 +23,14 @@ CHILD_ENV = {"XLA_PYTHON_CLIENT_PREALLOCATE": "false"}
 
 def child(args):
     """One process: compile, one warm call, signal ready, wait for go, then time the calls."""
-    from mjx_atron.cli import enable_compilation_cache
+    from mjx_atron.batch.configure import configure
 
-    enable_compilation_cache()
+    configure()
     import jax
 
-    from mjx_atron.batch.runner import BatchRunner, stack_params, trial_key
-    from mjx_atron.core.trial import Trial, strategy_params
+    from mjx_atron.batch.runner import BatchRunner
+    from mjx_atron.core.learner import stack_params, strategy_params, trial_key
+    from mjx_atron.core.trial import Trial
     from mjx_atron.sim.model import build_robot
     from mjx_atron.sim.morphology import get_robot
 
@@ -96,8 +97,9 @@ def threads(args, n: int) -> dict:
     """Drive n Python threads in this process, each driving its own batch through one executable."""
     import jax
 
-    from mjx_atron.batch.runner import BatchRunner, stack_params, trial_key
-    from mjx_atron.core.trial import Trial, strategy_params
+    from mjx_atron.batch.runner import BatchRunner
+    from mjx_atron.core.learner import stack_params, strategy_params, trial_key
+    from mjx_atron.core.trial import Trial
     from mjx_atron.sim.model import build_robot
     from mjx_atron.sim.morphology import get_robot
 
@@ -158,9 +160,9 @@ def main():
         print(rows[-1], flush=True)
         (out / "concurrency.json").write_text(json.dumps(rows, indent=1))
     if args.threads:
-        from mjx_atron.cli import enable_compilation_cache
+        from mjx_atron.batch.configure import configure
 
-        enable_compilation_cache()
+        configure()
         for n in [int(x) for x in args.threads.split(",") if x]:
             rows.append(threads(args, n))
             print(rows[-1], flush=True)

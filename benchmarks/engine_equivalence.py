@@ -24,10 +24,10 @@ import sys
 
 import numpy as np
 
-from mjx_atron.core.reference import NativeSim
 from mjx_atron.core.trial import TrialConfig
 from mjx_atron.sim.model import build_robot
 from mjx_atron.sim.morphology import get_robot
+from mjx_atron.sim.native import NativeSim
 from mjx_atron.study.landscape import _digits, letters
 
 

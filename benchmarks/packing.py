@@ -32,10 +32,10 @@ import jax
 import jax.numpy as jnp
 import mujoco
 import numpy as np
+import small_cholesky  # (beside this script: the experiment, not the product)
 
-from mjx_atron.batch import small_cholesky
 from mjx_atron.core.packed import PackedRobot
-from mjx_atron.sim import model
+from mjx_atron.sim import model, physics
 from mjx_atron.sim.mjx import mjx
 from mjx_atron.sim.morphology import get_robot
 
@@ -72,7 +72,7 @@ def stepper(mx, n_steps):
 
 
 def time_steps(m: mujoco.MjModel, batch: int, n_steps: int, hlo: Path | None = None):
-    mx = model.put_mjx(m)
+    mx = physics.put_model(m)
     d0 = mjx.make_data(mx)
     ctrl = jnp.asarray(commands(m, batch))
     data = jax.vmap(lambda c: d0.replace(ctrl=c))(ctrl)
@@ -121,7 +121,7 @@ def speed(args):
 
 def com_after(m: mujoco.MjModel, ctrl: np.ndarray, n_steps: int) -> np.ndarray:
     """Centre of mass of every robot of m after n_steps (MJX, one world)."""
-    mx = model.put_mjx(m)
+    mx = physics.put_model(m)
     d = mjx.make_data(mx).replace(ctrl=jnp.asarray(ctrl))
     d = stepper(mx, n_steps)(jax.tree.map(lambda x: x[None], d))
     d = jax.tree.map(lambda x: x[0], d)
@@ -189,6 +189,14 @@ def variants(args):
     return {"device": f"{dev.platform}:{dev.device_kind}", "rows": rows}
 
 
+def block_layout(world):
+    """The world's dofs as one diagonal block per member (small_cholesky.BlockLayout)."""
+    m = world.mj_model
+    root_of_dof = m.body_rootid[m.dof_bodyid]
+    blocks = [np.flatnonzero(root_of_dof == b) for b in world.root_bodies]
+    return small_cholesky.BlockLayout.of(m.nv, blocks)
+
+
 SOLVES = {  # name: (packed world?, route through small_cholesky?, blocks?, small kernels?)
     "packed library": (True, False, False, False),
     "packed blocks": (True, True, True, False),
@@ -210,7 +218,7 @@ def solve(args):
         m = world.mj_model if is_packed else alone
         small_cholesky.install(on, small=small)
         ctx = (
-            small_cholesky.block_diagonal(world.block_layout)
+            small_cholesky.block_diagonal(block_layout(world))
             if blocks
             else contextlib.nullcontext()
         )
@@ -232,7 +240,7 @@ def solve(args):
 
 def com_batch(m: mujoco.MjModel, ctrl: np.ndarray, n_steps: int) -> np.ndarray:
     """(batch, robots, 3) centres of mass after n_steps, one world per row of ctrl (MJX)."""
-    mx = model.put_mjx(m)
+    mx = physics.put_model(m)
     d0 = mjx.make_data(mx)
     data = jax.vmap(lambda c: d0.replace(ctrl=c))(jnp.asarray(ctrl))
     d = jax.jit(jax.vmap(lambda d: mjx.forward(mx, d)))(stepper(mx, n_steps)(data))
@@ -257,7 +265,7 @@ def solve_accuracy(args):
         com = {}
         for name, (mm, on, blocks) in ways.items():
             small_cholesky.install(on, small=on)
-            ctx = small_cholesky.block_diagonal(world.block_layout) if blocks else (
+            ctx = small_cholesky.block_diagonal(block_layout(world)) if blocks else (
                 contextlib.nullcontext())  # fmt: skip
             with ctx:
                 com[name] = com_batch(mm, ctrl, steps)

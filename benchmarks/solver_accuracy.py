@@ -12,10 +12,10 @@ import json
 
 import numpy as np
 
-from mjx_atron.core.reference import NativeSim
 from mjx_atron.core.trial import TrialConfig
 from mjx_atron.sim import model
 from mjx_atron.sim.morphology import get_robot
+from mjx_atron.sim.native import NativeSim
 
 GAITS = [("two-wheeler", "SLR"), ("quadrupedal", "RRLRSSSS"), ("walker", "SLSRLLSSRLRS")]
 VARIANTS = [

@@ -17,7 +17,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjx_atron.batch import solver_loop
-from mjx_atron.core.trial import Trial, strategy_params
+from mjx_atron.core.learner import strategy_params
+from mjx_atron.core.trial import Trial
 from mjx_atron.sim.model import build_robot
 from mjx_atron.sim.morphology import get_robot
 from mjx_atron.study import bench

@@ -14,8 +14,9 @@ import time
 import jax
 import numpy as np
 
-from mjx_atron.batch.runner import BatchRunner, stack_params, trial_key
-from mjx_atron.core.trial import Trial, TrialConfig, strategy_params
+from mjx_atron.batch.runner import BatchRunner
+from mjx_atron.core.learner import stack_params, strategy_params, trial_key
+from mjx_atron.core.trial import Trial, TrialConfig
 from mjx_atron.sim import model
 from mjx_atron.sim.morphology import get_robot
 

@@ -15,8 +15,9 @@ import time
 import jax
 import numpy as np
 
-from mjx_atron.batch.runner import BatchRunner, stack_params, trial_key
-from mjx_atron.core.trial import Trial, TrialConfig, strategy_params
+from mjx_atron.batch.runner import BatchRunner
+from mjx_atron.core.learner import stack_params, strategy_params, trial_key
+from mjx_atron.core.trial import Trial, TrialConfig
 from mjx_atron.sim import physics as engine
 from mjx_atron.sim.model import build_robot
 from mjx_atron.sim.morphology import get_robot
@@ -29,7 +30,7 @@ def variant(graph_mode: str | None, options: dict):
         def put_model(self, mj_model):
             import warp
 
-            mx = engine._put(mj_model, impl="warp")
+            mx = engine.put_model(mj_model, impl="warp")
             opt = mx.opt._impl.replace(warn_overflow=0)
             if graph_mode is not None:
                 opt = opt.replace(graph_mode=getattr(warp.JaxCallableGraphMode, graph_mode))

@@ -9,7 +9,6 @@ import sys
 from pathlib import Path
 
 from mjx_atron.batch import stopping
-from mjx_atron.batch.cpu_cache_key import share_cpu_programs_between_devices
 from mjx_atron.cli_study import (
     add_engine_options,
     add_output_options,
@@ -22,7 +21,11 @@ from mjx_atron.cli_study import (
     prepare_output,
     resolve_engine,
 )
-from mjx_atron.core.defaults import ENGINES, PERIOD_S, REWARD, REWARD_MODES
+from mjx_atron.core import strategies
+from mjx_atron.core.defaults import PERIOD_S, REWARD, REWARD_MODES
+from mjx_atron.core.strategies import DEFAULT_STRATEGY, PARAMETERS, STRATEGIES
+from mjx_atron.sim.engines import ENGINES
+from mjx_atron.sim.presets import DEFAULT_PRESET, PRESETS
 
 EXIT_USAGE = 2
 
@@ -47,6 +50,18 @@ def _float_in(name: str, lo: float, hi: float, lo_open: bool):
             interval = f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
             raise argparse.ArgumentTypeError(f"{name} must be in {interval}, not {text}")
         return v
+
+    return parse
+
+
+def _parameter(name: str):
+    """An argparse type for ALPHA or EPSILON: the strategies registry's range check."""
+
+    def parse(text: str) -> float:
+        try:
+            return strategies.check(name, text)
+        except ValueError as e:
+            raise argparse.ArgumentTypeError(str(e)) from None
 
     return parse
 
@@ -99,12 +114,13 @@ def build_parser() -> Parser:
     run.add_argument("--trials", type=_positive("trials", int, 1_000_000), default=10)
     run.add_argument("--minutes", type=_positive("minutes", float, 100_000), default=60.0)
     run.add_argument(
-        "--strategy", choices=("accelerated", "normal", "random"), default="accelerated"
+        "--strategy", choices=list(STRATEGIES), default=DEFAULT_STRATEGY
     )
-    run.add_argument("--alpha", type=_float_in("alpha", 0.0, 1.0, True), default=0.1)
-    run.add_argument("--epsilon", type=_float_in("epsilon", 0.0, 1.0, False), default=0.2)
+    run.add_argument("--alpha", type=_parameter("alpha"), default=PARAMETERS["alpha"].default)
+    run.add_argument("--epsilon", type=_parameter("epsilon"),
+                     default=PARAMETERS["epsilon"].default)  # fmt: skip
     run.add_argument("--seed", type=_seed, default=0)
-    run.add_argument("--physics", choices=("realistic", "ussr2008"), default="realistic")
+    run.add_argument("--physics", choices=list(PRESETS), default=DEFAULT_PRESET)
     run.add_argument(
         "--period",
         type=_positive("period", float, 600),
@@ -142,7 +158,7 @@ def build_parser() -> Parser:
     show_src.add_argument("--morphology", type=Path, help="a morphology JSON file")
     show.add_argument("--out", type=Path, help="PNG file to write")
     show.add_argument("--mjcf", type=Path, help="MJCF XML file to write")
-    show.add_argument("--physics", choices=("realistic", "ussr2008"), default="realistic")
+    show.add_argument("--physics", choices=list(PRESETS), default=DEFAULT_PRESET)
     show.add_argument("--size", default="960x720", help="picture size WxH (default 960x720)")
 
     record = sub.add_parser("record", help="write an MCAP recording of a robot for Foxglove")
@@ -181,7 +197,7 @@ def _add_clip_arguments(p, fps: int) -> None:
         default=None,
         help="how long (default: all of --run; 1 minute of --controller)",
     )
-    p.add_argument("--physics", choices=("realistic", "ussr2008"), default=None)
+    p.add_argument("--physics", choices=list(PRESETS), default=None)
     p.add_argument(
         "--period",
         type=_positive("period", float, 600),
@@ -257,7 +273,8 @@ def cmd_show(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from mjx_atron.study.run import RunRequest, execute_run
+    from mjx_atron.study.run import execute_run
+    from mjx_atron.study.spec import RunRequest
 
     morph = _morphology(args)
     join_cluster(args, UsageError)
@@ -282,7 +299,6 @@ def cmd_run(args) -> int:
         contacts=args.max_contacts,
         rows=args.max_rows,
     )
-    request.validate()
     execute_run(request, progress=not args.quiet)
     return 0
 
@@ -312,7 +328,7 @@ def _clip(args):
         morph,
         args.controller,
         minutes=1.0 if args.minutes is None else args.minutes,
-        physics=args.physics or "realistic",
+        physics=args.physics or DEFAULT_PRESET,
         period_s=PERIOD_S if args.period is None else args.period,
     )
 
@@ -328,7 +344,7 @@ def cmd_record(args) -> int:
         check_fps(clip, args.fps)
     except ClipError as e:
         raise UsageError(f"record: {e}") from None
-    from mjx_atron.study.run import Bar
+    from mjx_atron.study.progress import Bar
 
     bar = Bar(clip.n_periods, not args.quiet, f"recording {clip.morph.name}")
     try:
@@ -364,7 +380,7 @@ def cmd_render(args) -> int:
         clip = _clip(args)
         check_fps(clip, args.fps)
         check_render(clip, out, args.fps, w, h)
-        from mjx_atron.study.run import Bar
+        from mjx_atron.study.progress import Bar
 
         bar = Bar(clip.n_periods, not args.quiet, f"rendering {clip.morph.name}")
         try:
@@ -395,41 +411,6 @@ COMMANDS = {
 DRAWING_COMMANDS = ("show", "render")
 
 
-def enable_compilation_cache() -> None:
-    """Jax's persistent compilation cache: a robot's program compiles once per machine.
-
-    MJX_ATRON_CACHE_DIR names the folder (default ~/.cache/mjx-atron/jax); "off" disables it.
-    """
-    import jax
-
-    where = os.environ.get("MJX_ATRON_CACHE_DIR", str(Path.home() / ".cache/mjx-atron/jax"))
-    if where == "off":
-        return
-    jax.config.update("jax_compilation_cache_dir", where)
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
-    jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
-    share_cpu_programs_between_devices()
-
-
-MAX_CPU_DEVICES = 4
-
-
-def use_every_cpu_core() -> None:
-    """One jax CPU device per core (before jax starts), unless XLA_FLAGS already says how many.
-
-    Blocks are dealt out to devices and each runs the same one-device program, so results are
-    bit-identical whatever the device count (tests/test_reliability.py); on the 2-core CPU four
-    devices ran a 26-trial two-wheeler run at 28.6k physics steps/s against 13.3k with one (the
-    devices share one compile: `cpu_cache_key`). At most MAX_CPU_DEVICES: on a many-core host
-    dozens of first-time compiles would cost more than they save (only the 2-core machine was
-    measured). GPU runs are unaffected.
-    """
-    flags = os.environ.get("XLA_FLAGS", "")
-    if "xla_force_host_platform_device_count" not in flags:
-        n = min(MAX_CPU_DEVICES, os.cpu_count() or 1)
-        os.environ["XLA_FLAGS"] = f"{flags} --xla_force_host_platform_device_count={n}".strip()
-
-
 # The library's bad-input errors, by module: one of them can only be raised once its module is
 # imported, so a bad flag is reported before jax, scipy and mujoco load (0.08 s, not 2.5).
 USAGE_ERRORS = {
@@ -437,7 +418,7 @@ USAGE_ERRORS = {
     "mjx_atron.sim.morphology": "MorphologyError",
     "mjx_atron.analysis.report": "ReportError",
     "mjx_atron.study.results": "RunFolderError",
-    "mjx_atron.study.sweep": "SweepError",
+    "mjx_atron.study.spec": "SweepError",
 }
 
 
@@ -449,12 +430,13 @@ def usage_error_types() -> tuple[type[Exception], ...]:
 def main(argv=None) -> int:
     try:
         args = build_parser().parse_args(argv)
-        use_every_cpu_core()
-        enable_compilation_cache()
         if args.command in DRAWING_COMMANDS:
             # offscreen OpenGL, chosen before mujoco is imported; other commands leave it alone,
             # so they run on hosts without EGL (mujoco imports its EGL bindings when asked to)
             os.environ.setdefault("MUJOCO_GL", "egl")
+        from mjx_atron.batch.configure import configure  # (jax and MJX: after the flags' checks)
+
+        configure()
         return COMMANDS[args.command](args)
     except stopping.StopRequested as e:
         print(f"{e}; what was written so far is kept (continue with --resume)", file=sys.stderr)

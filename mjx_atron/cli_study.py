@@ -4,9 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mjx_atron.core.defaults import ENGINES, PERIOD_S
+from mjx_atron.core.defaults import PERIOD_S
+from mjx_atron.sim.engines import ENGINES
+from mjx_atron.sim.presets import DEFAULT_PRESET, PRESETS
 
-PACK_SIZE = 4  # robots per packed world: the fastest per robot on an H100 (benchmarks/NOTES.md)
+PACK_SIZE = 4  # robots per packed world by default (benchmarks/README.md has the measurements)
 
 
 def add_study_commands(sub, positive, float_in) -> None:
@@ -36,7 +38,7 @@ def add_study_commands(sub, positive, float_in) -> None:
     src.add_argument("robot", nargs="?", help="a shipped robot name")
     src.add_argument("--morphology", type=Path, help="a morphology JSON file")
     land.add_argument("--disable", default="", help="modules to hold at home, e.g. y1,y2,y3,y4")
-    land.add_argument("--physics", choices=("realistic", "ussr2008"), default="realistic")
+    land.add_argument("--physics", choices=list(PRESETS), default=DEFAULT_PRESET)
     land.add_argument(
         "--periods",
         type=positive("periods", int, 1000),
@@ -107,7 +109,7 @@ def add_study_commands(sub, positive, float_in) -> None:
     bench.add_argument(
         "--cpu-batch", type=int, default=0, help="also MJX on the CPU at this batch (0: skip)"
     )
-    bench.add_argument("--physics", choices=("realistic", "ussr2008"), default="realistic")
+    bench.add_argument("--physics", choices=list(PRESETS), default=DEFAULT_PRESET)
     bench.add_argument(
         "--engine", default=None, metavar="LIST",
         help="MJX engines to time, e.g. jax,warp (default: every engine this machine runs)",
@@ -286,7 +288,8 @@ def prepare_output(args, usage_error) -> None:
 
 
 def cmd_sweep(args, usage_error) -> int:
-    from mjx_atron.study.sweep import execute_sweep, load_sweep
+    from mjx_atron.study.spec import load_sweep
+    from mjx_atron.study.sweep import execute_sweep
 
     sweep = load_sweep(args.file)
     if args.dry_run:
@@ -335,7 +338,8 @@ def _final_controllers(folder: Path) -> list[str]:
     """Letters of the preferred controller every trial of a run or sweep folder ended on."""
     import numpy as np
 
-    from mjx_atron.analysis.stats import code_to_letters, controller_codes
+    from mjx_atron.analysis.stats import controller_codes
+    from mjx_atron.sim.actions import code_to_letters
     from mjx_atron.sim.morphology import parse_morphology
     from mjx_atron.study.results import SweepResults, load_run
 

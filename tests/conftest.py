@@ -10,9 +10,9 @@ os.environ.setdefault("MJX_ATRON_CACHE_DIR", tempfile.mkdtemp(prefix="mjx-atron-
 
 from cli_helpers import append_time_line  # noqa: E402
 
-from mjx_atron.cli import enable_compilation_cache  # noqa: E402
+from mjx_atron.batch.configure import configure  # noqa: E402
 
-enable_compilation_cache()
+configure(cpu_devices=False)
 
 
 @pytest.hookimpl(wrapper=True)

@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 from cli_helpers import ROOT, assert_usage_error, cli
 
-from mjx_atron.core.reference import native_rollout
 from mjx_atron.core.trial import Trial, TrialConfig
 from mjx_atron.sim import physics as engine
 from mjx_atron.sim.model import build_robot
 from mjx_atron.sim.morphology import get_robot
-from mjx_atron.study.run import resume_check
-from mjx_atron.study.sweep import SweepError, parse_sweep
+from mjx_atron.sim.native import native_rollout
+from mjx_atron.study.group import resume_check
+from mjx_atron.study.spec import SweepError, parse_sweep
 
 needs_warp = pytest.mark.skipif(not engine.warp_available(), reason="warp-lang not installed")
 # warp on a CPU: a few 1 s periods of the two-wheeler in blocks of 2 (its kernels compile once

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from mjx_atron.core import learner
+from mjx_atron.core.learner import strategy_params
 from mjx_atron.core.reference import ReferenceModule, greedy_replay_mismatches, run_reference
-from mjx_atron.core.trial import strategy_params
 
 N_MODULES = 4
 N_PERIODS = 160

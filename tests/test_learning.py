@@ -6,9 +6,10 @@ import jax
 import numpy as np
 from scipy import stats
 
-from mjx_atron.batch.runner import BatchRunner, plan_chunks, stack_params, trial_key
+from mjx_atron.batch.runner import BatchRunner, plan_chunks
+from mjx_atron.core.learner import stack_params, strategy_params, trial_key
 from mjx_atron.core.reference import greedy_replay_mismatches
-from mjx_atron.core.trial import Trial, TrialConfig, strategy_params
+from mjx_atron.core.trial import Trial, TrialConfig
 from mjx_atron.sim.model import build_robot
 from mjx_atron.sim.morphology import get_robot
 

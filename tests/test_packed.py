@@ -11,15 +11,16 @@ from run_checks import assert_same_runs
 
 import mjx_atron
 from mjx_atron.batch import programs
-from mjx_atron.batch.runner import stack_params, trial_key
 from mjx_atron.core import learner
-from mjx_atron.core.packed import PackedRobot, PackedTrial, pack_order
-from mjx_atron.core.reference import NativeSim, native_rollout
-from mjx_atron.core.trial import TrialConfig, strategy_params
+from mjx_atron.core.learner import stack_params, strategy_params, trial_key
+from mjx_atron.core.packed import PackedRobot, PackedTrial
+from mjx_atron.core.trial import TrialConfig
 from mjx_atron.sim.model import MOTOR_SPEED, build_mjcf, build_robot
 from mjx_atron.sim.morphology import get_robot
+from mjx_atron.sim.native import NativeSim, native_rollout
 from mjx_atron.study.results import RunFolderError
-from mjx_atron.study.sweep import execute_sweep, pack_groups, parse_sweep
+from mjx_atron.study.spec import pack_order, parse_sweep
+from mjx_atron.study.sweep import execute_sweep, pack_groups
 
 PACK = ["walker", "two-wheeler", "quadrupedal"]
 
@@ -190,14 +191,6 @@ def test_packed_sweep_writes_ordinary_group_folders_and_resumes_bit_identically(
     with pytest.raises(RunFolderError, match="--pack"):
         execute_sweep(sweep, out, "# pk\n", progress=False, resume=True)
     before = (out / "sweep.json").read_text()
-    # the other arithmetic: refused, nothing recorded. Asking for it routes jax's Cholesky calls
-    # through small_cholesky process-wide (packed.py), to the library outside a block-wise
-    # world: the resume below still runs the programs this process has already
-    monkeypatch.setenv("MJX_ATRON_BLOCK_SOLVE", "1")
-    with pytest.raises(RunFolderError, match="dense factorization, not block-wise"):
-        execute_sweep(sweep, out, "# pk\n", progress=False, resume=True, pack=2)
-    monkeypatch.undo()
-    assert (out / "sweep.json").read_text() == before
     known = set(programs._memory)
     (interrupted,) = json.loads(before)["calls"]  # timed though interrupted
     assert interrupted["wall_s"] > 0
@@ -234,22 +227,3 @@ def test_packed_sweep_writes_ordinary_group_folders_and_resumes_bit_identically(
     execute_sweep(sweep, out, "# pk\n", progress=False, resume=True, pack=2)
     for group in ("two-wheeler__realistic", "snake-4__realistic"):
         assert_same_runs(ref / "groups" / group, out / "groups" / group)
-
-
-def test_block_solve_factors_each_robot_apart():
-    """With block_solve the world's factorizations are per robot: the traced step holds
-    Cholesky factorizations of the robots' blocks and none of the whole world's matrix.
-    """
-    world = packed(["two-wheeler", "snake-4", "quadrupedal"])
-    nv, nb = world.mj_model.nv, world.block_layout.idx.shape[1]
-    assert world.block_layout.idx.shape == (3, 14) and nv == 33
-    key = jnp.stack([trial_key(0, 0, str(r)) for r in range(3)])
-    params = tuple(strategy_params("normal", 0.1, 0.2, r.n_modules) for r in world.members)
-    config = TrialConfig(period_s=0.1, settle_s=0.05)
-    for blocks, wanted, unwanted in ((True, f"f32[3,{nb},{nb}]", f"f32[{nv},{nv}]"),
-                                     (False, f"f32[{nv},{nv}]", f"f32[3,{nb},{nb}]")):  # fmt: skip
-        trial = PackedTrial(world, config, block_solve=blocks)
-        text = str(jax.make_jaxpr(trial.init)(key, params))
-        lines = [ln for ln in text.splitlines() if "cholesky" in ln]
-        assert lines and all(wanted in ln for ln in lines), lines[:2]
-        assert not any(unwanted in ln for ln in lines)

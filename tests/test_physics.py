@@ -8,13 +8,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from mjx_atron.core.learner import HOME_STOP, LEFT_ROTATE, RIGHT_ROTATE
-from mjx_atron.core.reference import NativeSim, native_rollout
 from mjx_atron.core.trial import Trial, TrialConfig
 from mjx_atron.sim import actions
+from mjx_atron.sim.actions import HOME_STOP, LEFT_ROTATE, RIGHT_ROTATE
 from mjx_atron.sim.mjx import mjx
-from mjx_atron.sim.model import MOTOR_SPEED, build_robot, put_mjx
+from mjx_atron.sim.model import MOTOR_SPEED, build_robot
 from mjx_atron.sim.morphology import get_robot, parse_morphology, robot_names
+from mjx_atron.sim.native import NativeSim, native_rollout
+from mjx_atron.sim.physics import put_model
 
 ROBOTS = robot_names()
 
@@ -77,7 +78,7 @@ def test_mjx_matches_native_mujoco(robot, physics, horizon_s, atol):
 @pytest.mark.parametrize("physics", ["realistic", "ussr2008"])
 def test_every_robot_builds_and_settles(name, physics):
     robot = build_robot(get_robot(name), physics)
-    put_mjx(robot.mj_model)  # the MJX model builds too
+    put_model(robot.mj_model)  # the MJX model builds too
     sim = NativeSim(robot, TrialConfig(settle_s=6.0)).settle()  # snake-4 tips over: ~4.5 s
     d = sim.data
     assert np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()

@@ -50,8 +50,8 @@ def runner():
 # run in a new process: the suite's cache folder (conftest.py) holds the files written here
 CHILD = """
 from mjx_atron.batch import programs
-from mjx_atron.cli import enable_compilation_cache
-enable_compilation_cache()
+from mjx_atron.batch.configure import configure
+configure(cpu_devices=False)
 np.savez(sys.argv[1], *programs_of(runner()))
 print(json.dumps([p.loaded for p in programs._memory.values()]))
 """
@@ -181,23 +181,3 @@ def test_the_key_names_what_changes_the_program():
     assert key != programs.program_key("q", a, x, tree, ())
     assert key != programs.program_key("p", a, [jax.ShapeDtypeStruct((9, 3), np.float32)], tree, ())
     assert key != programs.program_key("p", a, x, tree, (0,))
-
-
-def test_the_key_follows_the_cholesky_kernels_not_the_routing():
-    """Routed through small_cholesky to the library (what a refused block-solve command leaves
-    behind), a program is the one traced without the routing: the same file. The small kernels
-    trace another program: another file.
-    """
-    from mjx_atron.batch import small_cholesky
-
-    x, tree = [jax.ShapeDtypeStruct((8, 3), np.float32)], jax.tree.structure([0])
-    was, on = small_cholesky.SMALL, jax.scipy.linalg.cho_factor is small_cholesky.cho_factor
-    try:
-        small_cholesky.install(False, small=False)
-        library = programs.program_key("p", "a", x, tree, ())
-        small_cholesky.install(True, small=False)
-        assert programs.program_key("p", "a", x, tree, ()) == library
-        small_cholesky.install(True, small=True)
-        assert programs.program_key("p", "a", x, tree, ()) != library
-    finally:
-        small_cholesky.install(on, small=was)

@@ -99,7 +99,7 @@ def by_topic(messages, topic):
 
 def simulate_qpos(robot, config, action, n_periods):
     """The qpos after every step since t = 0 (index = step), from a fresh NativeSim."""
-    from mjx_atron.core.reference import NativeSim
+    from mjx_atron.sim.native import NativeSim
 
     sim = NativeSim(robot, config)
     trace = [sim.data.qpos.copy()]

@@ -17,11 +17,12 @@ import pytest
 from cli_helpers import ONE_DEVICE, ROOT, RUN, assert_usage_error, cli, cluster
 from run_checks import assert_same_runs
 
-from mjx_atron.batch.runner import TrialSpec
-from mjx_atron.cli import MAX_CPU_DEVICES
+from mjx_atron.batch.configure import MAX_CPU_DEVICES
 from mjx_atron.core.trial import TrialConfig
+from mjx_atron.study.group import execute_group
 from mjx_atron.study.results import ARRAYS, load_run
-from mjx_atron.study.run import Bar, execute_group
+from mjx_atron.study.run import Bar
+from mjx_atron.study.spec import TrialSpec
 
 
 @pytest.fixture(scope="module")
@@ -421,7 +422,8 @@ def test_sigterm_in_a_groups_last_chunk_or_its_join_lets_it_finish_then_the_swee
 
     from mjx_atron.batch import stopping
     from mjx_atron.study.results import RunWriter
-    from mjx_atron.study.sweep import execute_sweep, parse_sweep
+    from mjx_atron.study.spec import parse_sweep
+    from mjx_atron.study.sweep import execute_sweep
 
     assert threading.current_thread() is threading.main_thread()  # SIGTERM is caught here
     ref = sweep_reference

@@ -3,14 +3,9 @@
 import jax
 import numpy as np
 
-from mjx_atron.batch.runner import (
-    BatchRunner,
-    lanes_that_fit,
-    program_bytes,
-    stack_params,
-    trial_key,
-)
-from mjx_atron.core.trial import Trial, TrialConfig, strategy_params
+from mjx_atron.batch.runner import BatchRunner, lanes_that_fit, program_bytes
+from mjx_atron.core.learner import stack_params, strategy_params, trial_key
+from mjx_atron.core.trial import Trial, TrialConfig
 from mjx_atron.sim.model import build_robot
 from mjx_atron.sim.morphology import get_robot
 

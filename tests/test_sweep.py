@@ -2,12 +2,14 @@
 
 import json
 
+import jax
 import numpy as np
 import pytest
 
 import mjx_atron
-from mjx_atron.batch.runner import TrialSpec
-from mjx_atron.study.sweep import SweepError, execute_sweep, load_sweep, parse_sweep
+from mjx_atron.study.results import RunFolderError
+from mjx_atron.study.spec import SweepError, TrialSpec, load_sweep, parse_sweep
+from mjx_atron.study.sweep import execute_sweep
 
 GOOD = {
     "name": "t",
@@ -87,7 +89,7 @@ def test_trial_keys_depend_on_identity_only():
     b = TrialSpec(3, "two-wheeler", "normal", 0.1, 0.2, 7, None, cell=5)  # another cell index
     c = TrialSpec(3, "two-wheeler", "normal", 0.1, 0.3, 7, None, cell=0)
     d = TrialSpec(3, "snake-4", "normal", 0.1, 0.2, 7, None, cell=0)
-    key = lambda s: np.asarray(mjx_atron.runner.jax.random.key_data(s.key()))  # noqa: E731
+    key = lambda s: np.asarray(jax.random.key_data(s.key()))  # noqa: E731
     np.testing.assert_array_equal(key(a), key(b))  # same parameters: same stream
     assert not np.array_equal(key(a), key(c)) and not np.array_equal(key(a), key(d))
 
@@ -112,7 +114,7 @@ def test_sweep_runs_every_cell_and_load_run_reads_it(tmp_path):
     manifest = json.loads((out / "sweep.json").read_text())
     assert manifest["status"] == "complete"
     assert (out / "sweep.toml").read_text() == "# source\n"
-    with pytest.raises(mjx_atron.results.RunFolderError):
+    with pytest.raises(RunFolderError):
         mjx_atron.load_run(out, robot="walker")
 
 

@@ -61,9 +61,14 @@ import numpy as np
 from scipy import stats
 
 from mjx_atron.core.defaults import PERIOD_S
-
-N_ACTIONS = 3
-LETTERS = "SRL"  # 0 HomeStop, 1 RightRotate, 2 LeftRotate (as in learner.ACTION_LETTERS)
+from mjx_atron.sim.actions import ACTION_LETTERS as LETTERS
+from mjx_atron.sim.actions import (
+    N_ACTIONS,
+    code_to_letters,
+    codes_to_digits,
+    digits_to_codes,
+    letters_to_code,
+)
 
 __all__ = [
     "LETTERS",
@@ -106,41 +111,12 @@ def active_indices(active, n_modules: int) -> np.ndarray:
     return a
 
 
-def letters_to_code(letters: str) -> int:
-    """Integer code of a controller written as letters, e.g. "SRL" -> 5 (first letter high)."""
-    code = 0
-    for ch in letters.upper():
-        if ch not in LETTERS:
-            raise ValueError(f"controller {letters!r}: letters must be S, R or L")
-        code = code * N_ACTIONS + LETTERS.index(ch)
-    return code
 
 
-def codes_to_digits(codes, n_active: int) -> np.ndarray:
-    """Actions (..., n_active) of integer codes (...), first active module first."""
-    codes = np.asarray(codes, dtype=np.int64)
-    powers = N_ACTIONS ** np.arange(n_active - 1, -1, -1, dtype=np.int64)
-    return (codes[..., None] // powers) % N_ACTIONS
 
 
-def digits_to_codes(digits) -> np.ndarray:
-    """Integer codes (...) of actions (..., n_active), first active module first: the inverse of
-    codes_to_digits.
-    """
-    digits = np.asarray(digits, dtype=np.int64)
-    powers = N_ACTIONS ** np.arange(digits.shape[-1] - 1, -1, -1, dtype=np.int64)
-    return digits @ powers
 
 
-def code_to_letters(code, n_active: int):
-    """Letters of a code (str), or of an array of codes (array of str), e.g. (5, 3) -> "SRL"."""
-    digits = codes_to_digits(code, n_active)
-    table = np.array(list(LETTERS))
-    if digits.ndim == 1:
-        return "".join(table[digits])
-    flat = digits.reshape(-1, n_active)
-    out = np.array(["".join(table[d]) for d in flat], dtype=f"<U{max(n_active, 1)}")
-    return out.reshape(digits.shape[:-1])
 
 
 def hamming(a, b, n_active: int) -> np.ndarray:

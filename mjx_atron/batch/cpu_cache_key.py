@@ -9,10 +9,9 @@ def share_cpu_programs_between_devices() -> None:
 
     Jax's cache key holds two things that differ between CPU devices running the same program:
     the device assignment (jax strips it on a GPU only) and the client's topology, which lists
-    every device of the client with its process. So each of the CLI's CPU devices compiled every
-    program anew (a 2-core machine's first run of a robot: 61 s, against 34 s with the assignment
-    stripped; benchmarks/NOTES.md 2026-12-17), a 1-device process (the tests' references) never
-    loaded what a 2-device one wrote, and process 1 of a CPU cluster compiled its own programs.
+    every device of the client with its process. So each of the CLI's CPU devices would compile
+    every program anew, a 1-device process (the tests' references) would never load what a
+    2-device one wrote, and process 1 of a CPU cluster would compile its own programs.
     Here the assignment is stripped as on a GPU, and a CPU topology is hashed without its device
     list: what stays is the target triple, CPU model and feature flags, so an executable is still
     loaded only where it was built for. Results are bit-identical whichever device or process

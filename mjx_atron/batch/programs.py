@@ -10,9 +10,9 @@ tracing is a small share of a long run, programs are traced as before.
 
 A file's name is a hash of everything its program depends on: the caller's identity of the
 function (robot, config, chunk), the argument shapes, the package's source, the jax, jaxlib,
-mujoco and mujoco-mjx versions, the jax settings that change tracing and the Cholesky kernels of
-`small_cholesky`. A missing, stale or unreadable file means tracing again, never an error. The
-files are pickles, read only from the user's own cache folder (as jax's cache of executables).
+mujoco and mujoco-mjx versions and the jax settings that change tracing. A missing, stale or
+unreadable file means tracing again, never an error. The files are pickles, read only from the
+user's own cache folder (as jax's cache of executables).
 """
 
 from __future__ import annotations
@@ -29,6 +29,8 @@ from pathlib import Path
 
 import jax
 from jax import export
+
+from mjx_atron.batch.provenance import source_digest
 
 FORMAT = 1  # of the files; a change makes every old file a miss
 SUFFIX = ".exported"
@@ -51,7 +53,6 @@ def _versions() -> tuple[str, ...]:
 
     import jaxlib
 
-    from mjx_atron.study.results import source_digest
 
     def version(dist):
         try:
@@ -65,14 +66,10 @@ def _versions() -> tuple[str, ...]:
 
 def _tracing_context() -> tuple:
     """What changes the traced program besides the function and its arguments."""
-    from mjx_atron.batch import small_cholesky
-
     names = ("jax_enable_x64", "jax_default_matmul_precision", "jax_threefry_partitionable",
              "jax_default_prng_impl", "jax_numpy_dtype_promotion",
              "jax_numpy_rank_promotion")  # fmt: skip
-    # the kernels small_cholesky routes to, not whether it routes: routed to the library, a
-    # program is the one traced without it (a refused block-solve command leaves the routing on)
-    return (*(str(getattr(jax.config, n, None)) for n in names), small_cholesky.kernels())
+    return tuple(str(getattr(jax.config, n, None)) for n in names)
 
 
 def _spec(x) -> jax.ShapeDtypeStruct:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 import time
-import zlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -17,73 +16,6 @@ from mjx_atron.core import learner
 from mjx_atron.core.trial import PeriodRecord, Trial
 
 
-@dataclass(frozen=True)
-class TrialSpec:
-    """One trial's identity and parameters, as recorded in the run folder."""
-
-    index: int
-    robot: str
-    strategy: str
-    alpha: float
-    epsilon: float
-    seed: int
-    q_init: tuple[float, float, float] | None = None
-    cell: int = 0
-    physics: str = "realistic"
-
-    @property
-    def cell_label(self) -> str:
-        """The cell's identity: what its trials share (their random streams derive from it)."""
-        q = "-" if self.q_init is None else ",".join(f"{v:g}" for v in self.q_init)
-        return f"{self.physics}|{self.strategy}|{self.alpha:g}|{self.epsilon:g}|{q}"
-
-    def key(self) -> jax.Array:
-        return trial_key(self.seed, self.index, self.robot, self.cell_label)
-
-    def as_dict(self) -> dict:
-        return {
-            "index": self.index,
-            "robot": self.robot,
-            "strategy": self.strategy,
-            "alpha": self.alpha,
-            "epsilon": self.epsilon,
-            "seed": self.seed,
-            "q_init": "" if self.q_init is None else " ".join(f"{v:g}" for v in self.q_init),
-            "cell": self.cell,
-            "physics": self.physics,
-        }
-
-
-def trial_key(seed: int, index: int, robot: str = "", cell: str = "") -> jax.Array:
-    """A trial's random stream, from the recorded root seed and the trial's identity alone
-    (robot, cell, index within the cell), never from its place in a batch.
-    """
-    key = jax.random.key(seed)
-    for label in (robot, cell):
-        key = jax.random.fold_in(key, np.uint32(zlib.crc32(label.encode())))
-    return jax.random.fold_in(key, index)
-
-
-def trial_keys(specs: list[TrialSpec]) -> jax.Array:
-    return jnp.stack([s.key() for s in specs])
-
-
-def stack_params(params: list[learner.LearnerParams]) -> learner.LearnerParams:
-    return jax.tree.map(lambda *xs: jnp.asarray(np.stack(xs)), *params)
-
-
-def spec_params(specs: list[TrialSpec], morph) -> learner.LearnerParams:
-    """The stacked learner parameters of the trials (their strategies, ALPHA, EPSILON, Q)."""
-    from mjx_atron.core.trial import strategy_params
-
-    return stack_params(
-        [
-            strategy_params(s.strategy, s.alpha, s.epsilon, morph.n_modules, morph.active, s.q_init)
-            for s in specs
-        ]
-    )
-
-
 def plan_chunks(n_periods: int, chunk_periods: int) -> tuple[int, int]:
     """(number of chunks, periods per chunk): equal chunks, at most chunk_periods, covering n."""
     n_chunks = max(1, math.ceil(n_periods / max(1, chunk_periods)))
@@ -91,7 +23,7 @@ def plan_chunks(n_periods: int, chunk_periods: int) -> tuple[int, int]:
 
 
 CPU_LANES = 8  # trials per compiled block on a CPU: results were measured position-invariant
-MAX_GPU_LANES = 4096  # the H100's steps/s flatten out here (benchmarks/NOTES.md)
+MAX_GPU_LANES = 4096  # the widest block on a GPU (benchmarks/README.md: where steps/s flatten)
 
 
 def choose_lanes(n_trials: int, n_devices: int, platform: str, requested: int = 0) -> int:

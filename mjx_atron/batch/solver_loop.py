@@ -2,19 +2,19 @@
 
 MJX 3.17 runs the Newton iterations in a `lax.while_loop`. Under `vmap` a batched while loop
 evaluates "is any trial still iterating" on the device and copies that flag to the host every
-iteration, so on a GPU each physics step waits for the host several times (about 1 ms a step at
-small batches, benchmarks/NOTES.md). Here the same loop is a `lax.scan` of exactly
-`opt.iterations` trips that stops changing a trial once it has converged (a select, as the
-batched while loop does), so a chunk of physics runs without the host. The iterations and the
-tolerance test are MuJoCo's; `tests/test_physics.py` checks the result against MJX's own loop.
+iteration, so on a GPU each physics step waits for the host several times. Here the same loop is
+a `lax.scan` of exactly `opt.iterations` trips that stops changing a trial once it has converged
+(a select, as the batched while loop does), so a chunk of physics runs without the host. The
+iterations and the tolerance test are MuJoCo's; `tests/test_physics.py` checks the result
+against MJX's own loop.
 
 On a CPU there is no host round trip to save, and MJX's early exit (all trials of a batch
-converged) makes its own loop faster (0.37 against 0.53 s for 200 quadrupedal steps at batch 8 on
-the 2-core CPU, bit-identical results), so `solve` keeps MJX's loop when tracing for the CPU.
+converged) makes its own loop faster with bit-identical results, so `solve` keeps MJX's loop
+when tracing for the CPU.
 
 `install()` swaps it into MJX (`mujoco.mjx._src.solver.solve`, looked up at each call by
-`forward.py`); `mjx_atron.sim.mjx` calls it, so every trial this package traces uses it.
-The body of `solve` follows MJX's (Apache-2.0, mujoco/mjx/_src/solver.py).
+`forward.py`); `batch.configure.configure()` calls it for the pinned MJX version only. The body
+of `solve` follows MJX's (Apache-2.0, mujoco/mjx/_src/solver.py).
 """
 
 from __future__ import annotations

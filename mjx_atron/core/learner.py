@@ -2,15 +2,16 @@
 
 from __future__ import annotations
 
+import zlib
+
 import jax
 import jax.numpy as jnp
+import numpy as np
 
+from mjx_atron.core import strategies
 from mjx_atron.core.pytree import dataclass
+from mjx_atron.sim.actions import HOME_STOP, N_ACTIONS
 
-N_ACTIONS = 3
-HOME_STOP, RIGHT_ROTATE, LEFT_ROTATE = 0, 1, 2
-ACTION_NAMES = ("HomeStop", "RightRotate", "LeftRotate")
-ACTION_LETTERS = "SRL"
 INIT_PERIODS = N_ACTIONS  # the initial phase: every action once, in random order
 
 
@@ -105,4 +106,40 @@ def update(
         action=action,
         reward=jnp.asarray(reward, jnp.float32),
         period=state.period + 1,
+    )
+
+
+def trial_key(seed: int, index: int, robot: str = "", cell: str = "") -> jax.Array:
+    """A trial's random stream, from the recorded root seed and the trial's identity alone
+    (robot, cell, index within the cell), never from its place in a batch.
+    """
+    key = jax.random.key(seed)
+    for label in (robot, cell):
+        key = jax.random.fold_in(key, np.uint32(zlib.crc32(label.encode())))
+    return jax.random.fold_in(key, index)
+
+
+def stack_params(params: list[LearnerParams]) -> LearnerParams:
+    """One LearnerParams of a batch (leading axis: the trials) from one per trial."""
+    return jax.tree.map(lambda *xs: jnp.asarray(np.stack(xs)), *params)
+
+
+def strategy_params(
+    strategy: str, alpha: float, epsilon: float, n_modules: int, active=None, q_init=None
+) -> LearnerParams:
+    """Learner parameters of one trial (host arrays), as its strategy has them (strategies.py:
+    `random` means EPSILON = 1 and no heuristic).
+    """
+    rule = strategies.strategy(strategy)
+    active = np.ones(n_modules, bool) if active is None else np.asarray(active, bool)
+    q0 = np.zeros((n_modules, 3), np.float32) if q_init is None else np.asarray(q_init, np.float32)
+    if q0.shape == (3,):
+        q0 = np.tile(q0, (n_modules, 1))
+    return LearnerParams(
+        alpha=np.float32(alpha),
+        epsilon=np.float32(strategies.epsilon_in_effect(strategy, epsilon)),
+        accelerate=np.bool_(rule.accelerate),
+        q_init=q0,
+        use_q_init=np.bool_(q_init is not None),
+        active=active,
     )

@@ -7,17 +7,15 @@ import dataclasses
 
 import jax
 import jax.numpy as jnp
-import numpy as np
 
 from mjx_atron.core import learner
 from mjx_atron.core.defaults import PERIOD_S, REWARD, REWARD_MODES, SETTLE_S
 from mjx_atron.core.pytree import dataclass
 from mjx_atron.sim import actions
+from mjx_atron.sim.engines import ENGINES
 from mjx_atron.sim.mjx import mjx
 from mjx_atron.sim.model import Robot
-from mjx_atron.sim.physics import ENGINES, physics_of
-
-STRATEGIES = ("normal", "accelerated", "random")
+from mjx_atron.sim.physics import physics_of
 
 
 @dataclasses.dataclass(frozen=True)
@@ -68,26 +66,6 @@ def freeze(diverged_at: jax.Array, sane: jax.Array, period: jax.Array):
     """
     frozen = (diverged_at >= 0) | ~sane
     return frozen, jnp.where(diverged_at >= 0, diverged_at, jnp.where(frozen, period, -1))
-
-
-def strategy_params(
-    strategy: str, alpha: float, epsilon: float, n_modules: int, active=None, q_init=None
-) -> learner.LearnerParams:
-    """Learner parameters of one trial (host arrays); `random` means epsilon = 1, no heuristic."""
-    if strategy not in STRATEGIES:
-        raise ValueError(f"unknown strategy {strategy!r}; choose from {', '.join(STRATEGIES)}")
-    active = np.ones(n_modules, bool) if active is None else np.asarray(active, bool)
-    q0 = np.zeros((n_modules, 3), np.float32) if q_init is None else np.asarray(q_init, np.float32)
-    if q0.shape == (3,):
-        q0 = np.tile(q0, (n_modules, 1))
-    return learner.LearnerParams(
-        alpha=np.float32(alpha),
-        epsilon=np.float32(1.0 if strategy == "random" else epsilon),
-        accelerate=np.bool_(strategy == "accelerated"),
-        q_init=q0,
-        use_q_init=np.bool_(q_init is not None),
-        active=active,
-    )
 
 
 class Trial:

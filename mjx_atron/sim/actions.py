@@ -1,4 +1,5 @@
-"""The three actions as motor commands: HomeStop, and Right/LeftRotate in step with the clock.
+"""The three actions as motor commands (HomeStop, and Right/LeftRotate in step with the clock),
+and controllers (one action per active module) as integer codes and letters.
 
 Written against an array module `xp` (numpy or jax.numpy) so the native-MuJoCo reference and the
 batched MJX engine run the very same rules.
@@ -8,8 +9,14 @@ from __future__ import annotations
 
 import math
 
-from mjx_atron.core.learner import HOME_STOP, LEFT_ROTATE, RIGHT_ROTATE
+import numpy as np
+
 from mjx_atron.sim.model import MOTOR_KV, MOTOR_SPEED, MOTOR_TORQUE
+
+N_ACTIONS = 3
+HOME_STOP, RIGHT_ROTATE, LEFT_ROTATE = 0, 1, 2
+ACTION_NAMES = ("HomeStop", "RightRotate", "LeftRotate")
+ACTION_LETTERS = "SRL"  # a controller's letters, e.g. "SRL": HomeStop, RightRotate, LeftRotate
 
 TURN = 2 * math.pi
 AHEAD_LIMIT = TURN / 8  # further ahead of the rhythm than this: brake and wait
@@ -61,3 +68,36 @@ def servo_ctrl(xp, omega_cmd, qvel):
     """Velocity-servo control, clipped so the motor force kv (ctrl - qvel) is within its torque."""
     slack = MOTOR_TORQUE / MOTOR_KV
     return xp.clip(omega_cmd, qvel - slack, qvel + slack)
+
+
+# -- controllers as codes: one action per active module, first module highest ----------------
+
+def letters_to_code(letters: str) -> int:
+    """Integer code of a controller written as letters, e.g. "SRL" -> 5 (first letter high)."""
+    code = 0
+    for ch in letters.upper():
+        if ch not in ACTION_LETTERS:
+            raise ValueError(f"controller {letters!r}: letters must be S, R or L")
+        code = code * N_ACTIONS + ACTION_LETTERS.index(ch)
+    return code
+def codes_to_digits(codes, n_active: int) -> np.ndarray:
+    """Actions (..., n_active) of integer codes (...), first active module first."""
+    codes = np.asarray(codes, dtype=np.int64)
+    powers = N_ACTIONS ** np.arange(n_active - 1, -1, -1, dtype=np.int64)
+    return (codes[..., None] // powers) % N_ACTIONS
+def digits_to_codes(digits) -> np.ndarray:
+    """Integer codes (...) of actions (..., n_active), first active module first: the inverse of
+    codes_to_digits.
+    """
+    digits = np.asarray(digits, dtype=np.int64)
+    powers = N_ACTIONS ** np.arange(digits.shape[-1] - 1, -1, -1, dtype=np.int64)
+    return digits @ powers
+def code_to_letters(code, n_active: int):
+    """Letters of a code (str), or of an array of codes (array of str), e.g. (5, 3) -> "SRL"."""
+    digits = codes_to_digits(code, n_active)
+    table = np.array(list(ACTION_LETTERS))
+    if digits.ndim == 1:
+        return "".join(table[digits])
+    flat = digits.reshape(-1, n_active)
+    out = np.array(["".join(table[d]) for d in flat], dtype=f"<U{max(n_active, 1)}")
+    return out.reshape(digits.shape[:-1])

@@ -11,6 +11,7 @@ import mujoco
 import numpy as np
 
 from mjx_atron.sim.morphology import Morphology
+from mjx_atron.sim.presets import DEFAULT_PRESET, PRESETS, PhysicsPreset
 
 # The module (shared/reference/atron-and-ussr.md).
 HEMISPHERE_MASS = 0.4  # kg
@@ -32,35 +33,6 @@ COLORS = {
     (SOUTH, True): "0.90 0.32 0.20 1",
     (NORTH, False): "0.55 0.55 0.58 1",
     (SOUTH, False): "0.72 0.72 0.74 1",
-}
-
-
-@dataclasses.dataclass(frozen=True)
-class PhysicsPreset:
-    """Simulation settings that a run selects by name."""
-
-    name: str
-    timestep: float
-    iterations: int
-    ls_iterations: int
-    linear_velocity_factor: (
-        float  # per-step factor on every hemisphere's linear velocity (1 = none)
-    )
-    description: str
-
-
-PRESETS = {
-    "realistic": PhysicsPreset(
-        "realistic", 0.005, 6, 6, 1.0, "5 ms step, Newton solver, no artificial damping"
-    ),
-    "ussr2008": PhysicsPreset(
-        "ussr2008",
-        0.01,
-        6,
-        6,
-        0.5,
-        "the 2008 USSR world: 10 ms step, every hemisphere's linear velocity halved each step",
-    ),
 }
 
 
@@ -361,28 +333,9 @@ class Robot:
         """
         return (1.0 - self.preset.linear_velocity_factor) * HEMISPHERE_MASS / self.preset.timestep
 
-    def home_qpos(self) -> np.ndarray:
-        return np.asarray(self.mj_model.qpos0, np.float64).copy()
 
 
-def put_mjx(mj_model: mujoco.MjModel):
-    """The MJX model (jax implementation) of a compiled robot, on this process's first device
-    (MJX's default is global device 0, which in a jax.distributed cluster is process 0's).
-    """
-    import warnings
-
-    import jax
-
-    from mjx_atron.sim.mjx import mjx
-
-    with warnings.catch_warnings():
-        # The dome's flat base is one 24-gon face; only plane-convex collisions are used, which
-        # read vertices, not faces.
-        warnings.filterwarnings("ignore", message=".*coplanar face with more than 20")
-        return mjx.put_model(mj_model, device=jax.local_devices()[0])
-
-
-def build_robot(morph: Morphology, physics: str = "realistic", collision: str = "dome") -> Robot:
+def build_robot(morph: Morphology, physics: str = DEFAULT_PRESET, collision: str = "dome") -> Robot:
     if physics not in PRESETS:
         raise ValueError(f"unknown physics preset {physics!r}; choose from {', '.join(PRESETS)}")
     preset = PRESETS[physics]

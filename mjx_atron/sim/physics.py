@@ -25,7 +25,7 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 
-from mjx_atron.core.defaults import ENGINES
+from mjx_atron.sim.engines import ENGINES
 from mjx_atron.sim.mjx import mjx
 
 # MuJoCo Warp's plane-mesh collider writes at most this many contacts for one hemisphere and the
@@ -107,7 +107,7 @@ class JaxPhysics:
         self.budget = None
 
     def put_model(self, mj_model):
-        return _put(mj_model, impl="jax")
+        return put_model(mj_model, impl="jax")
 
     def make_data(self, mj_model, mx, worlds: int):
         return mjx.make_data(mx)
@@ -139,7 +139,7 @@ class WarpPhysics:
         self.budget = budget_for(robot, config.contacts, config.rows)
 
     def put_model(self, mj_model):
-        mx = _put(mj_model, impl="warp")
+        mx = put_model(mj_model, impl="warp")
         # Overflows are detected from the step's counts (usage/check) and reported once as an
         # error; MuJoCo Warp's own warnings would print from every world of every step.
         opt = mx.opt.replace(_impl=mx.opt._impl.replace(warn_overflow=0))
@@ -193,7 +193,7 @@ def physics_of(robot, config):
     return PHYSICS[config.engine](robot, config)
 
 
-def _put(mj_model, impl: str):
+def put_model(mj_model, impl: str = "jax"):
     """The MJX model on this process's first device (MJX's default is global device 0, which
     in a jax.distributed cluster is process 0's).
     """

@@ -13,11 +13,15 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from mjx_atron.batch.runner import BatchRunner, stack_params, trial_key
-from mjx_atron.core.trial import Trial, TrialConfig, strategy_params
+from mjx_atron.batch.runner import BatchRunner
+from mjx_atron.core.learner import stack_params, strategy_params, trial_key
+from mjx_atron.core.strategies import DEFAULT_STRATEGY, PARAMETERS
+from mjx_atron.core.trial import Trial, TrialConfig
 from mjx_atron.sim.mjx import mjx
 from mjx_atron.sim.model import MOTOR_SPEED, build_robot
 from mjx_atron.sim.morphology import get_robot
+from mjx_atron.sim.presets import DEFAULT_PRESET
+from mjx_atron.study.results import environment as run_environment
 
 TRIAL_HOURS = 3600.0  # simulated seconds in a trial-hour
 PERIOD_S = TrialConfig.period_s  # the default learning period: the paper's 7 s
@@ -76,7 +80,8 @@ def mjx_throughput(
 
 def _batch(trial: Trial, batch: int):
     """(keys, params) of `batch` benchmark trials: the paper's accelerated learner."""
-    params = stack_params([strategy_params("accelerated", 0.1, 0.2, trial.n_modules)] * batch)
+    params = stack_params([strategy_params(DEFAULT_STRATEGY, PARAMETERS["alpha"].default,
+                                   PARAMETERS["epsilon"].default, trial.n_modules)] * batch)
     return jax.vmap(lambda i: trial_key(0, i))(np.arange(batch)), params
 
 
@@ -160,8 +165,6 @@ def native_throughput(
 
 def environment() -> dict:
     """The run folder's environment record (versions, commit, device) plus the bench's own."""
-    from mjx_atron.study.results import environment as run_environment
-
     env = run_environment()
     return dict(
         env,
@@ -176,7 +179,7 @@ def environment() -> dict:
 def run_bench(
     robots: list[str],
     batches: list[int],
-    physics: str = "realistic",
+    physics: str = DEFAULT_PRESET,
     periods: int = 1,
     native_batch: int = 0,
     native_steps: int = 1400,

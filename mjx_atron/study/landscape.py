@@ -34,13 +34,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjx_atron.analysis.stats import codes_to_digits, letters_to_code
 from mjx_atron.batch import programs
-from mjx_atron.core.learner import ACTION_LETTERS
 from mjx_atron.core.trial import Trial, TrialConfig
+from mjx_atron.sim.actions import ACTION_LETTERS, codes_to_digits, letters_to_code
 from mjx_atron.sim.mjx import mjx
 from mjx_atron.sim.model import build_robot
 from mjx_atron.sim.morphology import Morphology
+from mjx_atron.sim.presets import DEFAULT_PRESET
 
 
 @dataclass
@@ -406,7 +406,7 @@ def _run_part(ev, part, repeats, batch, save_every_s, log):
 
 def precompute_sample(
     morph: Morphology,
-    physics: str = "realistic",
+    physics: str = DEFAULT_PRESET,
     periods: int = 3,
     repeats: int = 2,
     limit: int = 729,
@@ -435,7 +435,7 @@ def precompute_sample(
 
 def compute_landscape(
     morph: Morphology,
-    physics: str = "realistic",
+    physics: str = DEFAULT_PRESET,
     periods: int = 3,
     repeats: int = 2,
     limit: int = 729,

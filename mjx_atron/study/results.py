@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import contextlib
 import csv
-import hashlib
 import json
 import os
 import platform
@@ -36,6 +35,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+import mjx_atron
+from mjx_atron.batch.provenance import source_digest
 
 FORMAT = "mjx-atron-run/1"
 MANIFEST = "manifest.json"
@@ -95,18 +97,6 @@ def write_csv(path: Path, fields: list[str], rows: list[dict]) -> None:
     _atomic_write_bytes(path, write)
 
 
-def source_digest(package: Path | None = None) -> str:
-    """SHA-256 (first 16 hex digits) of the package's source: every .py and .json file under it,
-    by relative path and content. It names the code that ran where git cannot: a working tree
-    with uncommitted changes, or a copy whose .git is at another commit (a device machine's).
-    """
-    root = Path(package or Path(__file__).resolve().parent.parent)
-    h = hashlib.sha256()
-    for f in sorted(p for p in root.rglob("*") if p.suffix in (".py", ".json") and p.is_file()):
-        h.update(f.relative_to(root).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")
-    return h.hexdigest()[:16]
-
-
 def _git(*args: str) -> str:
     try:
         return subprocess.run(
@@ -138,7 +128,6 @@ def environment() -> dict:
     import jax
     import mujoco
 
-    import mjx_atron
 
     try:
         from importlib.metadata import version

@@ -45,15 +45,20 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
+import mjx_atron
 from mjx_atron.core.defaults import PERIOD_S, REWARD, SETTLE_S
+from mjx_atron.core.trial import TrialConfig
+from mjx_atron.sim.actions import ACTION_LETTERS, ACTION_NAMES
+from mjx_atron.sim.model import build_robot
 from mjx_atron.sim.morphology import Morphology, parse_morphology
+from mjx_atron.sim.native import NativeSim
+from mjx_atron.sim.presets import DEFAULT_PRESET
+from mjx_atron.study.results import Run, RunFolderError, load_run
+from mjx_atron.viz.replay import TrajectorySim, exact_trajectory
 
 if TYPE_CHECKING:
     from mjx_atron.core.trial import TrialConfig
 
-ACTION_NAMES = ("HomeStop", "RightRotate", "LeftRotate")
-ACTION_LETTERS = {"S": 0, "R": 1, "L": 2}
-LETTER_OF_ACTION = "SRL"
 PATH_POINTS = 500  # at most this many points in a /com_path message
 PATH_DT = 0.25  # s between the path's points, doubled whenever it grows past PATH_POINTS
 FLOOR_HALF = 1.0  # m: the /floor grid spans the robot's centre of mass +- this
@@ -88,18 +93,10 @@ class Clip:
     @property
     def robot(self):
         if not hasattr(self, "_robot"):
-            from mjx_atron.sim.model import build_robot
 
             self._robot = build_robot(self.morph, self.physics)
         return self._robot
 
-    @property
-    def duration_s(self) -> float:
-        """Simulated seconds: the settle phase and the periods."""
-        r = self.robot
-        return (self.config.settle_steps(r) + self.n_periods * self.config.period_steps(r)) * (
-            r.preset.timestep
-        )
 
 
 def periods_in(minutes: float, period_s: float) -> int:
@@ -122,7 +119,7 @@ def parse_controller(text: str, morph: Morphology) -> np.ndarray:
                 f"--controller letter {ch!r} (module {morph.modules[i].name}) is not S "
                 "(HomeStop), R (RightRotate) or L (LeftRotate)"
             )
-    action = np.array([ACTION_LETTERS[ch] for ch in letters], np.int32)
+    action = np.array([ACTION_LETTERS.index(ch) for ch in letters], np.int32)
     for i, m in enumerate(morph.modules):
         if m.disabled and action[i] != 0:
             raise ClipError(f"module {m.name} is disabled; its --controller letter must be S")
@@ -133,7 +130,7 @@ def controller_clip(
     morph: Morphology,
     controller: str,
     minutes: float = 1.0,
-    physics: str = "realistic",
+    physics: str = DEFAULT_PRESET,
     period_s: float = PERIOD_S,
     settle_s: float = SETTLE_S,
     reward: str = REWARD,
@@ -143,8 +140,7 @@ def controller_clip(
     n = periods_in(minutes, period_s)
     if n < 1:
         raise ClipError(f"--minutes {minutes:g} is shorter than one {period_s:g} s period")
-    letters = "".join(LETTER_OF_ACTION[a] for a in action)
-    from mjx_atron.core.trial import TrialConfig
+    letters = "".join(ACTION_LETTERS[a] for a in action)
 
     return Clip(
         morph=morph,
@@ -170,8 +166,6 @@ def run_clip(
     exact: replay the run's own MJX physics (replay.exact_trajectory) instead of C MuJoCo, with
     the run's engine and budgets (or `engine`, which is then no longer the run's own motion).
     """
-    from mjx_atron.study.results import Run, RunFolderError, load_run
-
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise ClipError(f"run folder {run_dir} does not exist")
@@ -224,7 +218,6 @@ def run_clip(
     actions = np.asarray(run.action[trial, :n], np.int32)
     if actions.shape[1] != run_morph.n_modules or actions.min() < 0 or actions.max() > 2:
         raise ClipError(f"{run_dir}: action.npy does not fit {run_morph.name}")
-    from mjx_atron.core.trial import TrialConfig
 
     clip = Clip(
         morph=run_morph,
@@ -241,7 +234,6 @@ def run_clip(
         run_path=run_dir,
     )
     if exact:
-        from mjx_atron.viz.replay import exact_trajectory
 
         clip.trajectory = exact_trajectory(clip, run)
         how = "bit-identical to" if clip.trajectory.matches_run else "NOT identical to (device?)"
@@ -299,8 +291,6 @@ def playback(clip: Clip, fps: float, include_settle: bool = True) -> Iterator[Fr
     """Re-simulate the clip: Frames at `fps` (from t = 0, or from the first period) in time order,
     and a PeriodEnd after each period, yielded before the frame of the period's last step.
     """
-    from mjx_atron.core.reference import NativeSim
-
     check_fps(clip, fps)
     robot, config = clip.robot, clip.config
     model = robot.mj_model
@@ -310,7 +300,6 @@ def playback(clip: Clip, fps: float, include_settle: bool = True) -> Iterator[Fr
     n_total = n_settle + clip.n_periods * n_period
     steps = frame_steps(0 if include_settle else n_settle, n_total, fps, dt)
     if clip.trajectory is not None:
-        from mjx_atron.viz.replay import TrajectorySim
 
         sim = TrajectorySim(clip.trajectory)
     else:
@@ -662,7 +651,6 @@ def write_mcap(clip: Clip, path, fps: float = 30.0, progress=None) -> int:
     import foxglove
     from foxglove.channels import FrameTransformsChannel, SceneUpdateChannel
 
-    import mjx_atron
 
     check_fps(clip, fps)
     robot = clip.robot

@@ -9,6 +9,9 @@ from pathlib import Path
 
 import numpy as np
 
+from mjx_atron.core.trial import TrialConfig
+from mjx_atron.sim.native import NativeSim
+
 
 def camera_for(robot, data, elevation: float = -30.0):
     """A camera that frames the whole robot, looking across its longest horizontal extent."""
@@ -41,9 +44,6 @@ def _frame(robot, data, width: int, height: int):
 
 def robot_image(robot, width: int = 960, height: int = 720) -> np.ndarray:
     """The robot as assembled, after settling on the floor with every module at home (RGB)."""
-    from mjx_atron.core.reference import NativeSim
-    from mjx_atron.core.trial import TrialConfig
-
     sim = NativeSim(robot, TrialConfig()).settle()
     return _frame(robot, sim.data, width, height)
 

@@ -14,8 +14,10 @@ from types import SimpleNamespace
 import jax
 import numpy as np
 
-from mjx_atron.batch.runner import TrialSpec, pad_lanes, spec_params, trial_keys
+from mjx_atron.batch.runner import pad_lanes
 from mjx_atron.core.trial import Trial
+from mjx_atron.sim.presets import DEFAULT_PRESET
+from mjx_atron.study.spec import TrialSpec, spec_params, trial_keys
 
 REPLAY_CHUNK = 8  # periods per compiled replay chunk (memory: chunk x period steps x nq x lanes)
 
@@ -39,7 +41,7 @@ def trial_spec(row: dict) -> TrialSpec:
         int(row["seed"]),
         tuple(q) if q else None,
         int(row.get("cell", 0)),
-        row.get("physics", "realistic"),
+        row.get("physics", DEFAULT_PRESET),
     )
 
 

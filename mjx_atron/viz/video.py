@@ -20,7 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from mjx_atron.viz.record import LETTER_OF_ACTION, Clip, ClipError, Frame, PeriodEnd, playback
+from mjx_atron.sim.actions import ACTION_LETTERS
+from mjx_atron.viz.record import Clip, ClipError, Frame, PeriodEnd, playback
+from mjx_atron.viz.render import camera_for
 
 FORMATS = (".mp4", ".gif", ".png")
 DEFAULT_SIZE = {".gif": (480, 360), ".mp4": (640, 480), ".png": (640, 480)}
@@ -78,7 +80,7 @@ class Overlay:
                 text += f" (re-sim {last.sim_reward:.3f} m)"
             lines.append(text)
         items = [
-            f"{m.name} {LETTER_OF_ACTION[int(a)]}"
+            f"{m.name} {ACTION_LETTERS[int(a)]}"
             for m, a in zip(clip.morph.modules, frame.action, strict=True)
         ]
         row = ""
@@ -123,7 +125,6 @@ class FollowCamera:
     """Fixed azimuth, elevation and distance; looks at the smoothed centre of mass."""
 
     def __init__(self, robot, data, fps: float):
-        from mjx_atron.viz.render import camera_for
 
         self.cam = camera_for(robot, data, elevation=-28.0)
         self.z = float(data.subtree_com[0][2])

@@ -1,0 +1,74 @@
+"""What a user sees while a group runs: a progress bar, and the velocity summary at the end."""
+
+from __future__ import annotations
+
+import sys
+import warnings
+
+import numpy as np
+
+SUMMARY_MINUTES = 10.0  # the summary's "last minutes" (the paper's Fig. 4 uses minutes 50-60)
+
+
+def summary_velocity(reward: np.ndarray, period_s: float) -> tuple[np.ndarray, float]:
+    """(mean velocity of every trial over the summary window, the window in minutes); NaN for
+    a trial that diverged before the window.
+    """
+    first, window_min = summary_window(reward.shape[1], period_s)
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN rows: diverged trials
+        return np.nanmean(reward[:, first:], axis=1) / period_s, window_min
+
+
+def summary_window(n_periods: int, period_s: float) -> tuple[int, float]:
+    """(first period of the summary window, its length in minutes): the last 10 minutes, or the
+    second half of a run shorter than 20 minutes.
+    """
+    minutes = n_periods * period_s / 60.0
+    window = SUMMARY_MINUTES if minutes >= 2 * SUMMARY_MINUTES else minutes / 2
+    k = max(1, int(round(window * 60.0 / period_s)))
+    return max(0, n_periods - k), k * period_s / 60.0
+
+
+class Bar:
+    """A one-line progress bar on stderr (tqdm when it is there)."""
+
+    def __init__(self, total: int, enabled: bool, desc: str, unit: str = "period"):
+        self.enabled = enabled
+        self.bar = None
+        self.unit = unit
+        if enabled:
+            try:
+                from tqdm import tqdm
+
+                self.bar = tqdm(total=total, desc=desc, unit=unit, file=sys.stderr)
+            except ImportError:
+                pass
+        self.total, self.done, self.desc = total, 0, desc
+
+    def update(self, n: int, info: str) -> None:
+        self.done += n
+        if self.bar is not None:
+            self.bar.update(n)
+            self.bar.set_postfix_str(info)
+        elif self.enabled:
+            print(f"{self.desc}: {self.done}/{self.total} {self.unit}s, {info}", file=sys.stderr)
+
+    def note(self, message: str) -> None:
+        """A line above the bar."""
+        if self.bar is not None:
+            self.bar.write(message, file=sys.stderr)
+        elif self.enabled:
+            print(message, file=sys.stderr)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def describe_velocity(v: np.ndarray) -> str:
+    v = v[np.isfinite(v)]  # diverged trials have no velocity
+    if len(v) == 0:
+        return "no finite velocity (every trial diverged)"
+    sd = v.std(ddof=1) if len(v) > 1 else 0.0
+    return f"{v.mean():.4f} m/s (sd {sd:.4f}, min {v.min():.4f}, max {v.max():.4f})"

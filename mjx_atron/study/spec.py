@@ -1,0 +1,450 @@
+"""What to run: sweep files (TOML), their cells, a run request (a one-cell sweep), trial specs.
+
+A sweep file:
+
+    name = "quick"                 # required
+    description = "..."            # optional
+    minutes = 4                    # simulated minutes of every trial (required)
+    seed = 0                       # root seed (default 0)
+    period_s = 7.0                 # optional, default 7
+    settle_s = 2.0                 # optional, default 2
+    reward = "3d"                  # or "horizontal"
+    chunk_periods = 16             # periods per compiled chunk
+    engine = "warp"                # optional: "jax" or "warp" (default: warp on a CUDA GPU with
+                                   # warp-lang, else jax; --engine overrides it)
+    max_contacts = 0               # optional, warp: contacts a world may hold (0: from the model)
+    max_rows = 0                   # optional, warp: constraint rows a world may hold
+
+    [[grid]]                       # one or more grids; each is a full product
+    robots = ["two-wheeler"]       # shipped names, millipede-N, or morphology files (relative to
+                                   # the sweep file)
+    physics = ["realistic"]        # default ["realistic"]
+    strategies = ["random", "normal", "accelerated"]
+    alpha = [0.1]                  # default [0.1]
+    epsilon = [0.2]                # default [0.2]
+    trials = 10                    # trials per cell
+    q_init = [0.1, 0.0, 0.0]       # optional explicit initial Q
+    disabled = ["y1", "y2"]        # optional: modules held at home; the robot becomes NAME-Kactive
+
+Each (robot, physics) pair runs as one batched program holding all its cells and trials. A
+cell is one (robot, physics, strategy, ALPHA, EPSILON, initial Q); its trials are numbered
+0..trials-1 and draw their random streams from (seed, robot, cell, index) alone.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+
+from mjx_atron.core import learner, strategies
+from mjx_atron.core.defaults import PERIOD_S, REWARD, REWARD_MODES, SETTLE_S
+from mjx_atron.core.strategies import DEFAULT_STRATEGY, PARAMETERS, STRATEGIES
+from mjx_atron.sim.engines import ENGINES
+from mjx_atron.sim.morphology import Morphology, MorphologyError, get_robot, load_morphology
+from mjx_atron.sim.presets import DEFAULT_PRESET, PRESETS
+
+TOP_KEYS = {
+    "name",
+    "description",
+    "minutes",
+    "seed",
+    "period_s",
+    "settle_s",
+    "reward",
+    "chunk_periods",
+    "engine",
+    "max_contacts",
+    "max_rows",
+    "grid",
+}
+
+
+GRID_KEYS = {"robots", "physics", "strategies", "alpha", "epsilon", "trials", "q_init", "disabled"}
+
+
+MAX_TRIALS = 10_000_000
+
+
+class SweepError(ValueError):
+    """An invalid sweep file; the message is one line."""
+
+
+@dataclass(frozen=True)
+class Cell:
+    index: int
+    robot: str
+    physics: str
+    strategy: str
+    alpha: float
+    epsilon: float
+    q_init: tuple[float, float, float] | None
+    trials: int
+
+    @property
+    def group(self) -> str:
+        return f"{self.robot}__{self.physics}"
+
+
+@dataclass(frozen=True)
+class Sweep:
+    name: str
+    description: str
+    minutes: float
+    seed: int
+    period_s: float
+    settle_s: float
+    reward: str
+    chunk_periods: int
+    cells: tuple[Cell, ...]
+    morphologies: dict  # robot name -> Morphology
+    engine: str | None = None  # None: the machine's default (engine.resolve)
+    max_contacts: int = 0
+    max_rows: int = 0
+
+    @property
+    def n_periods(self) -> int:
+        return int(math.floor(self.minutes * 60.0 / self.period_s + 1e-9))
+
+    @property
+    def n_trials(self) -> int:
+        return sum(c.trials for c in self.cells)
+
+    def groups(self) -> dict[str, list[Cell]]:
+        out: dict[str, list[Cell]] = {}
+        for c in self.cells:
+            out.setdefault(c.group, []).append(c)
+        return out
+
+    def trial_hours(self) -> float:
+        return self.n_trials * self.n_periods * self.period_s / 3600.0
+
+
+def _fail(source, message):
+    raise SweepError(f"{source}: {message}")
+
+
+def _number(source, where, value, lo=None, hi=None, lo_open=False, integer=False):
+    ok_type = isinstance(value, int) if integer else isinstance(value, int | float)
+    try:
+        finite = ok_type and math.isfinite(value)
+    except OverflowError:  # an integer too large for a float
+        finite = False
+    if isinstance(value, bool) or not finite:
+        kind = "an integer" if integer else "a number"
+        _fail(source, f"{where} must be {kind}, not {value!r}")
+    if lo is not None and (value <= lo if lo_open else value < lo):
+        _fail(source, f"{where} must be {'>' if lo_open else '>='} {lo}, not {value!r}")
+    if hi is not None and value > hi:
+        _fail(source, f"{where} must be <= {hi}, not {value!r}")
+    return value
+
+
+def _list(source, where, value, default=None):
+    if value is None:
+        if default is None:
+            _fail(source, f"{where} is required")
+        return default
+    if not isinstance(value, list) or not value:
+        _fail(source, f"{where} must be a non-empty list, not {value!r}")
+    return value
+
+
+def _morphology(source, base: Path, name, disabled):
+    if not isinstance(name, str) or not name:
+        _fail(source, f"robot names must be strings, not {name!r}")
+    try:
+        if name.endswith(".json"):
+            morph = load_morphology(base / name)
+        else:
+            morph = get_robot(name)
+    except MorphologyError as e:
+        _fail(source, str(e))
+    if disabled is None:
+        return morph
+    if not isinstance(disabled, list) or not all(isinstance(d, str) for d in disabled):
+        _fail(source, f"disabled must be a list of module names, not {disabled!r}")
+    try:
+        return morph.with_disabled(disabled)
+    except MorphologyError as e:
+        _fail(source, str(e))
+
+
+def parse_sweep(data: object, source: str = "<sweep>", base: Path = Path(".")) -> Sweep:
+    """Validate a parsed sweep file; every problem is a one-line SweepError."""
+    if not isinstance(data, dict):
+        _fail(source, "a sweep file must be a TOML table")
+    unknown = sorted(set(data) - TOP_KEYS)
+    if unknown:
+        _fail(source, f"unknown key {unknown[0]!r} (known: {', '.join(sorted(TOP_KEYS))})")
+    name = data.get("name")
+    if not isinstance(name, str) or not name.strip():
+        _fail(source, "name must be a non-empty string")
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        _fail(source, "description must be a string")
+    if "minutes" not in data:
+        _fail(source, "minutes is required")
+    minutes = float(_number(source, "minutes", data["minutes"], 0, 100_000, lo_open=True))
+    seed = _number(source, "seed", data.get("seed", 0), 0, 2**32 - 1, integer=True)
+    period_s = float(_number(source, "period_s", data.get("period_s", PERIOD_S), 0, 600, True))
+    settle_s = float(_number(source, "settle_s", data.get("settle_s", SETTLE_S), 0, 600))
+    reward = data.get("reward", REWARD)
+    if reward not in REWARD_MODES:
+        _fail(source, f"reward must be one of {', '.join(REWARD_MODES)}, not {reward!r}")
+    chunk = _number(
+        source, "chunk_periods", data.get("chunk_periods", 16), 1, 100_000, integer=True
+    )
+    if minutes * 60.0 / period_s < 1:
+        _fail(source, f"minutes {minutes:g} is shorter than one {period_s:g} s period")
+    engine = data.get("engine")
+    if engine is not None and engine not in ENGINES:
+        _fail(source, f"engine must be one of {', '.join(ENGINES)}, not {engine!r}")
+    budgets = [_number(source, k, data.get(k, 0), 0, 10**7, integer=True)
+               for k in ("max_contacts", "max_rows")]  # fmt: skip
+    grids = data.get("grid")
+    if not isinstance(grids, list) or not grids or not all(isinstance(g, dict) for g in grids):
+        _fail(source, "at least one [[grid]] table is required")
+
+    cells: list[Cell] = []
+    seen = set()
+    morphs: dict[str, Morphology] = {}
+    for gi, grid in enumerate(grids):
+        where = f"grid {gi + 1}"
+        unknown = sorted(set(grid) - GRID_KEYS)
+        if unknown:
+            _fail(
+                source,
+                f"{where}: unknown key {unknown[0]!r} (known: {', '.join(sorted(GRID_KEYS))})",
+            )
+        robots = _list(source, f"{where}: robots", grid.get("robots"))
+        physics = _list(source, f"{where}: physics", grid.get("physics"), [DEFAULT_PRESET])
+        names = _list(source, f"{where}: strategies", grid.get("strategies"))
+        alphas = _list(source, f"{where}: alpha", grid.get("alpha"), [PARAMETERS["alpha"].default])
+        epsilons = _list(source, f"{where}: epsilon", grid.get("epsilon"),
+                         [PARAMETERS["epsilon"].default])  # fmt: skip
+        if "trials" not in grid:
+            _fail(source, f"{where}: trials is required")
+        trials = _number(source, f"{where}: trials", grid["trials"], 1, MAX_TRIALS, integer=True)
+        for p in physics:
+            if p not in PRESETS:
+                _fail(source, f"{where}: unknown physics {p!r} (choose from {', '.join(PRESETS)})")
+        for s in names:
+            if s not in STRATEGIES:
+                _fail(
+                    source, f"{where}: unknown strategy {s!r} (choose from {', '.join(STRATEGIES)})"
+                )
+        for name, values in (("alpha", alphas), ("epsilon", epsilons)):
+            for v in values:
+                if not isinstance(v, int | float) or isinstance(v, bool):
+                    _fail(source, f"{where}: {name} must be a number, not {v!r}")
+                try:
+                    strategies.check(name, v)
+                except ValueError as e:
+                    _fail(source, f"{where}: {e}")
+        q_init = grid.get("q_init")
+        if q_init is not None:
+            if not isinstance(q_init, list) or len(q_init) != 3:
+                _fail(source, f"{where}: q_init must be three numbers, not {q_init!r}")
+            q_init = tuple(float(_number(source, f"{where}: q_init", v)) for v in q_init)
+        for r in robots:
+            morph = _morphology(source, base, r, grid.get("disabled"))
+            if morph.name in morphs and morphs[morph.name].to_dict() != morph.to_dict():
+                _fail(source, f"{where}: two different robots are both named {morph.name!r}")
+            morphs[morph.name] = morph
+            for p in physics:
+                for s in names:
+                    for a in alphas:
+                        # (a random cell runs with EPSILON = 1 whatever was asked: one cell)
+                        random = STRATEGIES[s].random
+                        for e in [strategies.epsilon_in_effect(s, 1.0)] if random else epsilons:
+                            key = (morph.name, p, s, float(a), float(e), q_init)
+                            if key in seen:
+                                _fail(
+                                    source,
+                                    f"{where}: cell {morph.name}/{p}/{s}/alpha {a}/"
+                                    f"epsilon {e} appears twice",
+                                )
+                            seen.add(key)
+                            cells.append(
+                                Cell(
+                                    len(cells),
+                                    morph.name,
+                                    p,
+                                    s,
+                                    float(a),
+                                    float(e),
+                                    q_init,
+                                    int(trials),
+                                )
+                            )
+    return Sweep(
+        name.strip(),
+        description,
+        minutes,
+        int(seed),
+        period_s,
+        settle_s,
+        reward,
+        int(chunk),
+        tuple(cells),
+        morphs,
+        engine,
+        *budgets,
+    )
+
+
+def load_sweep(path) -> Sweep:
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise SweepError(f"{path}: no such sweep file") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise SweepError(f"{path}: cannot read: {e}") from None
+    except tomllib.TOMLDecodeError as e:
+        raise SweepError(f"{path}: not valid TOML: {e}") from None
+    return parse_sweep(data, str(path), path.parent)
+
+
+def cell_rows(sweep: Sweep) -> list[dict]:
+    return [
+        {
+            "cell": c.index,
+            "robot": c.robot,
+            "physics": c.physics,
+            "strategy": c.strategy,
+            "alpha": c.alpha,
+            "epsilon": c.epsilon,
+            "q_init": "" if c.q_init is None else " ".join(f"{v:g}" for v in c.q_init),
+            "trials": c.trials,
+            "group": c.group,
+        }
+        for c in sweep.cells
+    ]
+
+
+def group_specs(sweep: Sweep, cells) -> list:
+    """The TrialSpec of every trial of one group's cells, in the group's trial order."""
+    return [
+        TrialSpec(i, c.robot, c.strategy, c.alpha, c.epsilon, sweep.seed, c.q_init, c.index,
+                  c.physics)
+        for c in cells
+        for i in range(c.trials)
+    ]  # fmt: skip
+
+
+def pack_groups(sweep: Sweep, size: int) -> dict[str, list[list[str]]]:
+    """The packs of each physics preset: its groups, most trials first, `size` at a time."""
+    groups = sweep.groups()
+    by_physics: dict[str, list[str]] = {}
+    for g, cs in groups.items():
+        by_physics.setdefault(cs[0].physics, []).append(g)
+    out = {}
+    for physics, names in by_physics.items():
+        counts = [sum(c.trials for c in groups[g]) for g in names]
+        ordered = [names[i] for i in pack_order(counts)]
+        out[physics] = [ordered[i : i + size] for i in range(0, len(ordered), size)]
+    return out
+
+
+@dataclass(frozen=True)
+class RunRequest:
+    """`mjx-atron run`: one cell of one robot (its sweep: `as_sweep`), into folder `out`."""
+
+    morph: Morphology
+    trials: int = 10
+    minutes: float = 60.0
+    strategy: str = DEFAULT_STRATEGY
+    alpha: float = PARAMETERS["alpha"].default
+    epsilon: float = PARAMETERS["epsilon"].default
+    seed: int = 0
+    physics: str = DEFAULT_PRESET
+    period_s: float = PERIOD_S
+    settle_s: float = SETTLE_S
+    reward: str = REWARD
+    q_init: tuple[float, float, float] | None = None
+    chunk_periods: int = 16
+    out: Path = Path("run")
+    resume: bool = False
+    lanes: int = 0  # trials per compiled block; 0: chosen for the device (runner.choose_lanes)
+    engine: str = "jax"  # one of ENGINES (the CLI resolves its default: physics.resolve)
+    contacts: int = 0  # warp's contact budget a world (0: from the model)
+    rows: int = 0  # warp's constraint-row budget a world (0: from the model)
+
+    def as_sweep(self) -> Sweep:
+        """The one-cell sweep of this request (SweepError for a setting out of range)."""
+        source = "run"
+        if self.minutes * 60.0 / self.period_s < 1:
+            _fail(source, f"--minutes {self.minutes:g} is shorter than one {self.period_s:g} s "
+                          "period")  # fmt: skip
+        for name in ("alpha", "epsilon"):
+            try:
+                strategies.check(name, getattr(self, name))
+            except ValueError as e:
+                _fail(source, str(e))
+        epsilon = strategies.epsilon_in_effect(self.strategy, self.epsilon)
+        cell = Cell(0, self.morph.name, self.physics, self.strategy, float(self.alpha), epsilon,
+                    self.q_init, int(self.trials))  # fmt: skip
+        return Sweep(self.morph.name, "", self.minutes, self.seed, self.period_s, self.settle_s,
+                     self.reward, self.chunk_periods, (cell,), {self.morph.name: self.morph},
+                     self.engine, self.contacts, self.rows)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    """One trial's identity and parameters, as recorded in the run folder."""
+
+    index: int
+    robot: str
+    strategy: str
+    alpha: float
+    epsilon: float
+    seed: int
+    q_init: tuple[float, float, float] | None = None
+    cell: int = 0
+    physics: str = DEFAULT_PRESET
+
+    @property
+    def cell_label(self) -> str:
+        """The cell's identity: what its trials share (their random streams derive from it)."""
+        q = "-" if self.q_init is None else ",".join(f"{v:g}" for v in self.q_init)
+        return f"{self.physics}|{self.strategy}|{self.alpha:g}|{self.epsilon:g}|{q}"
+
+    def key(self) -> jax.Array:
+        return learner.trial_key(self.seed, self.index, self.robot, self.cell_label)
+
+    def as_dict(self) -> dict:
+        return {
+            "index": self.index,
+            "robot": self.robot,
+            "strategy": self.strategy,
+            "alpha": self.alpha,
+            "epsilon": self.epsilon,
+            "seed": self.seed,
+            "q_init": "" if self.q_init is None else " ".join(f"{v:g}" for v in self.q_init),
+            "cell": self.cell,
+            "physics": self.physics,
+        }
+
+
+def trial_keys(specs: list[TrialSpec]) -> jax.Array:
+    return jnp.stack([s.key() for s in specs])
+
+
+def spec_params(specs: list[TrialSpec], morph) -> learner.LearnerParams:
+    """The stacked learner parameters of the trials (their strategies, ALPHA, EPSILON, Q)."""
+    return learner.stack_params([
+        learner.strategy_params(s.strategy, s.alpha, s.epsilon, morph.n_modules, morph.active,
+                                s.q_init)
+        for s in specs
+    ])  # fmt: skip
+
+
+def pack_order(trial_counts: list[int]) -> list[int]:
+    """The members' order in the world: most trials first (stable)."""
+    return sorted(range(len(trial_counts)), key=lambda i: -trial_counts[i])
