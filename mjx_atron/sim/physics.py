@@ -208,13 +208,13 @@ def put_model(mj_model, impl: str = "jax"):
 
 @cache
 def configure_warp() -> None:
-    """Warp's kernel cache beside jax's compilation cache (~/.cache/mjx-atron/warp, or
-    MJX_ATRON_CACHE_DIR's sibling), and no start-up banner on stdout.
+    """Warp's kernel cache in jax's compilation cache folder (its `warp/`, as the exported
+    programs have `exported/`; ~/.cache/mjx-atron/warp without one), and no start-up banner.
     """
     import warp
 
     jax_cache = jax.config.jax_compilation_cache_dir
-    where = Path(jax_cache).parent / "warp" if jax_cache else WARP_CACHE
+    where = Path(jax_cache) / "warp" if jax_cache else WARP_CACHE
     warp.config.kernel_cache_dir = str(where)
     warp.config.quiet = True
     warp.config.log_level = max(warp.config.log_level, warp.LOG_WARNING)  # no module-load lines
