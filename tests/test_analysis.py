@@ -359,3 +359,34 @@ def test_held_profile_by_position_in_the_run():
     # pooled positions agree with held_velocity from the last one on
     h = an.held_velocity(codes, reward, 1.0, 3)
     np.testing.assert_allclose(h["mean_velocity"], p["mean_velocity"][:2, 2])
+
+
+def test_first_entry_convergence_as_the_paper_measured_it():
+    """The first entry into the set that is then held 10 periods; fallbacks allowed, counted."""
+    opt = [7, 8]
+
+    def conv(seq, hold=10):
+        return an.first_entry_convergence(np.asarray(seq), opt, hold=hold)
+
+    # enters at 5 and stays: period 5, no fallbacks
+    assert conv([1] * 5 + [7] * 20) == (5, 0)
+    # a 2-period blip into the set before is censored away, a held entry at 12 counts
+    assert conv([1] * 10 + [7, 7] + [1] + [8] * 15) == (13, 0)
+    # enters at 3, held 10, then falls back twice (the last-period stricter rule says "not
+    # converged at the end"; this one says converged at 3 with 2 fallbacks)
+    seq = [1] * 3 + [7] * 10 + [1] * 4 + [8] * 5 + [1] * 3
+    assert conv(seq) == (3, 2)
+    assert an.convergence_period(seq, opt) == -1
+    # never inside: not converged
+    assert conv([1] * 30) == (-1, 0)
+    # entering in the last periods, too late to be held 10: not converged
+    assert conv([1] * 25 + [7] * 5) == (-1, 0)
+    assert conv([1] * 25 + [7] * 5, hold=5) == (25, 0)
+    # an entry held fewer than `hold` periods, then a later held one: the later one
+    assert conv([1] * 2 + [7] * 4 + [1] * 4 + [8] * 12) == (10, 0)
+    # batched over trials
+    periods, falls = an.first_entry_convergence(np.array([[1] * 5 + [7] * 20, [1] * 25]), opt)
+    np.testing.assert_array_equal(periods, [5, -1])
+    np.testing.assert_array_equal(falls, [0, 0])
+    with pytest.raises(ValueError, match="hold must be >= 1"):
+        conv([7] * 3, hold=0)

@@ -80,6 +80,7 @@ __all__ = [
     "codes_to_digits",
     "controller_codes",
     "convergence_period",
+    "first_entry_convergence",
     "convergence_time_s",
     "hamming",
     "letters_to_code",
@@ -216,6 +217,39 @@ def convergence_period(seq_codes, optimal_set, max_blip: int = 2):
         return _convergence_1d(c.reshape(-1), opt)
     flat = c.reshape(-1, c.shape[-1])
     return np.array([_convergence_1d(row, opt) for row in flat]).reshape(c.shape[:-1])
+
+
+def _first_entry_1d(censored: np.ndarray, opt: np.ndarray, hold: int) -> tuple[int, int]:
+    inside = np.isin(censored, opt)
+    # runs of consecutive periods inside the set: (start, length)
+    edges = np.diff(np.concatenate([[0], inside.astype(np.int8), [0]]))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    for start, end in zip(starts, ends, strict=True):
+        if end - start >= hold:  # (an entry too late to be held `hold` periods does not count)
+            later = inside[start:]
+            # fallbacks: runs outside the set after the entry
+            out = np.diff(np.concatenate([[0], (~later).astype(np.int8)]))
+            return int(start), int((out == 1).sum())
+    return -1, 0
+
+
+def first_entry_convergence(seq_codes, optimal_set, hold: int = 10, max_blip: int = 2):
+    """The paper's convergence (its sections 3.1-3.3): the first period at which the censored
+    controller (blips of up to max_blip periods absorbed) enters the optimal set and then stays
+    in it for at least `hold` periods (an entry fewer than `hold` periods before the end does not
+    count: it cannot be told from a blip); later fallbacks out of the set are allowed and
+    counted. Returns (period, fallbacks), arrays over
+    the leading axes; period -1 (and 0 fallbacks) where the trial never converges so.
+    """
+    if hold < 1:
+        raise ValueError(f"hold must be >= 1 period, not {hold}")
+    opt = optimal_codes(optimal_set)
+    c = censor_blips(np.asarray(seq_codes, dtype=np.int64), max_blip)
+    if c.ndim <= 1:
+        return _first_entry_1d(c.reshape(-1), opt, hold)
+    flat = c.reshape(-1, c.shape[-1])
+    out = np.array([_first_entry_1d(row, opt, hold) for row in flat]).reshape(*c.shape[:-1], 2)
+    return out[..., 0], out[..., 1]
 
 
 def convergence_time_s(period, period_s: float = PERIOD_S):
