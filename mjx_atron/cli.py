@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 from mjx_atron.batch import stopping
+from mjx_atron.batch.provenance import __version__
 from mjx_atron.cli_study import (
     add_engine_options,
     add_output_options,
@@ -34,7 +35,23 @@ class UsageError(Exception):
     """Bad input from the user: reported in one line, exit code 2."""
 
 
+class HelpWithDefaults(argparse.HelpFormatter):
+    """Every option's help line ends with its default, where it has one and does not say it."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        d = action.default
+        quiet = d is None or d is False or d is argparse.SUPPRESS or not action.option_strings
+        if quiet or "default" in text or "%(default)" in text:
+            return text
+        return f"{text} (default: %(default)s)" if text else "(default: %(default)s)"
+
+
 class Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", HelpWithDefaults)
+        super().__init__(*args, **kwargs)
+
     def error(self, message):
         raise UsageError(f"{self.prog}: {message}")
 
@@ -105,27 +122,35 @@ def _q_init(text: str) -> tuple[float, float, float]:
 
 def build_parser() -> Parser:
     p = Parser(prog="mjx-atron", description=__doc__)
+    p.add_argument("--version", action="version", version=f"mjx-atron {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=Parser)
 
     run = sub.add_parser("run", help="run learning trials of one robot")
     src = run.add_mutually_exclusive_group(required=True)
     src.add_argument("--robot", help="a shipped robot (see `mjx-atron robots`)")
     src.add_argument("--morphology", type=Path, help="a morphology JSON file")
-    run.add_argument("--trials", type=_positive("trials", int, 1_000_000), default=10)
-    run.add_argument("--minutes", type=_positive("minutes", float, 100_000), default=60.0)
+    run.add_argument("--trials", type=_positive("trials", int, 1_000_000), default=10,
+                     help="trials of the robot, all in one batched program")  # fmt: skip
+    run.add_argument("--minutes", type=_positive("minutes", float, 100_000), default=60.0,
+                     help="simulated minutes of every trial (whole periods)")  # fmt: skip
     run.add_argument(
-        "--strategy", choices=list(STRATEGIES), default=DEFAULT_STRATEGY
-    )
-    run.add_argument("--alpha", type=_parameter("alpha"), default=PARAMETERS["alpha"].default)
+        "--strategy", choices=list(STRATEGIES), default=DEFAULT_STRATEGY,
+        help="; ".join(f"{s.name}: {s.description}" for s in STRATEGIES.values()),
+    )  # fmt: skip
+    run.add_argument("--alpha", type=_parameter("alpha"), default=PARAMETERS["alpha"].default,
+                     help="ALPHA, the learning rate of the moving average, in (0, 1]")  # fmt: skip
     run.add_argument("--epsilon", type=_parameter("epsilon"),
-                     default=PARAMETERS["epsilon"].default)  # fmt: skip
-    run.add_argument("--seed", type=_seed, default=0)
-    run.add_argument("--physics", choices=list(PRESETS), default=DEFAULT_PRESET)
+                     default=PARAMETERS["epsilon"].default,
+                     help="EPSILON, the chance to explore a random action, in [0, 1]")  # fmt: skip
+    run.add_argument("--seed", type=_seed, default=0,
+                     help="root seed (a trial's stream: it and the trial's identity)")  # fmt: skip
+    presets = "; ".join(f"{p.name}: {p.description}" for p in PRESETS.values())
+    run.add_argument("--physics", choices=list(PRESETS), default=DEFAULT_PRESET, help=presets)
     run.add_argument(
         "--period",
         type=_positive("period", float, 600),
         default=PERIOD_S,
-        help="learning period in seconds (default 7)",
+        help="learning period in seconds",
     )
     run.add_argument(
         "--reward",
@@ -143,7 +168,7 @@ def build_parser() -> Parser:
         "--chunk",
         type=_positive("chunk", int, 100_000),
         default=16,
-        help="periods per compiled chunk (progress and saving granularity)",
+        help="periods per compiled chunk (progress and checkpoint granularity)",
     )
     run.add_argument("--out", type=Path, required=True, help="new folder for the results")
     add_output_options(run, _positive)
@@ -416,7 +441,7 @@ DRAWING_COMMANDS = ("show", "render")
 USAGE_ERRORS = {
     "mjx_atron.sim.physics": "EngineError",
     "mjx_atron.sim.morphology": "MorphologyError",
-    "mjx_atron.analysis.report": "ReportError",
+    "mjx_atron.study.ground_truth": "ReportError",
     "mjx_atron.study.results": "RunFolderError",
     "mjx_atron.study.spec": "SweepError",
 }

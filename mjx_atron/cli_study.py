@@ -14,7 +14,7 @@ PACK_SIZE = 4  # robots per packed world by default (benchmarks/README.md has th
 def add_study_commands(sub, positive, float_in) -> None:
     """Register the subcommands on the main parser's subparsers."""
     sweep = sub.add_parser("sweep", help="run a sweep file (a grid of robots and parameters)")
-    sweep.add_argument("file", type=Path, help="a sweep .toml (see sweeps/)")
+    sweep.add_argument("file", type=Path, help="a sweep .toml (docs/sweep-format.md; sweeps/)")
     sweep.add_argument("--out", type=Path, required=True, help="new folder for the results")
     add_output_options(sweep, positive)
     add_engine_options(sweep, positive)
@@ -30,7 +30,7 @@ def add_study_commands(sub, positive, float_in) -> None:
         type=positive("pack", int, 64),
         metavar="N",
         help=f"run each physics preset's robots N at a time (default {PACK_SIZE}) in one world per "
-        "trial: faster on a GPU for a few trials of many robots (README: Packed worlds)",
+        "trial: faster on a GPU for a few trials of many robots (docs/usage.md)",
     )
 
     land = sub.add_parser("landscape", help="velocity of every fixed controller of a robot")
@@ -483,7 +483,8 @@ def cmd_bench(args, usage_error) -> int:
 
 
 def cmd_report(args, usage_error) -> int:
-    from mjx_atron.analysis.report import prepare_landscapes, write_report
+    from mjx_atron.analysis.report import write_report
+    from mjx_atron.study.ground_truth import prepare_landscapes
 
     if args.group and not args.landscapes_only:
         raise usage_error("--group needs --landscapes-only (a report covers every group)")

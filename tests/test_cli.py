@@ -183,3 +183,23 @@ def test_run_writes_a_run_folder_that_numpy_reads(tmp_path):
     assert meta["environment"]["jax"] and meta["environment"]["mujoco"] == mujoco.__version__
     # plain numpy reads the arrays without this package
     np.testing.assert_array_equal(np.load(out / "reward.npy"), run.reward)
+
+
+def test_every_option_of_run_and_sweep_has_help_and_shows_its_default():
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.dest == "command").choices
+    for name in ("run", "sweep"):
+        text = sub[name].format_help()
+        for action in sub[name]._actions:
+            if action.dest == "help":
+                continue
+            assert action.help, f"{name} {action.option_strings or action.dest} has no help"
+            d = action.default
+            if action.option_strings and not (d is None or d is False):
+                assert "default" in sub[name]._get_formatter()._get_help_string(action), action
+        assert "default: 0.2" in text if name == "run" else "docs/sweep-format.md" in text
+
+
+def test_version():
+    r = cli("--version")
+    assert r.returncode == 0 and r.stdout.strip() == f"mjx-atron {mjx_atron.__version__}"

@@ -18,11 +18,14 @@ import pytest
 from scipy import stats as scipy_stats
 
 from mjx_atron.analysis import report
+from mjx_atron.analysis.report import comparison, document
+from mjx_atron.analysis.report.numbers import fmt_p
+from mjx_atron.analysis.report.sections import setup as report_setup
 from mjx_atron.analysis.stats import code_to_letters
 from mjx_atron.sim.morphology import get_robot, parse_morphology
-from mjx_atron.study import results
+from mjx_atron.study import ground_truth, results
+from mjx_atron.study.group import module_rows
 from mjx_atron.study.results import RunWriter, create_run_folder, write_csv, write_json
-from mjx_atron.study.run import module_rows
 
 PERIOD_S = 7.0
 MINUTES = 60.0
@@ -57,7 +60,7 @@ def _landscape(k: int, optimal) -> dict:
 
 
 def _write_landscape(sweep_dir, robot, physics, velocity: dict, optimal) -> None:
-    csv_path, json_path = report.landscape_paths(sweep_dir, robot, physics)
+    csv_path, json_path = ground_truth.landscape_paths(sweep_dir, robot, physics)
     csv_path.parent.mkdir(parents=True, exist_ok=True)
     order = sorted(velocity, key=lambda c: -velocity[c])
     with open(csv_path, "w") as f:
@@ -293,12 +296,12 @@ def built(tmp_path_factory):
     def no_physics(*a, **k):
         raise AssertionError("the report must use the cached landscapes")
 
-    old = report._compute_landscape
-    report._compute_landscape = no_physics
+    old = ground_truth.compute_ground_truth
+    ground_truth.compute_ground_truth = no_physics
     try:
         out = report.write_report(sweep_dir, log=logs.append)
     finally:
-        report._compute_landscape = old
+        ground_truth.compute_ground_truth = old
     return sweep_dir, out, expected, logs
 
 
@@ -361,7 +364,7 @@ def test_sections_and_self_contained_html(built):
     _, out, _, _ = built
     md = (out / "report.md").read_text()
     page = (out / "report.html").read_text()
-    for heading in report.SECTIONS:
+    for heading in report.SECTION_TITLES:
         assert f"## {heading}" in md, heading
         assert f">{heading}</h2>" in page, heading
     n_png = len(list(out.glob("*.png")))
@@ -390,7 +393,7 @@ def test_paper_comparison_statuses(built):
     p = scipy_stats.ttest_ind(v["accelerated"], v["normal"], equal_var=False,
                               alternative="greater").pvalue  # fmt: skip
     faster = real["4-active quadrupedal: accelerated reaches a higher velocity than normal"]
-    assert f"P = {report._p(p)}" in faster["ours"]
+    assert f"P = {fmt_p(p)}" in faster["ours"]
     assert faster["status"] == ("agrees" if p < 0.05 else "inconclusive")
     assert "lacks the 4-active quadrupedal" in next(
         r["note"] for r in rows if r["physics"] == "ussr2008" and r["result"] == faster["result"]
@@ -398,7 +401,7 @@ def test_paper_comparison_statuses(built):
     absent = next(r for r in real.values() if r["result"].startswith("snake-4, bipedal"))
     assert absent["status"] == "not comparable" and "lacks" in absent["note"]
     statuses = {r["status"] for r in rows}
-    assert statuses <= set(report.STATUSES)
+    assert statuses <= set(document.STATUSES)
     page = (out / "report.html").read_text()
     assert '<td class="agrees">agrees</td>' in page and '<td class="nc">' in page
 
@@ -422,14 +425,14 @@ def test_a_sweep_without_landscapes_still_renders(tmp_path):
     def fail(*a, **k):
         raise RuntimeError("no physics in this test")
 
-    old = report._compute_landscape
-    report._compute_landscape = fail
+    old = ground_truth.compute_ground_truth
+    ground_truth.compute_ground_truth = fail
     try:
         out = report.write_report(sweep_dir, tmp_path / "r", log=lambda m: None)
     finally:
-        report._compute_landscape = old
+        ground_truth.compute_ground_truth = old
     md = (out / "report.md").read_text()
-    assert all(f"## {h}" in md for h in report.SECTIONS)
+    assert all(f"## {h}" in md for h in report.SECTION_TITLES)
     assert "could not be computed" in md
     summary = json.loads((out / "summary.json").read_text())
     assert all(t["convergence_time_s"] is None for t in summary["trials"])
@@ -450,12 +453,12 @@ def test_the_landscape_limit_reaches_the_landscape(tmp_path):
         seen.append((morph.name, limit))
         raise RuntimeError("no physics in this test")
 
-    old = report._compute_landscape
-    report._compute_landscape = record
+    old = ground_truth.compute_ground_truth
+    ground_truth.compute_ground_truth = record
     try:
         report.write_report(sweep_dir, tmp_path / "r", landscape_limit=6561, log=lambda m: None)
     finally:
-        report._compute_landscape = old
+        ground_truth.compute_ground_truth = old
     assert seen and all(limit == 6561 for _, limit in seen), seen
     r = cli("report", sweep_dir, "--out", tmp_path / "r2", "--landscape-limit", "0")
     assert_usage_error(r, "landscape limit")
@@ -465,14 +468,16 @@ def test_the_landscape_limit_reaches_the_landscape(tmp_path):
 def test_snake_gait_rule_and_its_qualitative_status():
     """The snake-4 claim has no test: a miss is 'differs (qualitative)', shown only when seen."""
     others = [0.02, 0.03, 0.05]  # median 0.03, slowest 0.02
-    assert report.snake_gait_status(0.01, others) == (report.AGREES, 0.03, 0.02)
-    assert report.snake_gait_status(0.016, others)[0] == report.DIFFERS_QUALITATIVE  # > half median
-    assert report.snake_gait_status(0.025, [0.02, 0.2, 0.3])[0] == report.DIFFERS_QUALITATIVE
-    assert report.STATUS_COLOR[report.DIFFERS_QUALITATIVE] != report.STATUS_COLOR[report.AGREES]
-    shown = dict(report.glance_counts({report.AGREES: 3}))
-    assert report.DIFFERS_QUALITATIVE not in shown and shown[report.DIFFERS] == 0
-    shown = dict(report.glance_counts({report.AGREES: 3, report.DIFFERS_QUALITATIVE: 1}))
-    assert shown[report.DIFFERS_QUALITATIVE] == 1 and shown[report.AGREES] == 3
+    assert comparison.snake_gait_status(0.01, others) == (document.AGREES, 0.03, 0.02)
+    # over half the median
+    assert comparison.snake_gait_status(0.016, others)[0] == document.DIFFERS_QUALITATIVE
+    assert comparison.snake_gait_status(0.025, [0.02, 0.2, 0.3])[0] == document.DIFFERS_QUALITATIVE
+    colour = document.STATUS_COLOR
+    assert colour[document.DIFFERS_QUALITATIVE] != colour[document.AGREES]
+    shown = dict(document.glance_counts({document.AGREES: 3}))
+    assert document.DIFFERS_QUALITATIVE not in shown and shown[document.DIFFERS] == 0
+    shown = dict(document.glance_counts({document.AGREES: 3, document.DIFFERS_QUALITATIVE: 1}))
+    assert shown[document.DIFFERS_QUALITATIVE] == 1 and shown[document.AGREES] == 3
 
 
 def test_landscapes_only_computes_the_ground_truth_of_groups_not_run_yet(tmp_path):
@@ -494,7 +499,7 @@ def test_landscapes_only_computes_the_ground_truth_of_groups_not_run_yet(tmp_pat
     r = cli("report", sweep_dir, "--landscapes-only", "--landscape-limit", "27",
             "--landscape-repeats", "1", "--group", "snake-4__realistic")  # fmt: skip
     assert r.returncode == 0, r.stderr
-    partial = report.landscape_checkpoint(sweep_dir, "snake-4", "realistic")
+    partial = ground_truth.landscape_checkpoint(sweep_dir, "snake-4", "realistic")
     assert re.fullmatch(
         r"snake-4__realistic: 3\^4 = 81 controllers > 27: its sample of 27 is computed \(\d+ s of "
         r"compute\) in `landscape-snake-4-realistic.partial.npz`; the report adds the controllers "
@@ -522,13 +527,13 @@ def test_landscapes_only_computes_the_ground_truth_of_groups_not_run_yet(tmp_pat
         "snake-4__realistic: 3^4 = 81 controllers > 27: its sample of 27 is computed already"
         in r.stdout
     )
-    csv_path, json_path = report.landscape_paths(sweep_dir, "two-wheeler", "realistic")
-    land, _ = report.read_landscape_cache(csv_path, json_path, 3)
+    csv_path, json_path = ground_truth.landscape_paths(sweep_dir, "two-wheeler", "realistic")
+    land, _ = ground_truth.read_landscape_cache(csv_path, json_path, 3)
     assert land.enumerated and len(land.controllers) == 27 and land.repeats == 1
     meta = json.loads(json_path.read_text())
     assert meta["morphology"] == get_robot("two-wheeler").to_dict()  # what run.json records
     assert meta["config"] == {"period_s": 0.5, "settle_s": 0.5, "reward": "3d", "timestep": 0.005}
-    assert not report.landscape_paths(sweep_dir, "snake-4", "realistic")[0].exists()
+    assert not ground_truth.landscape_paths(sweep_dir, "snake-4", "realistic")[0].exists()
     assert checkpoint_progress(partial) == (27, 27)
     mtime = csv_path.stat().st_mtime_ns
     r = cli("report", sweep_dir, "--landscapes-only", "--landscape-limit", "27",
@@ -589,20 +594,20 @@ def test_an_unfinished_sweep_is_not_compared_with_the_paper(tmp_path):
     out = report.write_report(sweep_dir, tmp_path / "r", log=lambda m: None)
     rows = json.loads((out / "summary.json").read_text())["paper_comparison"]
     numeric = [r for r in rows if not r["result"].startswith("snake-4 has no good gait")]
-    assert numeric and all(r["status"] == report.NOT_COMPARABLE for r in numeric)
+    assert numeric and all(r["status"] == document.NOT_COMPARABLE for r in numeric)
     welch = next(r for r in rows if r["result"].endswith("faster than normal (Welch P)"))
     assert "unfinished: 1 group(s) have run" in welch["note"]
 
 
 def test_the_setup_says_where_a_sweep_was_resumed():
-    assert report._resumes_text([]) == "never (one uninterrupted command)"
-    assert report._resumes_text(None).startswith("not recorded")
+    assert report_setup._resumes_text([]) == "never (one uninterrupted command)"
+    assert report_setup._resumes_text(None).startswith("not recorded")
     h100, h200 = {"device": "NVIDIA H100"}, {"device": "NVIDIA H200"}
-    text = report._resumes_text([{"date": "d1", "environment": h200},
+    text = report_setup._resumes_text([{"date": "d1", "environment": h200},
                                  {"date": "d2", "environment": h100},
                                  {"date": "d3", "environment": h200}])  # fmt: skip
     assert text == "3 times (d1 to d3), 2 on NVIDIA H200, 1 on NVIDIA H100"
-    two = report._resumes_text(
+    two = report_setup._resumes_text(
         [{"date": "d1", "environment": h200}, {"date": "d2", "environment": h200}]
     )
     assert two == "2 times (d1 to d2), all on NVIDIA H200"
@@ -611,40 +616,41 @@ def test_the_setup_says_where_a_sweep_was_resumed():
         h100 | {"source_digest": "aaaa"},
         {"source_digest": "bbbb"},
     )
-    same = report._resumes_text([{"date": "d1", "environment": a}], start)
+    same = report_setup._resumes_text([{"date": "d1", "environment": a}], start)
     assert same == "once (d1), on NVIDIA H100; the same source throughout"
-    changed = report._resumes_text([{"date": "d1", "environment": a},
+    changed = report_setup._resumes_text([{"date": "d1", "environment": a},
                                     {"date": "d2", "environment": b}], start)  # fmt: skip
     assert changed.endswith("; the source changed between them (aaaa, bbbb)")
-    assert report._resumes_text([{"date": "d1", "environment": a}], {}).endswith(
+    assert report_setup._resumes_text([{"date": "d1", "environment": a}], {}).endswith(
         "some of them only"
     )
 
 
 def test_a_resumed_sweeps_time_is_summed_over_its_timed_calls():
-    assert report._ran_for_text({}) == (
+    assert report_setup._ran_for_text({}) == (
         "unknown: not recorded (its 1 command ran before commands were timed, "
         "and it has not finished)"
     )
-    assert report._ran_for_text({"status": "complete", "resumes": [{}]}) == (
+    assert report_setup._ran_for_text({"status": "complete", "resumes": [{}]}) == (
         "unknown: not recorded (its 2 commands ran before commands were timed)"
     )
-    assert report._ran_for_text({"wall_s": 12.4, "resumes": []}) == "12 s wall-clock"
+    assert report_setup._ran_for_text({"wall_s": 12.4, "resumes": []}) == "12 s wall-clock"
     resumes = [{"date": "d1"}, {"date": "d2"}]
     # a folder from before commands were timed: the last command's, said to be that
     last = {"wall_s": 386.2, "resumes": resumes}
-    assert report._ran_for_text(last) == "386 s wall-clock in the last of 3 commands"
+    assert report_setup._ran_for_text(last) == "386 s wall-clock in the last of 3 commands"
     calls = [{"wall_s": 100.2}, {"wall_s": 50.0}, {"wall_s": 386.2}]
-    assert report._ran_for_text(last | {"calls": calls}) == "536 s wall-clock over 3 commands"
-    assert report._ran_for_text(last | {"calls": calls[2:], "untimed_commands": 2}) == (
+    assert report_setup._ran_for_text(last | {"calls": calls}) == "536 s wall-clock over 3 commands"
+    assert report_setup._ran_for_text(last | {"calls": calls[2:], "untimed_commands": 2}) == (
         "386 s wall-clock, and 2 earlier commands not timed (run before commands were timed)"
     )
-    assert report._group_wall({"resumes": resumes}, 386.2) == "386 (last of 3 calls)"
-    assert report._group_wall({}, 12.4) == "12"
-    assert report._group_wall({"calls": calls[:1], "untimed_trial_periods": 0}, 100.2) == "100"
-    assert report._group_wall({"resumes": resumes, "calls": calls}, 386.2) == "536 (3 calls)"
+    assert report_setup._group_wall({"resumes": resumes}, 386.2) == "386 (last of 3 calls)"
+    assert report_setup._group_wall({}, 12.4) == "12"
+    one_call = {"calls": calls[:1], "untimed_trial_periods": 0}
+    assert report_setup._group_wall(one_call, 100.2) == "100"
+    assert report_setup._group_wall({"resumes": resumes, "calls": calls}, 386.2) == "536 (3 calls)"
     legacy = {"resumes": resumes, "calls": calls[1:], "untimed_trial_periods": 1200}
-    assert report._group_wall(legacy, 386.2) == (
+    assert report_setup._group_wall(legacy, 386.2) == (
         "436 (2 calls; 1,200 trial-periods before them untimed)"
     )
 
@@ -708,19 +714,19 @@ def test_a_landscape_checkpoint_of_other_settings_is_kept_and_the_report_says_wh
     from mjx_atron.study.landscape import _save_checkpoint
 
     sweep_dir = tmp_path / "sweep"
-    partial = report.landscape_checkpoint(sweep_dir, "two-wheeler", "realistic")
+    partial = ground_truth.landscape_checkpoint(sweep_dir, "two-wheeler", "realistic")
     partial.parent.mkdir(parents=True)
     _save_checkpoint(partial, {"limit": 6561}, np.zeros((54, 3), np.float32), 20, 8, 9.0, 1)
     kept, lines = partial.read_bytes(), []
     morph = get_robot("two-wheeler")
     cfg = {"period_s": 0.5, "settle_s": 0.5, "reward": "3d"}
-    land, note = report._landscape_into_cache(
+    land, note = ground_truth.compute_into_cache(
         morph, "realistic", cfg, 729, [], 3, 2, morph.active_names, sweep_dir, lines.append
     )
     assert land is None and note.startswith("could not be computed: the landscape checkpoint")
     assert "was started with other settings" in note and note.endswith("remove it to start anew")
     assert partial.read_bytes() == kept and lines
-    assert not report.landscape_paths(sweep_dir, "two-wheeler", "realistic")[0].exists()
+    assert not ground_truth.landscape_paths(sweep_dir, "two-wheeler", "realistic")[0].exists()
 
 
 def test_a_cached_sampled_landscape_lacking_a_trials_final_controller_is_recomputed(tmp_path):
@@ -731,7 +737,7 @@ def test_a_cached_sampled_landscape_lacking_a_trials_final_controller_is_recompu
     sweep_dir, _ = make_sweep(tmp_path)
     wheel = {c: 0.01 for c in ("SLR", "SRL", "RSS", "RRR")}  # all but RRR: where trials end
     _write_landscape(sweep_dir, "two-wheeler", "realistic", wheel, WHEEL_OPT)
-    csv_path, json_path = report.landscape_paths(sweep_dir, "two-wheeler", "realistic")
+    csv_path, json_path = ground_truth.landscape_paths(sweep_dir, "two-wheeler", "realistic")
     meta = json.loads(json_path.read_text())
     meta.update(method="sampled uniformly, plus extras", controller_space=27)
     json_path.write_text(json.dumps(meta))
@@ -741,21 +747,21 @@ def test_a_cached_sampled_landscape_lacking_a_trials_final_controller_is_recompu
         seen[(morph.name, physics)] = extra
         raise RuntimeError("no physics in this test")
 
-    old, report._compute_landscape = report._compute_landscape, record
+    old, ground_truth.compute_ground_truth = ground_truth.compute_ground_truth, record
     try:
         out = report.write_report(sweep_dir, tmp_path / "r", landscape_limit=10, log=lambda m: None)
     finally:
-        report._compute_landscape = old
+        ground_truth.compute_ground_truth = old
     assert seen == {}  # the cache holds every controller the trials ended on
     rows = [ln for ln in csv_path.read_text().splitlines()[1:] if not ln.startswith("SRL")]
     csv_path.write_text("controller,mean_velocity,std_velocity,optimal\n" + "\n".join(rows) + "\n")
-    report._compute_landscape = record
+    ground_truth.compute_ground_truth = record
     try:
         out = report.write_report(
             sweep_dir, tmp_path / "r2", landscape_limit=10, log=lambda m: None
         )
     finally:
-        report._compute_landscape = old
+        ground_truth.compute_ground_truth = old
     assert list(seen) == [("two-wheeler", "realistic")] and "SRL" in seen[list(seen)[0]]
     md = (out / "report.md").read_text()
     assert "it lacks 1 controller(s) the trials ended on, e.g. SRL" in md
@@ -768,7 +774,7 @@ def test_a_cached_landscape_of_another_morphology_is_recomputed(tmp_path):
     sweep_dir, _ = make_sweep(tmp_path)
     for robot, morph in (("two-wheeler", get_robot("snake-4").to_dict()),
                          ("quadrupedal-4active", _quad_4active().to_dict())):  # fmt: skip
-        json_path = report.landscape_paths(sweep_dir, robot, "realistic")[1]
+        json_path = ground_truth.landscape_paths(sweep_dir, robot, "realistic")[1]
         meta = json.loads(json_path.read_text())
         json_path.write_text(json.dumps({**meta, "morphology": morph}))
     seen = []
@@ -777,11 +783,11 @@ def test_a_cached_landscape_of_another_morphology_is_recomputed(tmp_path):
         seen.append((morph.name, physics))
         raise RuntimeError("no physics in this test")
 
-    old, report._compute_landscape = report._compute_landscape, record
+    old, ground_truth.compute_ground_truth = ground_truth.compute_ground_truth, record
     try:
         out = report.write_report(sweep_dir, tmp_path / "r", log=lambda m: None)
     finally:
-        report._compute_landscape = old
+        ground_truth.compute_ground_truth = old
     assert seen == [("two-wheeler", "realistic")]
     notes = json.loads((out / "summary.json").read_text())["landscape_notes"]
     assert "it was computed for a different morphology" in notes["two-wheeler__realistic"]
@@ -804,17 +810,17 @@ def test_a_sampled_landscape_keeps_its_sample_and_adds_later_extras_with_the_sam
 
     def landscape(extra):
         cfg = {"period_s": 0.5, "settle_s": 0.5}
-        land, _ = report._landscape_into_cache(
+        land, _ = ground_truth.compute_into_cache(
             morph, "realistic", cfg, 10, extra, 3, 1, morph.active_names, sweep_dir, lines.append
         )
         return land
 
     first = landscape(outside[:1])
-    partial = report.landscape_checkpoint(sweep_dir, "two-wheeler", "realistic")
+    partial = ground_truth.landscape_checkpoint(sweep_dir, "two-wheeler", "realistic")
     assert len(first.controllers) == 11 and set(first.controllers) == sample | {outside[0]}
     assert checkpoint_progress(partial) == (10, 10)
     assert not checkpoint_files(partial)[1].exists()
-    json_path = report.landscape_paths(sweep_dir, "two-wheeler", "realistic")[1]
+    json_path = ground_truth.landscape_paths(sweep_dir, "two-wheeler", "realistic")[1]
     assert json.loads(json_path.read_text())["sample_size"] == 10
     lines.clear()
     second = landscape(outside[:2])
@@ -831,7 +837,7 @@ def test_a_cached_landscape_of_other_settings_is_used_and_the_report_says_so(tmp
     log say how it falls short.
     """
     sweep_dir, _ = make_sweep(tmp_path)
-    csv_path, json_path = report.landscape_paths(sweep_dir, "two-wheeler", "realistic")
+    csv_path, json_path = ground_truth.landscape_paths(sweep_dir, "two-wheeler", "realistic")
     meta = json.loads(json_path.read_text())
     meta.update(periods=5, repeats=1, method="sampled uniformly, plus extras")
     json_path.write_text(json.dumps(meta))
@@ -840,11 +846,11 @@ def test_a_cached_landscape_of_other_settings_is_used_and_the_report_says_so(tmp
     def no_physics(*a, **k):
         raise AssertionError("a cached landscape is not recomputed")
 
-    old, report._compute_landscape = report._compute_landscape, no_physics
+    old, ground_truth.compute_ground_truth = ground_truth.compute_ground_truth, no_physics
     try:
         out = report.write_report(sweep_dir, tmp_path / "r", log=lines.append)
     finally:
-        report._compute_landscape = old
+        ground_truth.compute_ground_truth = old
     notes = json.loads((out / "summary.json").read_text())["landscape_notes"]
     note = notes["two-wheeler__realistic"]
     assert "5 periods a run, not 3; 1 repeats, fewer than the 2 asked" in note
@@ -859,13 +865,13 @@ def test_a_cached_sample_is_checked_against_the_sample_the_limit_draws():
     from mjx_atron.study.landscape import sampled_codes
 
     codes = sampled_codes(5, 40)
-    land = report.GroundTruth(
+    land = ground_truth.GroundTruth(
         robot="r", physics="realistic", controllers=[code_to_letters(int(c), 5) for c in codes],
         mean_velocity=np.zeros(40), std_velocity=np.zeros(40), optimal=np.zeros(40, bool),
         enumerated=False, space=243, tolerance=0.1, periods=3, repeats=2, wall_s=0.0,
         origin="cached",
     )  # fmt: skip
-    differ = report._cache_settings_differ
+    differ = ground_truth.cache_settings_differ
     assert differ(land, 5, 40, 3, 2) == "" and differ(land, 5, 40, 3, 1) == ""  # more repeats
     assert "not the sample of 41" in differ(land, 5, 41, 3, 2)
     assert differ(land, 5, 30, 3, 2, sample_size=40) == ""  # a larger sample than asked
@@ -891,7 +897,7 @@ def test_robots_a_sweep_has_not_run_yet_are_said_to_be_not_run_yet(tmp_path):
     out = report.write_report(sweep_dir, tmp_path / "r", log=lambda m: None)
     rows = json.loads((out / "summary.json").read_text())["paper_comparison"]
     quad = [r for r in rows if r["result"].startswith("4-active quadrupedal")]
-    assert quad and all(r["status"] == report.NOT_COMPARABLE for r in quad)
+    assert quad and all(r["status"] == document.NOT_COMPARABLE for r in quad)
     pending = "the 4-active quadrupedal has not run yet (the sweep is unfinished)"
     assert {r["note"] for r in quad if r["physics"] == "realistic"} == {pending}
     # under ussr2008 the sweep never planned it
@@ -930,12 +936,12 @@ def test_the_landscape_is_checked_against_the_velocities_the_trials_held(built, 
     assert {"SSS", "RSS"} <= held  # the random trials' two long runs
 
     copy = _disagreeing_copy(sweep_dir, tmp_path, "ussr2008")
-    old = report._compute_landscape
-    report._compute_landscape = lambda *a, **k: pytest.fail("the landscapes are cached")
+    old = ground_truth.compute_ground_truth
+    ground_truth.compute_ground_truth = lambda *a, **k: pytest.fail("the landscapes are cached")
     try:
         out2 = report.write_report(copy, out_dir=tmp_path / "r", log=lambda m: None)
     finally:
-        report._compute_landscape = old
+        ground_truth.compute_ground_truth = old
     rows = {
         r["controller"]: r
         for r in json.loads((out2 / "summary.json").read_text())["landscape_check"][
@@ -972,12 +978,12 @@ def test_only_the_convergence_rows_are_told_the_trials_dispute_the_landscape(
     """
     sweep_dir, _, _, _ = built
     copy = _disagreeing_copy(sweep_dir, tmp_path, "realistic")
-    monkeypatch.setattr(report, "LEGGED", ("quadrupedal-4active",))  # gives the wheeled row
+    monkeypatch.setattr(comparison, "LEGGED", ("quadrupedal-4active",))  # gives the wheeled row
     out = report.write_report(copy, out_dir=tmp_path / "r", log=lambda m: None)
     rows = json.loads((out / "summary.json").read_text())["paper_comparison"]
     realistic = {r["result"]: r for r in rows if r["physics"] == "realistic"}
     wheeled = realistic["wheeled (two-wheeler) faster than legged robots (learned window velocity)"]
-    assert wheeled["status"] != report.NOT_COMPARABLE
+    assert wheeled["status"] != document.NOT_COMPARABLE
     noted = {r for r, row in realistic.items() if "held controllers" in row["note"]}
     assert noted == {
         "six non-snake robots: trials converged within 60 min",

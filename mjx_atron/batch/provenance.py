@@ -1,9 +1,11 @@
-"""Which code ran: a digest of the package's source (for records and cache keys)."""
+"""Which code ran: the package's version and a digest of its source (records, cache keys)."""
 
 from __future__ import annotations
 
 import hashlib
 from pathlib import Path
+
+__version__ = "0.1.0"  # the package's (pyproject.toml reads it from here)
 
 
 def source_digest(package: Path | None = None) -> str:

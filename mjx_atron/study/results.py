@@ -36,8 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-import mjx_atron
-from mjx_atron.batch.provenance import source_digest
+from mjx_atron.batch.provenance import __version__, source_digest
 
 FORMAT = "mjx-atron-run/1"
 MANIFEST = "manifest.json"
@@ -138,7 +137,7 @@ def environment() -> dict:
     commit = _git("rev-parse", "HEAD")
     device = jax.devices()[0]
     return {
-        "mjx_atron": mjx_atron.__version__,
+        "mjx_atron": __version__,
         "git_commit": commit or "unknown",
         # the package's own files differ from git_commit's (uncommitted changes)
         "git_dirty": bool(commit) and bool(_git("status", "--porcelain", "--", ".")),

@@ -45,7 +45,7 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-import mjx_atron
+from mjx_atron.batch.provenance import __version__
 from mjx_atron.core.defaults import PERIOD_S, REWARD, SETTLE_S
 from mjx_atron.core.trial import TrialConfig
 from mjx_atron.sim.actions import ACTION_LETTERS, ACTION_NAMES
@@ -668,7 +668,7 @@ def write_mcap(clip: Clip, path, fps: float = 30.0, progress=None) -> int:
         reward_ch = foxglove.Channel("/reward", schema=REWARD_SCHEMA, context=ctx)
         modules_ch = foxglove.Channel("/modules", schema=MODULES_SCHEMA, context=ctx)
         writer.write_metadata(
-            "mjx_atron", dict(recording_metadata(clip, fps), version=mjx_atron.__version__)
+            "mjx_atron", dict(recording_metadata(clip, fps), version=__version__)
         )
         scene.log(robot_scene(robot), log_time=0)
         for event in playback(clip, fps, include_settle=True):

@@ -1,0 +1,44 @@
+"""The report's sections, in order: each a function of the ReportContext that returns a Section.
+
+Every section writes its own heading (its module's TITLE), text, tables and figures; a section
+whose numbers go into summary.json too returns them in ``Section.summary``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from mjx_atron.analysis.report.context import ReportContext
+from mjx_atron.analysis.report.document import Section
+from mjx_atron.analysis.report.sections import (
+    alpha_epsilon,
+    landscapes,
+    maps,
+    mean_velocity,
+    paper,
+    physics,
+    setup,
+    traces,
+    transitions,
+    velocity,
+)
+
+SECTIONS: tuple[Callable[[ReportContext], Section], ...] = (
+    setup.setup_section,
+    landscapes.landscapes_section,
+    maps.maps_section,
+    traces.traces_section,
+    mean_velocity.mean_velocity_section,
+    velocity.velocity_section,
+    transitions.transitions_section,
+    alpha_epsilon.alpha_epsilon_section,
+    paper.paper_section,
+    physics.physics_section,
+)
+SECTION_TITLES = tuple(
+    m.TITLE
+    for m in (setup, landscapes, maps, traces, mean_velocity, velocity, transitions,
+              alpha_epsilon, paper, physics)
+)  # fmt: skip
+
+__all__ = ["SECTIONS", "SECTION_TITLES"]

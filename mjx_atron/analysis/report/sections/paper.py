@@ -1,0 +1,77 @@
+"""Section 9 of the report: the comparison with the paper, row by row, and the paper's numbers."""
+
+from __future__ import annotations
+
+from mjx_atron.analysis.report.comparison import Comparison
+from mjx_atron.analysis.report.context import ReportContext
+from mjx_atron.analysis.report.document import Section, Status, glance_counts
+
+TITLE = "9. Comparison with the paper"
+
+
+def paper_section(ctx: ReportContext) -> Section:
+    """Every figure the paper gives for its simulations beside the sweep's, with a status each;
+    summary.json's "paper_comparison": the rows.
+    """
+    doc = Section(TITLE)
+    paper = ctx.paper
+    comparison = Comparison(ctx.groups, ctx.cells, ctx.minutes, paper)
+    rows = comparison.build()
+    doc.summary["paper_comparison"] = rows
+    n_not_run, n_planned = len(comparison.not_run), len(comparison.planned)
+    if n_not_run:
+        doc.p(
+            f"**The sweep is unfinished: {n_planned - n_not_run} of its {n_planned} "
+            "groups have run.** Rows about the robots still to run are marked not comparable, "
+            "a physics preset none of whose groups has run has no rows yet, and rows that pool "
+            "robots pool only those that have run."
+        )
+    doc.p(
+        "Every figure the paper gives for its simulations, beside ours. Status: **agrees** (no "
+        "significant difference at 5%, or the paper's claim holds significantly), **differs "
+        "(significant)**, **differs (qualitative)** (a claim the paper makes without a number, "
+        "against ours, untested), **inconclusive** (the claim is neither confirmed nor "
+        "contradicted significantly), **not comparable** (the sweep lacks the robot or strategy, "
+        "or is shorter than the paper's 60-minute trials). Convergence times are over converged "
+        "trials only. The paper's numbers, with their sources, are in "
+        "`mjx_atron/paper_numbers.json`."
+    )
+    counts = {}
+    for r in rows:
+        counts[r["status"]] = counts.get(r["status"], 0) + 1
+    doc.p("At a glance: " + ", ".join(f"{k}: {n}" for k, n in glance_counts(counts)) + ".")
+    doc.table(
+        ["result", "physics", "paper", "ours", "difference", "test", "status", "note"],
+        [
+            [
+                r["result"],
+                r["physics"],
+                r["paper"],
+                r["ours"],
+                r["difference"],
+                r["test"],
+                Status(r["status"]),
+                r["note"],
+            ]
+            for r in rows
+        ],
+    )
+    doc.h3("The paper's numbers")
+    doc.table(
+        ["key", "value", "source"],
+        [[f"`{k}`", _paper_value(v), v["source"]] for k, v in paper.items()],
+    )
+    return doc
+
+
+def _paper_value(v: dict) -> str:
+    parts = []
+    for key in ("value", "mean", "sd", "of", "n", "1", "2", "3", "4"):
+        if key in v:
+            val = v[key]
+            text = ", ".join(map(str, val)) if isinstance(val, list) else str(val)
+            parts.append(
+                text if key == "value" else f"{key if key.isalpha() else key + '-step'} {text}"
+            )
+    unit = f" {v['unit']}" if "unit" in v else ""
+    return "; ".join(parts) + unit
