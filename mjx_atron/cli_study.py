@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 from mjx_atron.core.defaults import PERIOD_S
@@ -314,13 +315,10 @@ def cmd_sweep(args, usage_error) -> int:
         if distributed.process_count() > 1:  # (a scheduler's job of several tasks)
             raise usage_error("--pack runs in one process; run it as one task")
     prepare_output(args, usage_error)
-    engine = resolve_engine(args.engine or sweep.engine)
     budgets = {k: v for k, v in (("max_contacts", args.max_contacts),
                                  ("max_rows", args.max_rows)) if v}  # fmt: skip
-    if budgets:
-        import dataclasses
-
-        sweep = dataclasses.replace(sweep, **budgets)
+    sweep = dataclasses.replace(sweep, engine=resolve_engine(args.engine or sweep.engine),
+                                **budgets)  # fmt: skip
     execute_sweep(
         sweep,
         args.out,
@@ -329,7 +327,6 @@ def cmd_sweep(args, usage_error) -> int:
         resume=args.resume,
         lanes=args.lanes,
         pack=args.pack,
-        engine=engine,
     )
     return 0
 

@@ -6,7 +6,7 @@ b % processes, which runs its blocks as an ordinary run folder, GROUP/parts/pNNN
 like any run). When all parts are complete, process 0 joins them in trial order into GROUP
 itself and deletes parts/. Each block is the same one-device program on the same trials in
 the same lanes as in a one-process run, so the numbers are identical whatever the number of
-processes (tests/test_distributed.py). The run folder must be on a file system that every
+processes (tests/study/test_distributed.py). The run folder must be on a file system that every
 host sees (one machine, or NFS and the like).
 """
 

@@ -15,7 +15,7 @@ def share_cpu_programs_between_devices() -> None:
     Here the assignment is stripped as on a GPU, and a CPU topology is hashed without its device
     list: what stays is the target triple, CPU model and feature flags, so an executable is still
     loaded only where it was built for. Results are bit-identical whichever device or process
-    compiled (tests/test_reliability.py, tests/test_distributed.py). The pinned jax 0.11's private
+    compiled (tests/study/test_reliability.py, tests/study/test_distributed.py). The pinned jax 0.11's private
     key functions are wrapped; if a later jax lacks them, programs compile per device again,
     which is slower, never wrong.
     """

@@ -5,7 +5,7 @@ even when XLA's compilation cache has the executable. On the CPU the programs ar
 exported once (StableHLO plus their pytree structure) to `<compilation cache>/exported/` and a
 later process loads them instead of tracing. Every CPU process runs the loaded program, also the
 one that exported it, so a result never depends on whether the file was there; the exported
-program gives the numbers of the traced one (tests/test_programs.py). On an accelerator, where
+program gives the numbers of the traced one (tests/batch/test_programs.py). On an accelerator, where
 tracing is a small share of a long run, programs are traced as before.
 
 A file's name is a hash of everything its program depends on: the caller's identity of the

@@ -5,7 +5,7 @@ evaluates "is any trial still iterating" on the device and copies that flag to t
 iteration, so on a GPU each physics step waits for the host several times. Here the same loop is
 a `lax.scan` of exactly `opt.iterations` trips that stops changing a trial once it has converged
 (a select, as the batched while loop does), so a chunk of physics runs without the host. The
-iterations and the tolerance test are MuJoCo's; `tests/test_physics.py` checks the result
+iterations and the tolerance test are MuJoCo's; `tests/sim/test_physics.py` checks the result
 against MJX's own loop.
 
 On a CPU there is no host round trip to save, and MJX's early exit (all trials of a batch

@@ -231,10 +231,10 @@ def parse_sweep(data: object, source: str = "<sweep>", base: Path = Path(".")) -
             _fail(source, f"{where}: trials is required")
         trials = _number(source, f"{where}: trials", grid["trials"], 1, MAX_TRIALS, integer=True)
         for p in physics:
-            if p not in PRESETS:
+            if not isinstance(p, str) or p not in PRESETS:
                 _fail(source, f"{where}: unknown physics {p!r} (choose from {', '.join(PRESETS)})")
         for s in names:
-            if s not in STRATEGIES:
+            if not isinstance(s, str) or s not in STRATEGIES:
                 _fail(
                     source, f"{where}: unknown strategy {s!r} (choose from {', '.join(STRATEGIES)})"
                 )

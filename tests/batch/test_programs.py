@@ -11,12 +11,12 @@ import sys
 import jax
 import numpy as np
 import pytest
+from cli_helpers import ROOT
 
 from mjx_atron.batch import programs
 from mjx_atron.core.trial import Trial, TrialConfig
 from mjx_atron.sim.model import build_robot
 from mjx_atron.sim.morphology import get_robot
-from tests.cli_helpers import ROOT
 
 # The shared run's program (cli_helpers.RUN: two-wheeler, 1 s periods, chunks of 3, 8 lanes),
 # so that the exported one is usually compiled already; 5 trials fill a block of 8 with copies.
@@ -25,8 +25,9 @@ import json, sys
 import jax, numpy as np
 from mjx_atron.sim.model import build_robot
 from mjx_atron.sim.morphology import get_robot
-from mjx_atron.batch.runner import BatchRunner, pad_lanes, stack_params, trial_key
-from mjx_atron.core.trial import Trial, TrialConfig, strategy_params
+from mjx_atron.batch.runner import BatchRunner, pad_lanes
+from mjx_atron.core.learner import stack_params, strategy_params, trial_key
+from mjx_atron.core.trial import Trial, TrialConfig
 
 def programs_of(runner):
     morph = get_robot("two-wheeler")

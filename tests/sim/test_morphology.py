@@ -26,7 +26,7 @@ from mjx_atron.sim.morphology import (
     robot_names,
 )
 
-DATA = Path(__file__).resolve().parent / "data" / "ussr-builders.json"
+DATA = Path(__file__).resolve().parent.parent / "data" / "ussr-builders.json"
 BUILDERS = json.loads(DATA.read_text())["robots"]
 USSR_AXES = {"EW": "+x", "WE": "-x", "NS": "-y", "SN": "+y", "DU": "+z", "UD": "-z"}
 SHIPPED = {
