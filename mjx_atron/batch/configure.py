@@ -83,10 +83,10 @@ def use_every_cpu_core() -> None:
     """One jax CPU device per core (before jax starts), unless XLA_FLAGS already says how many.
 
     Blocks are dealt out to devices and each runs the same one-device program, so results are
-    bit-identical whatever the device count (tests/study/test_reliability.py), and a CPU run uses every
-    core (the devices share one compile: `cpu_cache_key`). At most MAX_CPU_DEVICES: on a
-    many-core host dozens of first-time compiles would cost more than they save. GPU runs are
-    unaffected.
+    bit-identical whatever the device count (tests/study/test_reliability.py), and a CPU run
+    uses every core (the devices share one compile: `cpu_cache_key`). At most MAX_CPU_DEVICES:
+    on a many-core host dozens of first-time compiles would cost more than they save. GPU runs
+    are unaffected.
     """
     flags = os.environ.get("XLA_FLAGS", "")
     if "xla_force_host_platform_device_count" not in flags:

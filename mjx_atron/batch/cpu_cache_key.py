@@ -11,13 +11,13 @@ def share_cpu_programs_between_devices() -> None:
     the device assignment (jax strips it on a GPU only) and the client's topology, which lists
     every device of the client with its process. So each of the CLI's CPU devices would compile
     every program anew, a 1-device process (the tests' references) would never load what a
-    2-device one wrote, and process 1 of a CPU cluster would compile its own programs.
-    Here the assignment is stripped as on a GPU, and a CPU topology is hashed without its device
-    list: what stays is the target triple, CPU model and feature flags, so an executable is still
+    2-device one wrote, and process 1 of a CPU cluster would compile its own programs. Here the
+    assignment is stripped as on a GPU, and a CPU topology is hashed without its device list:
+    what stays is the target triple, CPU model and feature flags, so an executable is still
     loaded only where it was built for. Results are bit-identical whichever device or process
-    compiled (tests/study/test_reliability.py, tests/study/test_distributed.py). The pinned jax 0.11's private
-    key functions are wrapped; if a later jax lacks them, programs compile per device again,
-    which is slower, never wrong.
+    compiled (tests/study/test_reliability.py, tests/study/test_distributed.py). The pinned jax
+    0.11's private key functions are wrapped; if a later jax lacks them, programs compile per
+    device again, which is slower, never wrong.
     """
     from jax._src import cache_key
 

@@ -5,8 +5,8 @@ that a one-process run would use; block b goes to process b % processes, which r
 as an ordinary run folder, GROUP/parts/pNNN (resumable like any run). When all parts are
 complete, process 0 joins them in trial order into GROUP itself and deletes parts/. Each block
 is the same one-device program on the same trials in the same lanes as in a one-process run, so
-the numbers are identical whatever the number of processes (tests/study/test_distributed.py). The run
-folder must be on a file system that every host sees (one machine, or NFS and the like).
+the numbers are identical whatever the number of processes (tests/study/test_distributed.py).
+The run folder must be on a file system that every host sees (one machine, or NFS and the like).
 """
 
 from __future__ import annotations
