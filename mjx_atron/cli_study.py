@@ -74,7 +74,15 @@ def add_study_commands(sub, positive, float_in) -> None:
         default=0.10,
         help="optimal set: within this fraction of the best (default 0.10)",
     )
-    land.add_argument("--seed", type=positive("seed", int, 2**31), default=1)
+    land.add_argument("--seed", type=positive("seed", int, 2**31), default=1,
+                      help="the headings' (and the sample's) random stream")  # fmt: skip
+    land.add_argument(
+        "--refine", type=positive("refine", int, 10**6), default=None, metavar="K",
+        help="a second stage: run the K best controllers (and every --from-run one) again "
+        "--refine-repeats times each, and cut the optimal set from those means",
+    )  # fmt: skip
+    land.add_argument("--refine-repeats", type=positive("refine repeats", int, 10**4),
+                      default=10, help="runs of each controller in the second stage")  # fmt: skip
     add_engine_options(land, positive)
     land.add_argument("--out", type=Path, help="new folder (default landscape-ROBOT-PHYSICS)")
     land.add_argument(
@@ -351,6 +359,7 @@ def _final_controllers(folder: Path) -> list[str]:
 
 
 def cmd_landscape(args, usage_error, morphology_of) -> int:
+    from mjx_atron.sim.actions import code_to_letters
     from mjx_atron.study.landscape import (
         PARTIAL,
         CheckpointError,
@@ -407,6 +416,8 @@ def cmd_landscape(args, usage_error, morphology_of) -> int:
             log=lambda line: print(line, flush=True),
             warmup=args.warmup,
             config=config,
+            refine_top=args.refine or 0,
+            refine_repeats=args.refine_repeats,
         )
     except CheckpointError as e:
         raise usage_error(f"{e}; rerun with those options or choose a new --out") from None
@@ -420,6 +431,14 @@ def cmd_landscape(args, usage_error, morphology_of) -> int:
             f"{land.controllers[i]:<14} {land.mean_velocity[i]:12.4f} {land.std_velocity[i]:8.4f}"
             f"  {'*' if land.optimal[i] else ''}"
         )
+    r = land.refinement
+    if r is not None:
+        names = code_to_letters(r.codes, k).tolist()
+        ties = [n for n, t in zip(names, r.tied, strict=True) if t]
+        print(f"second stage, {len(r.codes)} controllers x {r.runs} runs: best {names[0]} "
+              f"{r.mean[0]:.4f} m/s (standard error {r.se[0]:.4f}); tied with it: "
+              f"{', '.join(ties)}; the set's edge lies {r.edge_z:.1f} standard errors from the "
+              "nearest controller")  # fmt: skip
     print(
         f"{int(land.optimal.sum())} controllers within {land.tolerance:.0%} of the best; "
         f"{'enumerated' if land.enumerated else 'sampled'}; {land.wall_s:.1f} s"

@@ -41,6 +41,7 @@ from mjx_atron.sim.mjx import mjx
 from mjx_atron.sim.model import build_robot
 from mjx_atron.sim.morphology import Morphology
 from mjx_atron.sim.presets import DEFAULT_PRESET
+from mjx_atron.study.refine import Refinement, refine
 
 
 @dataclass
@@ -59,6 +60,7 @@ class Landscape:
     wall_s: float  # of every call that computed it (a resumed one's earlier calls included)
     calls: int = 1  # commands it took: 1 + resumes from a checkpoint
     warmup: int = 0  # periods of random controllers each run began with (0: from the spawn pose)
+    refinement: Refinement | None = None  # the second stage, when one ran (study/refine.py)
 
     def order(self) -> np.ndarray:
         return np.argsort(-self.mean_velocity, kind="stable")
@@ -448,6 +450,8 @@ def compute_landscape(
     save_every_s: float = 10.0,
     log: Callable[[str], None] | None = None,
     warmup: int = 0,
+    refine_top: int = 0,
+    refine_repeats: int = 10,
 ) -> Landscape:
     """Evaluate every controller (or a sample, then the extras it lacks) and mark the optimal set.
 
@@ -455,7 +459,9 @@ def compute_landscape(
     a checkpoint of the same computation (else CheckpointError), and save progress there every
     save_every_s; the caller removes them once the landscape is written. warmup: periods of
     random controllers (each run's own, drawn from its code and repeat) between the settle and
-    the controller, so that runs start from the poses a random robot reaches.
+    the controller, so that runs start from the poses a random robot reaches. refine_top > 0:
+    the second stage (study/refine.py): the screen's refine_top best and every extra run
+    refine_repeats more times from fresh headings, and the optimal set is cut from their means.
     """
     start = time.perf_counter()
     k = int(morph.active.sum())
@@ -473,6 +479,12 @@ def compute_landscape(
     mean, std = v.mean(axis=1), v.std(axis=1)
     best = mean.max()
     optimal = mean >= best * (1 - tolerance)
+    refinement = None
+    if refine_top:
+        extras = [letters_to_code(e) for e in extra if len(e) == k]
+        refinement = refine(_refined_runs(ev, k, seed, warmup, batch, log), codes, mean,
+                            refine_top, refine_repeats, extras, tolerance)  # fmt: skip
+        optimal = np.isin(codes, refinement.codes[refinement.optimal])
     return Landscape(
         morph.name,
         physics,
@@ -488,7 +500,28 @@ def compute_landscape(
         sum(r[1] for r in runs) + time.perf_counter() - start,
         max(r[2] for r in runs),
         warmup,
+        refinement,
     )
+
+
+def _refined_runs(ev: Evaluator, k: int, seed: int, warmup: int, batch: int, log):
+    """evaluate(codes, repeats) for refine(): each run's mean velocity over its periods after
+    the first, from headings (and warm-ups) of the second stage's own, drawn from each code.
+    """
+
+    def evaluate(codes: np.ndarray, repeats: int) -> np.ndarray:
+        yaw = np.concatenate([np.random.default_rng([seed + 4, int(c)]).uniform(0, 2 * math.pi,
+                                                                               repeats)
+                              for c in codes]).astype(np.float32)  # fmt: skip
+        warm = warmup_actions(codes, repeats, warmup, k, seed + 4) if warmup else None
+        digits = np.repeat(_digits(codes, k), repeats, axis=0)
+        size = batch or min(len(digits), 64 if jax.default_backend() == "cpu" else 8192)
+        if log:
+            log(f"second stage: {len(codes)} controllers x {repeats} runs ...")
+        v = ev.velocities(digits, yaw, size, warm=warm)
+        return v[:, 1:].mean(axis=1).reshape(len(codes), repeats)
+
+    return evaluate
 
 
 def plot_landscape(land: Landscape, path: Path, active_names: list[str]) -> None:
@@ -579,4 +612,21 @@ def write_landscape(land: Landscape, morph: Morphology, out: Path) -> None:
         "calls": land.calls,
         "morphology": morph.to_dict(),
     }
+    r = land.refinement
+    if r is not None:
+        names = letters(_digits(r.codes, len(active_names)))
+        meta["refined"] = {
+            "controllers": len(r.codes),
+            "runs_each": r.runs,
+            "best": names[0],
+            "best_velocity": float(r.mean[0]),
+            "best_standard_error": float(r.se[0]),
+            "tied_with_best": [n for n, t in zip(names, r.tied, strict=True) if t],
+            "edge_z": r.edge_z,
+        }
+        with open(out / "landscape-refined.csv", "w") as f:
+            f.write("controller,mean_velocity,sd_velocity,standard_error,tied_with_best,optimal\n")
+            for i, name in enumerate(names):
+                f.write(f"{name},{r.mean[i]:.6g},{r.sd[i]:.6g},{r.se[i]:.6g},{int(r.tied[i])},"
+                        f"{int(r.optimal[i])}\n")  # fmt: skip
     (out / "landscape.json").write_text(json.dumps(meta, indent=2) + "\n")
