@@ -14,6 +14,7 @@ from mjx_atron.cli_study import (
     add_engine_options,
     add_output_options,
     add_study_commands,
+    can_write_into,
     cmd_bench,
     cmd_landscape,
     cmd_report,
@@ -251,10 +252,10 @@ def _morphology(args):
 
 
 def _new_file(path: Path) -> Path:
+    """A file to write: refused before any work if it exists or its folder cannot take it."""
     if path.exists():
         raise UsageError(f"{path} already exists; choose a new file name")
-    if not path.parent.exists():
-        raise UsageError(f"folder {path.parent} does not exist")
+    can_write_into(path.parent, UsageError)
     return path
 
 
@@ -349,13 +350,16 @@ def _clip(args):
         raise UsageError(f"{args.command}: --controller needs --robot NAME or --morphology FILE")
     if args.trial is not None:
         raise UsageError(f"{args.command}: --trial goes with --run, not --controller")
-    return controller_clip(
-        morph,
-        args.controller,
-        minutes=1.0 if args.minutes is None else args.minutes,
-        physics=args.physics or DEFAULT_PRESET,
-        period_s=PERIOD_S if args.period is None else args.period,
-    )
+    minutes = 1.0 if args.minutes is None else args.minutes
+    period_s = PERIOD_S if args.period is None else args.period
+    clip = controller_clip(morph, args.controller, minutes=minutes,
+                           physics=args.physics or DEFAULT_PRESET, period_s=period_s)  # fmt: skip
+    if abs(clip.n_periods * period_s - minutes * 60.0) > 1e-6:
+        print(f"{args.command}: --minutes {minutes:g} is {minutes * 60.0 / period_s:.2f} periods "
+              f"of {period_s:g} s; {clip.n_periods} whole "
+              f"period{'s' if clip.n_periods != 1 else ''} ({clip.n_periods * period_s:g} s)",
+              file=sys.stderr)  # fmt: skip
+    return clip
 
 
 def cmd_record(args) -> int:
@@ -471,6 +475,10 @@ def main(argv=None) -> int:
             "interrupted; what was written so far is kept (continue with --resume)", file=sys.stderr
         )
         return 130
+    except OSError as e:  # a write or read the system refused: one line, no traceback
+        where = f"{e.filename}: " if e.filename else ""
+        print(f"error: {where}{e.strerror or e}", file=sys.stderr)
+        return EXIT_USAGE
     except Exception as e:
         if not isinstance(e, usage_error_types()):
             raise

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import os
+import sys
 from pathlib import Path
 
 from mjx_atron.core.defaults import PERIOD_S
@@ -272,6 +274,11 @@ def prepare_output(args, usage_error) -> None:
     from mjx_atron.batch import cluster as distributed
 
     out = args.out
+    if args.resume and not out.exists() and distributed.is_leader():
+        # (so that a job script can always pass --resume: the first attempt starts it)
+        print(f"--resume: {out} does not exist yet; starting it", file=sys.stderr)
+    if not out.exists():
+        can_write_into(out.parent, usage_error)
     if not out.exists() or args.resume:
         distributed.barrier("output checked")
         return
@@ -296,14 +303,26 @@ def prepare_output(args, usage_error) -> None:
     distributed.barrier("output cleared")
 
 
+def can_write_into(folder: Path, usage_error) -> None:
+    """Refuse, before any work, an output whose folder is missing, a file, or read-only."""
+    folder = folder if str(folder) else Path(".")
+    if not folder.is_dir():
+        raise usage_error(f"folder {folder} does not exist" if not folder.exists()
+                          else f"{folder} is a file, not a folder")  # fmt: skip
+    probe = folder / f".mjx-atron-write-test-{os.getpid()}"
+    try:
+        probe.mkdir()
+        probe.rmdir()
+    except OSError as e:
+        raise usage_error(f"cannot write into folder {folder}: {e.strerror}") from None
+
+
 def cmd_sweep(args, usage_error) -> int:
     from mjx_atron.study.spec import load_sweep
-    from mjx_atron.study.sweep import execute_sweep
+    from mjx_atron.study.sweep import execute_sweep, resume_preview
 
     sweep = load_sweep(args.file)
     if args.dry_run:
-        if args.out.exists():
-            raise usage_error(f"output folder {args.out} already exists; choose a new --out")
         for c in sweep.cells:
             print(
                 f"cell {c.index:>3}: {c.robot} {c.physics} {c.strategy} alpha {c.alpha:g} "
@@ -313,6 +332,13 @@ def cmd_sweep(args, usage_error) -> int:
             f"{len(sweep.cells)} cells, {sweep.n_trials} trials, {sweep.trial_hours():.1f} "
             f"trial-hours in {len(sweep.groups())} batched programs"
         )
+        if args.out.exists():
+            print("\n".join(resume_preview(args.out, sweep, args.file.read_text())))
+            if args.force:
+                print(f"--force would delete {args.out} first and run everything (a dry run "
+                      "deletes nothing)")  # fmt: skip
+        elif args.resume:
+            print(f"--resume: {args.out} does not exist yet; a resume would start it")
         return 0
     if args.pack and args.processes > 1:
         raise usage_error("--pack runs in one process; leave out --processes")
@@ -375,6 +401,8 @@ def cmd_landscape(args, usage_error, morphology_of) -> int:
     if not morph.active.any():
         raise usage_error(f"robot {morph.name!r} has no active module")
     out = args.out or Path(f"landscape-{morph.name}-{args.physics}")
+    if not out.exists():
+        can_write_into(out.parent, usage_error)
     partial = out / PARTIAL
     if args.resume and not partial.is_file():
         raise usage_error(f"--resume: {out} holds no unfinished landscape ({PARTIAL})")
@@ -463,8 +491,10 @@ def cmd_bench(args, usage_error) -> int:
         ) from None
     if not batches or min(batches) < 1:
         raise usage_error(f"--batches must be positive, not {args.batches!r}")
-    if args.out is not None and args.out.exists():
-        raise usage_error(f"{args.out} already exists; choose a new --out")
+    if args.out is not None:
+        if args.out.exists():
+            raise usage_error(f"{args.out} already exists; choose a new --out")
+        can_write_into(args.out.parent, usage_error)
     if args.engine is None:
         from mjx_atron.sim.physics import warp_available
 
@@ -516,6 +546,11 @@ def cmd_report(args, usage_error) -> int:
         )
         print("\n".join(lines))
         return 0
+    if not args.folder.is_dir():
+        raise usage_error(f"{args.folder} is not a folder (give a sweep or run folder)")
+    target = args.out or args.folder / "report"
+    if not target.exists():
+        can_write_into(target.parent, usage_error)
     out = write_report(
         args.folder,
         args.out,
@@ -528,6 +563,7 @@ def cmd_report(args, usage_error) -> int:
 
 
 __all__ = [
+    "can_write_into",
     "add_engine_options",
     "add_output_options",
     "resolve_engine",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from collections.abc import Callable
@@ -214,9 +215,12 @@ def run_blocks(
     n_periods: int,
     writer,
     on_chunk: Callable[[int, int, Progress], None],
+    compiling: Callable[[], contextlib.AbstractContextManager] | None = None,
 ) -> Progress:
     """Run every trial in blocks of runner.lanes, rounds of one block per device, continuing
-    each block from the writer's checkpoint (resume). on_chunk(real trials, periods, progress).
+    each block from the writer's checkpoint (resume). on_chunk(real trials, periods, progress);
+    compiling(): a context the first compile of each device's programs runs in (a progress
+    line that ticks, say).
     """
     lanes = runner.lanes
     n_trials = keys.shape[0]
@@ -244,7 +248,9 @@ def run_blocks(
                     lanes,
                 )
                 k, p = runner.put(k, dev), runner.put(p, dev)
-                init, chunk_fn, template = runner.programs(k, p, dev)
+                first = compiling is not None and dev not in runner._compiled
+                with compiling() if first else contextlib.nullcontext():
+                    init, chunk_fn, template = runner.programs(k, p, dev)
                 if start:
                     saved = dict(np.load(writer.checkpoint_path(b)))
                     states.append(runner.put(state_from_arrays(template, [saved]), dev))

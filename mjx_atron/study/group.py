@@ -133,7 +133,9 @@ def execute_group(
                 n_real * periods, f"{morph.name}: {BatchRunner.steps_per_s(prog):,.0f} steps/s"
             )
 
-        prog = run_budgeted(runner, keys, params, n_periods, writer, on_chunk, out, resume)
+        compiling = lambda: bar.ticking(f"{morph.name}: compiling")  # noqa: E731
+        prog = run_budgeted(runner, keys, params, n_periods, writer, on_chunk, out, resume,
+                            compiling)  # fmt: skip
         wall = time.perf_counter() - start
         return finish_group(
             writer, morph.name, config, bar, wall, prog.compile_s,
@@ -142,13 +144,14 @@ def execute_group(
         )  # fmt: skip
 
 
-def run_budgeted(runner, keys, params, n_periods, writer, on_chunk, out, resume):
+def run_budgeted(runner, keys, params, n_periods, writer, on_chunk, out, resume, compiling=None):
     """runner.run_blocks into `writer`; a step past the engine's budget (engine.BudgetError) in
     a folder this call started and wrote nothing to removes the folder, so that the same
     command with a larger budget can simply be run again.
     """
     try:
-        return run_blocks(runner, keys, params, n_periods, writer, on_chunk)
+        return run_blocks(runner, keys, params, n_periods, writer, on_chunk,
+                          compiling=compiling)  # fmt: skip
     except BudgetError as e:
         if resume or writer.trial_periods_done():
             raise BudgetError(f"{e}; the chunks written before are kept (the budget is part of "

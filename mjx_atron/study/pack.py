@@ -173,7 +173,8 @@ def execute_pack(
             bar.update(n_real * periods, f"pack of {len(outs)}: "
                        f"{BatchRunner.steps_per_s(prog):,.0f} trial-steps/s")  # fmt: skip
 
-        prog = run_blocks(runner, keys, params, n_periods, writer, on_chunk)
+        compiling = lambda: bar.ticking(f"pack of {len(outs)}: compiling")  # noqa: E731
+        prog = run_blocks(runner, keys, params, n_periods, writer, on_chunk, compiling=compiling)
         wall = time.perf_counter() - start
         rate = BatchRunner.steps_per_s(prog)
         results = [None] * len(outs)

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import sys
+import threading
+import time
 import warnings
 
 import numpy as np
@@ -28,6 +31,14 @@ def summary_window(n_periods: int, period_s: float) -> tuple[int, float]:
     window = SUMMARY_MINUTES if minutes >= 2 * SUMMARY_MINUTES else minutes / 2
     k = max(1, int(round(window * 60.0 / period_s)))
     return max(0, n_periods - k), k * period_s / 60.0
+
+
+def window_text(n_periods: int, period_s: float) -> str:
+    """The summary window as the user reads it, e.g. "minutes 50-60" or "minutes 2.0-4.0"."""
+    first, _ = summary_window(n_periods, period_s)
+    a, b = first * period_s / 60.0, n_periods * period_s / 60.0
+    whole = all(abs(x - round(x)) < 1e-9 for x in (a, b))
+    return f"minutes {a:.0f}-{b:.0f}" if whole else f"minutes {a:.1f}-{b:.1f}"
 
 
 class Bar:
@@ -60,6 +71,30 @@ class Bar:
             self.bar.write(message, file=sys.stderr)
         elif self.enabled:
             print(message, file=sys.stderr)
+
+    @contextlib.contextmanager
+    def ticking(self, what: str, every_s: float = 2.0):
+        """While the block runs, the bar says `what` and the seconds it has taken so far (a long
+        compile is not a frozen bar); then the same once more with the total.
+        """
+        if self.bar is None:
+            yield
+            return
+        start, done = time.perf_counter(), threading.Event()
+
+        def tick():
+            while not done.wait(every_s):
+                self.bar.set_postfix_str(f"{what} {time.perf_counter() - start:.0f} s")
+
+        self.bar.set_postfix_str(f"{what} ...")
+        thread = threading.Thread(target=tick, daemon=True)
+        thread.start()
+        try:
+            yield
+        finally:
+            done.set()
+            thread.join()
+            self.bar.set_postfix_str(f"{what}: done in {time.perf_counter() - start:.1f} s")
 
     def close(self) -> None:
         if self.bar is not None:

@@ -190,6 +190,28 @@ def run_complete(folder: Path) -> bool:
         return False
 
 
+def trial_periods_written(folder: Path) -> int | None:
+    """Trial-periods a run folder holds so far (a complete one: all; None: none started), read
+    from its run.json and manifest.json without loading any array.
+    """
+    folder = Path(folder)
+    try:
+        meta = json.loads((folder / "run.json").read_text())
+    except (OSError, ValueError):
+        return None
+    cfg = meta.get("config", {})
+    n_trials, n_periods = int(cfg.get("n_trials", 0)), int(cfg.get("n_periods", 0))
+    if meta.get("status") == "complete":
+        return n_trials * n_periods
+    try:
+        blocks = json.loads((folder / MANIFEST).read_text()).get("blocks", {})
+    except (OSError, ValueError):
+        return 0
+    lanes = int(meta.get("lanes") or n_trials or 1)
+    return sum(int(info["periods_done"]) * (min(n_trials, (int(b) + 1) * lanes) - int(b) * lanes)
+               for b, info in blocks.items())  # fmt: skip
+
+
 def folder_holds_only(path: Path, names: set[str]) -> bool:
     """Whether path is a folder whose files are all among names (an empty one too)."""
     path = Path(path)

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from mjx_atron.batch import cluster
 from mjx_atron.study.driver import group_job, run_group
-from mjx_atron.study.progress import Bar, describe_velocity
+from mjx_atron.study.progress import Bar, describe_velocity, window_text
 from mjx_atron.study.results import command_line, load_run
 from mjx_atron.study.spec import RunRequest
 
@@ -50,7 +50,7 @@ def execute_run(request: RunRequest, progress: bool = True):
     if leader:
         print(
             f"{morph.name}, {request.strategy}, {request.trials} trials x {request.minutes:g} min: "
-            f"mean velocity over the last {res.window_min:g} min "
+            f"mean velocity over {window_text(sweep.n_periods, sweep.period_s)} "
             f"{describe_velocity(res.velocity)}\n"
             f"wall time {res.wall_s:.1f} s "
             + (

@@ -10,7 +10,7 @@ from pathlib import Path
 from mjx_atron.batch import cluster, stopping
 from mjx_atron.study.driver import group_job, run_group, trial_config
 from mjx_atron.study.group import group_result
-from mjx_atron.study.progress import Bar, describe_velocity
+from mjx_atron.study.progress import Bar, describe_velocity, window_text
 from mjx_atron.study.results import (
     RunFolderError,
     call_record,
@@ -20,6 +20,7 @@ from mjx_atron.study.results import (
     folder_holds_only,
     resume_record,
     run_complete,
+    trial_periods_written,
     write_csv,
     write_errors,
     write_json,
@@ -34,6 +35,29 @@ def unstarted_sweep_folder(out: Path) -> bool:
     _start_folder writes first): a resume starts it afresh.
     """
     return folder_holds_only(out, {"sweep.toml", "cells.csv", ".cells.csv.tmp", ".sweep.json.tmp"})
+
+
+def resume_preview(out: Path, sweep: Sweep, source_text: str) -> list[str]:
+    """What `--resume` would do with the folder `out` (lines to print), running nothing."""
+    out = Path(out)
+    if not (out / "sweep.json").is_file():
+        return [f"{out} exists but is no sweep folder of ours (no sweep.json): a --resume would "
+                "be refused, --force too unless it is an unstarted one"]  # fmt: skip
+    if (out / "sweep.toml").read_text() != source_text:
+        return [f"{out} was started from a different sweep file: a --resume would be refused"]
+    manifest = json.loads((out / "sweep.json").read_text())
+    lines, left = [], 0
+    for g, cells in sweep.groups().items():
+        total = sum(c.trials for c in cells) * sweep.n_periods
+        done = trial_periods_written(out / "groups" / g) or 0
+        status = manifest.get("groups", {}).get(g, {}).get("status")
+        done = total if status == "complete" else min(done, total)
+        left += total - done
+        what = "complete" if done == total else f"{done:,} of {total:,} trial-periods written"
+        lines.append(f"  {g}: {what}")
+    head = (f"{out}: {manifest.get('status', '?')}; a --resume would run the remaining "
+            f"{left:,} trial-periods:")  # fmt: skip
+    return [head, *lines]
 
 
 def _start_folder(out: Path, source_text: str, sweep: Sweep) -> None:
@@ -225,8 +249,8 @@ def execute_sweep(
     save_manifest()
     print(
         f"sweep {sweep.name}: {sweep.n_trials} trials x {sweep.minutes:g} min "
-        f"({sweep.trial_hours():.1f} trial-hours) in {wall:.1f} s; mean velocity over the last "
-        f"minutes per cell:"
+        f"({sweep.trial_hours():.1f} trial-hours) in {wall:.1f} s; mean velocity over "
+        f"{window_text(sweep.n_periods, sweep.period_s)} per cell:"
     )
     print("\n".join(lines))
     print(f"results in {out}")

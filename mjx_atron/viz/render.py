@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -55,33 +57,35 @@ def save_png(image: np.ndarray, path: Path) -> None:
 
 
 def render_robot_png(robot, path: Path, width: int = 960, height: int = 720) -> None:
-    """Write a picture of the robot; if EGL cannot start here, retry once in OSMesa."""
+    """Write a picture of the robot; if EGL cannot start here, render once more in OSMesa. A
+    failure to write the file is the OSError of the write, not a rendering error.
+    """
     try:
-        save_png(robot_image(robot, width, height), path)
-        return
+        image = robot_image(robot, width, height)
     except Exception as first:  # noqa: BLE001 - any GL start-up failure: try the other backend
         if os.environ.get("MUJOCO_GL") == "osmesa":
             raise RuntimeError(f"offscreen rendering failed: {first}") from None
+        image = _image_in_osmesa(robot, width, height)
+    save_png(image, path)
+
+
+def _image_in_osmesa(robot, width: int, height: int) -> np.ndarray:
+    """robot_image in a child process that starts OSMesa (a GL backend is fixed per process)."""
     env = dict(os.environ, MUJOCO_GL="osmesa", PYOPENGL_PLATFORM="osmesa")
     code = (
-        "import sys; from mjx_atron.sim.model import build_robot; "
-        "from mjx_atron.sim.morphology import parse_morphology; import json; "
-        "from mjx_atron.viz.render import save_png, robot_image; "
+        "import sys, json, numpy as np; from mjx_atron.sim.model import build_robot; "
+        "from mjx_atron.sim.morphology import parse_morphology; "
+        "from mjx_atron.viz.render import robot_image; "
         "m = parse_morphology(json.loads(sys.argv[1])); r = build_robot(m, sys.argv[2]); "
-        "save_png(robot_image(r, int(sys.argv[3]), int(sys.argv[4])), sys.argv[5])"
+        "np.save(sys.argv[5], robot_image(r, int(sys.argv[3]), int(sys.argv[4])))"
     )
-    import json
-
-    args = [
-        json.dumps(robot.morph.to_dict()),
-        robot.preset.name,
-        str(width),
-        str(height),
-        str(path),
-    ]
-    result = subprocess.run(
-        [sys.executable, "-c", code, *args], env=env, capture_output=True, text=True
-    )
-    if result.returncode != 0:
-        last = (result.stderr.strip().splitlines() or ["unknown error"])[-1]
-        raise RuntimeError(f"offscreen rendering failed with EGL and OSMesa: {last}")
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "image.npy"
+        args = [json.dumps(robot.morph.to_dict()), robot.preset.name, str(width), str(height),
+                str(out)]  # fmt: skip
+        result = subprocess.run([sys.executable, "-c", code, *args], env=env, capture_output=True,
+                                text=True)  # fmt: skip
+        if result.returncode != 0:
+            last = (result.stderr.strip().splitlines() or ["unknown error"])[-1]
+            raise RuntimeError(f"offscreen rendering failed with EGL and OSMesa: {last}")
+        return np.load(out)
