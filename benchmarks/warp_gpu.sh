@@ -88,7 +88,8 @@ for i in (1, 2):
         ;;
     bench)
         rm -f "$w/bench-warp.json"
-        TAIL=16 stage bench mx bench --engine warp --robots two-wheeler,quadrupedal,walker,millipede-12 \
+        TAIL=16 stage bench mx bench --engine ${BENGINES:-warp} --timeout 240 \
+            --robots ${BROBOTS:-two-wheeler,quadrupedal,walker,millipede-12} \
             --batches ${BATCHES:-1024,4096,16384} --native-batch 256 --out "$w/bench-warp.json"
         ;;
     quick)
