@@ -42,7 +42,8 @@ class HelpWithDefaults(argparse.HelpFormatter):
     def _get_help_string(self, action):
         text = action.help or ""
         d = action.default
-        quiet = d is None or d is False or d is argparse.SUPPRESS or not action.option_strings
+        quiet = (d is None or d is False or d is argparse.SUPPRESS or d == []
+                 or not action.option_strings)  # fmt: skip
         if quiet or "default" in text or "%(default)" in text:
             return text
         return f"{text} (default: %(default)s)" if text else "(default: %(default)s)"

@@ -26,6 +26,11 @@ def add_study_commands(sub, positive, float_in) -> None:
         "--dry-run", action="store_true", help="check the file and print the cells; run nothing"
     )
     sweep.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE",
+        help="override a key of the file (a [[grid]] key: in every grid), e.g. --set trials=5 "
+        "--set robots=two-wheeler,walker --set minutes=10; checked as the file is",
+    )  # fmt: skip
+    sweep.add_argument(
         "--pack",
         nargs="?",
         const=PACK_SIZE,
@@ -321,7 +326,7 @@ def cmd_sweep(args, usage_error) -> int:
     from mjx_atron.study.spec import load_sweep
     from mjx_atron.study.sweep import execute_sweep, resume_preview
 
-    sweep = load_sweep(args.file)
+    sweep = load_sweep(args.file, args.set)
     if args.dry_run:
         for c in sweep.cells:
             print(
@@ -361,6 +366,7 @@ def cmd_sweep(args, usage_error) -> int:
         resume=args.resume,
         lanes=args.lanes,
         pack=args.pack,
+        overrides=args.set,
     )
     return 0
 

@@ -391,7 +391,8 @@ def prepare_landscapes(
     if not (sweep_dir / "sweep.json").is_file() or not (sweep_dir / "sweep.toml").is_file():
         raise ReportError(f"{sweep_dir} is not a sweep folder (no sweep.json and sweep.toml)")
     try:
-        sweep = load_sweep(sweep_dir / "sweep.toml")
+        overrides = json.loads((sweep_dir / "sweep.json").read_text()).get("overrides", [])
+        sweep = load_sweep(sweep_dir / "sweep.toml", overrides)
     except SweepError as e:
         raise ReportError(str(e)) from None
     in_sweep = sweep.groups()

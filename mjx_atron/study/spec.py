@@ -33,6 +33,7 @@ cell is one (robot, physics, strategy, ALPHA, EPSILON, initial Q); its trials ar
 
 from __future__ import annotations
 
+import json
 import math
 import tomllib
 from dataclasses import dataclass
@@ -298,7 +299,44 @@ def parse_sweep(data: object, source: str = "<sweep>", base: Path = Path(".")) -
     )
 
 
-def load_sweep(path) -> Sweep:
+LIST_KEYS = {"robots", "physics", "strategies", "alpha", "epsilon", "q_init", "disabled"}
+
+
+def apply_overrides(data: dict, overrides, source: str) -> dict:
+    """The sweep file's table with `--set KEY=VALUE` overrides applied: a top-level key, or a
+    [[grid]] key (then in every grid). VALUE is TOML (`0.5`, `[0.1, 0.2]`, `"x"`), or bare words
+    (`two-wheeler`, `a,b`: strings; a list key takes comma-separated items). The result goes
+    through parse_sweep like any file, so it gives the same errors.
+    """
+    data = json.loads(json.dumps(data))  # (a copy)
+    for item in overrides:
+        key, sep, text = str(item).partition("=")
+        key, text = key.strip(), text.strip()
+        if not sep or not key:
+            _fail(source, f"--set {item!r}: give KEY=VALUE, e.g. trials=5")
+        if key not in TOP_KEYS | GRID_KEYS or key == "grid":
+            known = ", ".join(sorted((TOP_KEYS | GRID_KEYS) - {"grid"}))
+            _fail(source, f"--set: unknown key {key!r} (known: {known})")
+        try:
+            value = tomllib.loads(f"v = {text}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = [v.strip() for v in text.split(",")] if key in LIST_KEYS else text
+        if key in LIST_KEYS and not isinstance(value, list):
+            value = [value]
+        if key in GRID_KEYS:
+            grids = data.get("grid")
+            if not isinstance(grids, list) or not grids:
+                _fail(source, f"--set {key}: the file has no [[grid]] table to set it in")
+            for grid in grids:
+                if isinstance(grid, dict):
+                    grid[key] = value
+        else:
+            data[key] = value
+    return data
+
+
+def load_sweep(path, overrides=()) -> Sweep:
+    """The sweep of a file, with `--set` overrides (apply_overrides) if any."""
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text())
@@ -308,6 +346,8 @@ def load_sweep(path) -> Sweep:
         raise SweepError(f"{path}: cannot read: {e}") from None
     except tomllib.TOMLDecodeError as e:
         raise SweepError(f"{path}: not valid TOML: {e}") from None
+    if overrides:
+        data = apply_overrides(data, overrides, str(path))
     return parse_sweep(data, str(path), path.parent)
 
 

@@ -91,11 +91,14 @@ def execute_sweep(
     resume: bool = False,
     lanes: int = 0,
     pack: int = 0,
+    overrides=(),
 ) -> Path:
     """Run every group of the sweep into `out` (or continue an interrupted sweep there with
     resume=True: complete groups are kept, the others continue from their last chunk). With
     pack=N the groups of each physics preset run N at a time in one world per trial (packed.py).
     Its engine is sweep.engine (None: this machine's default, physics.default_engine).
+    overrides: the `--set KEY=VALUE` the sweep was loaded with, recorded in sweep.json (a resume
+    must give the same).
     """
     out = Path(out)
     groups = sweep.groups()
@@ -106,6 +109,9 @@ def execute_sweep(
         recorded = json.loads((out / "sweep.json").read_text())
         if (out / "sweep.toml").read_text() != source_text:
             raise RunFolderError(f"{out} was started from a different sweep file; cannot resume")
+        if recorded.get("overrides", []) != list(overrides):
+            was = " ".join(f"--set {o}" for o in recorded.get("overrides", [])) or "no --set"
+            raise RunFolderError(f"{out} was started with {was}; resume it with the same")
         if recorded.get("status") == "complete":
             raise RunFolderError(f"{out} is already complete; nothing to resume")
         if (recorded.get("pack") or 0) != pack:
@@ -134,6 +140,7 @@ def execute_sweep(
         "environment": environment(),
         "command": command_line(),
         "pack": pack,
+        "overrides": list(overrides),
         "engine": trial_config(sweep).engine,
         "resumes": [],
     }
