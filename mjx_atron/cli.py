@@ -18,6 +18,7 @@ from mjx_atron.cli_study import (
     cmd_bench,
     cmd_landscape,
     cmd_report,
+    cmd_runs,
     cmd_sweep,
     join_cluster,
     prepare_output,
@@ -434,6 +435,7 @@ COMMANDS = {
     "sweep": lambda args: cmd_sweep(args, UsageError),
     "landscape": lambda args: cmd_landscape(args, UsageError, _morphology),
     "report": lambda args: cmd_report(args, UsageError),
+    "runs": lambda args: cmd_runs(args, UsageError),
     "bench": lambda args: cmd_bench(args, UsageError),
 }
 

@@ -41,6 +41,10 @@ def add_study_commands(sub, positive, float_in) -> None:
         "trial: faster on a GPU for a few trials of many robots (docs/usage.md)",
     )
 
+    runs = sub.add_parser("runs", help="list the run and sweep folders under a folder")
+    runs.add_argument("folder", type=Path, nargs="?", default=Path("runs"),
+                      help="where to look (and up to 4 folders down)")  # fmt: skip
+
     land = sub.add_parser("landscape", help="velocity of every fixed controller of a robot")
     src = land.add_mutually_exclusive_group(required=True)
     src.add_argument("robot", nargs="?", help="a shipped robot name")
@@ -534,6 +538,15 @@ def cmd_bench(args, usage_error) -> int:
     return 0
 
 
+def cmd_runs(args, usage_error) -> int:
+    from mjx_atron.study.catalog import describe, find_runs
+
+    if not args.folder.is_dir():
+        raise usage_error(f"{args.folder} is not a folder")
+    print("\n".join(describe(find_runs(args.folder), args.folder)))
+    return 0
+
+
 def cmd_report(args, usage_error) -> int:
     from mjx_atron.analysis.report import write_report
     from mjx_atron.study.ground_truth import prepare_landscapes
@@ -578,6 +591,7 @@ __all__ = [
     "add_study_commands",
     "cmd_landscape",
     "cmd_report",
+    "cmd_runs",
     "cmd_sweep",
     "prepare_output",
 ]
