@@ -16,6 +16,7 @@ from mjx_atron.cli_study import (
     add_study_commands,
     can_write_into,
     cmd_bench,
+    cmd_export,
     cmd_landscape,
     cmd_report,
     cmd_runs,
@@ -436,6 +437,7 @@ COMMANDS = {
     "landscape": lambda args: cmd_landscape(args, UsageError, _morphology),
     "report": lambda args: cmd_report(args, UsageError),
     "runs": lambda args: cmd_runs(args, UsageError),
+    "export": lambda args: cmd_export(args, UsageError),
     "bench": lambda args: cmd_bench(args, UsageError),
 }
 

@@ -41,6 +41,13 @@ def add_study_commands(sub, positive, float_in) -> None:
         "trial: faster on a GPU for a few trials of many robots (docs/usage.md)",
     )
 
+    export = sub.add_parser("export", help="a run or sweep folder as one tidy table (CSV, Parquet)")
+    export.add_argument("folder", type=Path, help="a run or sweep folder")
+    export.add_argument("--out", type=Path, required=True,
+                        help="new .csv or .parquet file (Parquet needs pyarrow)")  # fmt: skip
+    export.add_argument("--window-min", type=positive("window", float, 10**5), default=1.0,
+                        help="minutes of periods a row averages")  # fmt: skip
+
     runs = sub.add_parser("runs", help="list the run and sweep folders under a folder")
     runs.add_argument("folder", type=Path, nargs="?", default=Path("runs"),
                       help="where to look (and up to 4 folders down)")  # fmt: skip
@@ -538,6 +545,30 @@ def cmd_bench(args, usage_error) -> int:
     return 0
 
 
+def cmd_export(args, usage_error) -> int:
+    suffix = args.out.suffix.lower()
+    if suffix not in (".csv", ".parquet"):
+        raise usage_error(f"export: --out must end in .csv or .parquet, not {args.out.name}")
+    if args.out.exists():
+        raise usage_error(f"{args.out} already exists; choose a new --out")
+    can_write_into(args.out.parent, usage_error)
+    if not args.folder.is_dir():
+        raise usage_error(f"{args.folder} is not a folder (give a run or sweep folder)")
+    from mjx_atron.analysis.export import tidy_rows, write_csv, write_parquet
+
+    rows = tidy_rows(args.folder, args.window_min)
+    if suffix == ".csv":
+        write_csv(rows, args.out)
+    else:
+        try:
+            write_parquet(rows, args.out)
+        except ImportError:
+            raise usage_error("export: Parquet needs pyarrow (pip install pyarrow); or write a "
+                              ".csv") from None  # fmt: skip
+    print(f"wrote {args.out}: {len(rows)} rows")
+    return 0
+
+
 def cmd_runs(args, usage_error) -> int:
     from mjx_atron.study.catalog import describe, find_runs
 
@@ -592,6 +623,7 @@ __all__ = [
     "cmd_landscape",
     "cmd_report",
     "cmd_runs",
+    "cmd_export",
     "cmd_sweep",
     "prepare_output",
 ]
