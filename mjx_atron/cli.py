@@ -355,14 +355,23 @@ def _clip(args):
         raise UsageError(f"{args.command}: --trial goes with --run, not --controller")
     minutes = 1.0 if args.minutes is None else args.minutes
     period_s = PERIOD_S if args.period is None else args.period
-    clip = controller_clip(morph, args.controller, minutes=minutes,
+    return controller_clip(morph, args.controller, minutes=minutes,
                            physics=args.physics or DEFAULT_PRESET, period_s=period_s)  # fmt: skip
+
+
+def _note_whole_periods(args, clip) -> None:
+    """On stderr, once every input is checked: a --controller clip's --minutes that is not a
+    whole number of periods, and the whole periods it plays instead.
+    """
+    if args.run is not None:
+        return
+    minutes = 1.0 if args.minutes is None else args.minutes
+    period_s = clip.config.period_s
     if abs(clip.n_periods * period_s - minutes * 60.0) > 1e-6:
         print(f"{args.command}: --minutes {minutes:g} is {minutes * 60.0 / period_s:.2f} periods "
               f"of {period_s:g} s; {clip.n_periods} whole "
               f"period{'s' if clip.n_periods != 1 else ''} ({clip.n_periods * period_s:g} s)",
               file=sys.stderr)  # fmt: skip
-    return clip
 
 
 def cmd_record(args) -> int:
@@ -376,6 +385,7 @@ def cmd_record(args) -> int:
         check_fps(clip, args.fps)
     except ClipError as e:
         raise UsageError(f"record: {e}") from None
+    _note_whole_periods(args, clip)
     from mjx_atron.study.progress import Bar
 
     bar = Bar(clip.n_periods, not args.quiet, f"recording {clip.morph.name}")
@@ -412,6 +422,7 @@ def cmd_render(args) -> int:
         clip = _clip(args)
         check_fps(clip, args.fps)
         check_render(clip, out, args.fps, w, h)
+        _note_whole_periods(args, clip)
         from mjx_atron.study.progress import Bar
 
         bar = Bar(clip.n_periods, not args.quiet, f"rendering {clip.morph.name}")

@@ -1,12 +1,20 @@
-"""Running the mjx-atron command in a real subprocess, and checking its one-line errors."""
+"""Running the mjx-atron command in a real subprocess (or, for commands that stop at a check,
+its main() in this process), and checking its one-line errors.
+"""
 
+import contextlib
+import fcntl
+import io
 import json
 import os
 import socket
 import subprocess
 import sys
 import time
+import warnings
 from pathlib import Path
+
+from mjx_atron.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
 # one CPU device per process: the environment of the one-process references and of each
@@ -33,6 +41,38 @@ def cli(*args, cwd=None, **env_extra):
     )
     log_time(args, time.perf_counter() - t)
     return result
+
+
+def cli_inline(*args, cwd=None):
+    """`mjx-atron ARGS` as main(ARGS) in this process, its stdout and stderr captured: for the
+    commands that end at a check or read a few files (no jit, no signals, no cluster), without a
+    new interpreter's ~5 s of imports. An exception main() lets out fails the test, as a
+    traceback would. The environment variables main() sets are put back.
+    """
+    saved = {k: os.environ.get(k) for k in ("XLA_FLAGS", "MUJOCO_GL")}
+    out, err = io.StringIO(), io.StringIO()
+    t = time.perf_counter()
+    try:
+        with (
+            contextlib.chdir(cwd or os.getcwd()),
+            contextlib.redirect_stdout(out),
+            contextlib.redirect_stderr(err),
+            warnings.catch_warnings(),
+        ):
+            warnings.simplefilter("ignore")
+            try:
+                code = main([str(a) for a in args])
+            except SystemExit as e:  # --help, --version
+                code = e.code
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+    log_time(["(in process)", *args], time.perf_counter() - t)
+    return subprocess.CompletedProcess(["mjx-atron", *map(str, args)], code, out.getvalue(),
+                                       err.getvalue())  # fmt: skip
 
 
 def log_time(args, seconds: float) -> None:
@@ -107,3 +147,28 @@ def cluster(args, n: int, scheduler: str | None = None):
         out.append(subprocess.CompletedProcess(p.args, p.returncode, stdout, stderr))
     log_time([*args, f"x{n} processes"], time.perf_counter() - t)
     return out
+
+
+def shared_folder(name: str = "") -> Path:
+    """A folder of this session's, shared by every xdist worker: beside the programs in the
+    session's compilation cache (tests/conftest.py), for what is made once and only read after.
+    """
+    folder = Path(os.environ["MJX_ATRON_CACHE_DIR"]) / "tests-once" / name
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder
+
+
+@contextlib.contextmanager
+def once_per_cache(name: str):
+    """Yields True to the first caller of this session's cache folder (every xdist worker and
+    subprocess shares it), False to the others, who wait until the first one's block is done:
+    two workers that need the same program do not compile it at once, each on half the CPU.
+    """
+    folder = shared_folder()
+    done = folder / f"{name}.done"
+    with open(folder / f"{name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # released as the file closes
+        first = not done.exists()
+        yield first
+        if first:
+            done.touch()

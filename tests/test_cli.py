@@ -8,7 +8,7 @@ import sys
 import mujoco
 import numpy as np
 import pytest
-from cli_helpers import ROOT, assert_usage_error, cli
+from cli_helpers import ROOT, assert_usage_error, cli, cli_inline
 from PIL import Image
 
 import mjx_atron
@@ -17,7 +17,7 @@ from mjx_atron.core.reference import greedy_replay_mismatches
 
 
 def test_robots_lists_the_seven_paper_robots_with_module_counts():
-    r = cli("robots")
+    r = cli_inline("robots")
     assert r.returncode == 0, r.stderr
     counts = {
         ln.split()[0]: int(ln.split()[1]) for ln in r.stdout.splitlines()[1:] if ln[:1] != "m"
@@ -69,7 +69,7 @@ def test_show_writes_a_picture_and_the_mjcf(tmp_path):
 )
 def test_run_rejects_bad_input_in_one_line(tmp_path, args, words):
     out = tmp_path / "out"
-    r = cli("run", *args, "--out", out, cwd=tmp_path)
+    r = cli_inline("run", *args, "--out", out, cwd=tmp_path)
     assert_usage_error(r, *words)
     assert not out.exists()
 
@@ -100,17 +100,19 @@ def test_run_rejects_invalid_morphology_file_naming_the_module(tmp_path):
     }
     path = tmp_path / "bad.json"
     path.write_text(json.dumps(bad))
-    r = cli("run", "--morphology", path, "--out", tmp_path / "out")
+    r = cli_inline("run", "--morphology", path, "--out", tmp_path / "out")
     assert_usage_error(r, "'a'", "'b'")
     path.write_text("{not json")
-    assert_usage_error(cli("run", "--morphology", path, "--out", tmp_path / "out"), "JSON")
+    assert_usage_error(
+        cli_inline("run", "--morphology", path, "--out", tmp_path / "out"), "JSON"
+    )
 
 
 def test_run_never_touches_an_existing_folder(tmp_path):
     out = tmp_path / "out"
     out.mkdir()
     (out / "precious.txt").write_text("keep me")
-    r = cli("run", "--robot", "two-wheeler", "--out", out)
+    r = cli_inline("run", "--robot", "two-wheeler", "--out", out)
     assert_usage_error(r, "already exists")
     assert [p.name for p in out.iterdir()] == ["precious.txt"]
     assert (out / "precious.txt").read_text() == "keep me"
@@ -119,7 +121,7 @@ def test_run_never_touches_an_existing_folder(tmp_path):
 def test_show_refuses_to_overwrite(tmp_path):
     png = tmp_path / "robot.png"
     png.write_bytes(b"old")
-    assert_usage_error(cli("show", "two-wheeler", "--out", png), "already exists")
+    assert_usage_error(cli_inline("show", "two-wheeler", "--out", png), "already exists")
     assert png.read_bytes() == b"old"
 
 
@@ -130,7 +132,8 @@ def test_run_defaults_are_the_papers_period_alpha_and_epsilon():
     assert args.physics == "realistic" and args.reward == "3d"
 
 
-def test_run_writes_a_run_folder_that_numpy_reads(tmp_path):
+@pytest.mark.slow
+def test_run_writes_a_run_folder_that_numpy_reads(tmp_path, ussr2008_run_program):
     out = tmp_path / "run"
     r = cli(
         "run",
@@ -195,7 +198,7 @@ def test_every_option_of_run_and_sweep_has_help_and_shows_its_default():
                 continue
             assert action.help, f"{name} {action.option_strings or action.dest} has no help"
             d = action.default
-            if action.option_strings and not (d is None or d is False):
+            if action.option_strings and not (d is None or d is False or d == []):
                 assert "default" in sub[name]._get_formatter()._get_help_string(action), action
         assert "default: 0.2" in text if name == "run" else "docs/sweep-format.md" in text
 

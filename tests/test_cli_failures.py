@@ -6,7 +6,7 @@ import os
 from pathlib import Path
 
 import pytest
-from cli_helpers import RUN, assert_usage_error, cli
+from cli_helpers import RUN, assert_usage_error, cli_inline
 
 # a folder even root cannot write into: sysfs refuses new entries
 UNWRITABLE = Path("/sys")
@@ -43,7 +43,7 @@ SUFFIX = {"bench": ".json", "show": ".png", "show-mjcf": ".xml", "record": ".mca
 @pytest.mark.parametrize("command", COMMANDS)
 def test_an_unwritable_output_folder_is_one_line(command):
     out = UNWRITABLE / f"mjx-atron-test{SUFFIX.get(command, '')}"
-    r = cli(*COMMANDS[command](out))
+    r = cli_inline(*COMMANDS[command](out))
     assert_usage_error(r, str(UNWRITABLE))
     assert not out.exists()
 
@@ -53,7 +53,7 @@ def test_an_output_under_a_file_is_one_line(tmp_path, command):
     blocker = tmp_path / "a-file"
     blocker.write_text("not a folder\n")
     out = blocker / f"out{SUFFIX.get(command, '')}"
-    r = cli(*COMMANDS[command](out), cwd=Path(__file__).resolve().parent.parent)
+    r = cli_inline(*COMMANDS[command](out), cwd=Path(__file__).resolve().parent.parent)
     assert_usage_error(r, str(blocker))
     assert blocker.read_text() == "not a folder\n"
 
@@ -69,7 +69,7 @@ def test_an_output_under_a_file_is_one_line(tmp_path, command):
     ],
 )
 def test_a_missing_input_is_one_line(tmp_path, args, words):
-    assert_usage_error(cli(*args, cwd=tmp_path), *words)
+    assert_usage_error(cli_inline(*args, cwd=tmp_path), *words)
 
 
 def test_resume_of_a_folder_that_does_not_exist_says_it_starts_it(tmp_path):
@@ -77,7 +77,7 @@ def test_resume_of_a_folder_that_does_not_exist_says_it_starts_it(tmp_path):
     --resume); the run is the ordinary one.
     """
     out = tmp_path / "new"
-    r = cli(*RUN, "--out", out, "--resume", "--trials", "2")
+    r = cli_inline(*RUN, "--out", out, "--resume", "--trials", "2")
     assert r.returncode == 0, r.stderr
     assert f"--resume: {out} does not exist yet; starting it" in r.stderr
     assert (out / "reward.npy").is_file()
@@ -88,9 +88,9 @@ def test_a_dry_run_on_an_existing_sweep_folder_shows_what_a_resume_would_do(tmp_
     sweep.write_text('name = "s"\nminutes = 0.05\nperiod_s = 1.0\n[[grid]]\n'
                      'robots = ["two-wheeler"]\nstrategies = ["random"]\ntrials = 2\n')  # fmt: skip
     out = tmp_path / "out"
-    r = cli("sweep", sweep, "--out", out, "--quiet")
+    r = cli_inline("sweep", sweep, "--out", out, "--quiet")
     assert r.returncode == 0, r.stderr
-    r = cli("sweep", sweep, "--out", out, "--dry-run", "--force")
+    r = cli_inline("sweep", sweep, "--out", out, "--dry-run", "--force")
     assert r.returncode == 0, r.stderr
     assert "1 cells, 2 trials" in r.stdout
     assert "a --resume would run the remaining 0 trial-periods" in r.stdout

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy import stats
 
 from mjx_atron.analysis import stats as an
 
@@ -186,8 +187,6 @@ def test_window_mean_velocity():
 
 @pytest.mark.parametrize("seed", range(5))
 def test_welch_against_scipy_and_formula(seed):
-    from scipy import stats
-
     rng = np.random.default_rng(seed)
     a = rng.normal(0.0, 1.0, 12 + seed)
     b = rng.normal(0.5, 3.0, 30 - seed)

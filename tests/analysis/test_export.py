@@ -2,7 +2,7 @@
 
 import numpy as np
 import pandas as pd
-from cli_helpers import assert_usage_error, cli
+from cli_helpers import assert_usage_error, cli_inline
 from test_report import make_sweep
 
 from mjx_atron.analysis.export import COLUMNS, tidy_rows
@@ -30,8 +30,9 @@ def test_the_table_has_a_row_per_trial_and_window_with_every_parameter(tmp_path)
               & (df.cell == run.trials[1]["cell"])]  # fmt: skip
     for _, r in mine.iterrows():
         a, b = r.window * per, min(run.reward.shape[1], (r.window + 1) * per)
-        np.testing.assert_allclose(r.velocity, np.mean(run.reward[1, a:b]) / run.period_s,
-                                   rtol=1e-6)  # (float32 arrays)
+        np.testing.assert_allclose(
+            r.velocity, np.mean(run.reward[1, a:b]) / run.period_s, rtol=1e-6
+        )  # (float32 arrays)
         assert r.controller == letters[1, b - 1] and r.periods == b - a
         assert r.strategy == run.trials[1]["strategy"] and r.alpha == run.trials[1]["alpha"]
 
@@ -40,14 +41,18 @@ def test_csv_and_parquet_round_trip_through_pandas(tmp_path):
     sweep_dir, _ = make_sweep(tmp_path)
     csv, parquet = tmp_path / "t.csv", tmp_path / "t.parquet"
     for out in (csv, parquet):
-        r = cli("export", sweep_dir, "--out", out, "--window-min", "2")
+        r = cli_inline("export", sweep_dir, "--out", out, "--window-min", "2")
         assert r.returncode == 0, r.stderr
     a, b = pd.read_csv(csv, keep_default_na=False), pd.read_parquet(parquet)
     assert len(a) == len(b) > 0 and list(a.columns) == list(b.columns) == COLUMNS
     np.testing.assert_allclose(a.velocity.to_numpy(float), b.velocity.to_numpy(float))
     assert (a.controller.astype(str) == b.controller.astype(str)).all()
-    r = cli("export", sweep_dir, "--out", tmp_path / "u.csv")  # the default: 1-minute windows
+    r = cli_inline(
+        "export", sweep_dir, "--out", tmp_path / "u.csv"
+    )  # the default: 1-minute windows
     n = len(tidy_rows(sweep_dir, 1.0))
     assert n > len(a) and r.stdout.strip() == f"wrote {tmp_path / 'u.csv'}: {n} rows", r.stdout
-    assert_usage_error(cli("export", sweep_dir, "--out", csv), "already exists")
-    assert_usage_error(cli("export", sweep_dir, "--out", tmp_path / "t.xlsx"), ".csv or .parquet")
+    assert_usage_error(cli_inline("export", sweep_dir, "--out", csv), "already exists")
+    assert_usage_error(
+        cli_inline("export", sweep_dir, "--out", tmp_path / "t.xlsx"), ".csv or .parquet"
+    )

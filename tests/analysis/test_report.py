@@ -12,9 +12,11 @@ import json
 import re
 import shutil
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from cli_helpers import assert_usage_error, cli_inline
 from scipy import stats as scipy_stats
 
 from mjx_atron.analysis import report
@@ -25,6 +27,12 @@ from mjx_atron.analysis.stats import code_to_letters
 from mjx_atron.sim.morphology import get_robot, parse_morphology
 from mjx_atron.study import ground_truth, results
 from mjx_atron.study.group import module_rows
+from mjx_atron.study.landscape import (
+    _save_checkpoint,
+    checkpoint_files,
+    checkpoint_progress,
+    sampled_codes,
+)
 from mjx_atron.study.results import RunWriter, create_run_folder, write_csv, write_json
 
 PERIOD_S = 7.0
@@ -442,8 +450,6 @@ def test_the_landscape_limit_reaches_the_landscape(tmp_path):
     """`report --landscape-limit N` samples N controllers of a robot with 3^k > N (a GPU can
     afford more than the CPU default of 729); a bad N is a usage error.
     """
-    from cli_helpers import assert_usage_error, cli
-
     sweep_dir, _ = make_sweep(tmp_path)
     for p in (sweep_dir / "landscapes").glob("landscape-quadrupedal-*"):
         p.unlink()
@@ -460,7 +466,7 @@ def test_the_landscape_limit_reaches_the_landscape(tmp_path):
     finally:
         ground_truth.compute_ground_truth = old
     assert seen and all(limit == 6561 for _, limit in seen), seen
-    r = cli("report", sweep_dir, "--out", tmp_path / "r2", "--landscape-limit", "0")
+    r = cli_inline("report", sweep_dir, "--out", tmp_path / "r2", "--landscape-limit", "0")
     assert_usage_error(r, "landscape limit")
     assert not (tmp_path / "r2").exists()
 
@@ -480,14 +486,11 @@ def test_snake_gait_rule_and_its_qualitative_status():
     assert shown[document.DIFFERS_QUALITATIVE] == 1 and shown[document.AGREES] == 3
 
 
+@pytest.mark.slow
 def test_landscapes_only_computes_the_ground_truth_of_groups_not_run_yet(tmp_path):
     """`report DIR --landscapes-only` fills DIR/landscapes from the sweep file, before the
     groups run (real physics, short periods); the report later reads them as its cache.
     """
-    from cli_helpers import assert_usage_error, cli
-
-    from mjx_atron.study.landscape import checkpoint_progress
-
     sweep_dir = tmp_path / "sweep"
     sweep_dir.mkdir()
     (sweep_dir / "sweep.toml").write_text(
@@ -496,8 +499,8 @@ def test_landscapes_only_computes_the_ground_truth_of_groups_not_run_yet(tmp_pat
     )
     write_json(sweep_dir / "sweep.json", {"format": "mjx-atron-sweep/1", "status": "running"})
     # snake-4's 81 controllers > 27: only its sample, in the checkpoint the report continues from
-    r = cli("report", sweep_dir, "--landscapes-only", "--landscape-limit", "27",
-            "--landscape-repeats", "1", "--group", "snake-4__realistic")  # fmt: skip
+    r = cli_inline("report", sweep_dir, "--landscapes-only", "--landscape-limit", "27",
+                       "--landscape-repeats", "1", "--group", "snake-4__realistic")  # fmt: skip
     assert r.returncode == 0, r.stderr
     partial = ground_truth.landscape_checkpoint(sweep_dir, "snake-4", "realistic")
     assert re.fullmatch(
@@ -509,19 +512,20 @@ def test_landscapes_only_computes_the_ground_truth_of_groups_not_run_yet(tmp_pat
     assert checkpoint_progress(partial) == (27, 27)
     assert sorted(p.name for p in (sweep_dir / "landscapes").iterdir()) == [partial.name]
     kept = partial.read_bytes()  # other settings: a usage error, and the sample is kept
-    r = cli("report", sweep_dir, "--landscapes-only", "--landscape-limit", "27", "--group",
-            "snake-4__realistic")  # fmt: skip
+    r = cli_inline("report", sweep_dir, "--landscapes-only", "--landscape-limit", "27",
+                       "--group", "snake-4__realistic")  # fmt: skip
     assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
     error = r.stderr.strip().splitlines()[-1]  # after the progress line saying what it computes
     assert error.startswith(f"error: the landscape checkpoint {partial} was started with other "
                             "settings (repeats, runs differ: it has repeats=1); it is kept: "
                             "rerun with its settings")  # fmt: skip
     assert partial.read_bytes() == kept
-    r = cli("report", sweep_dir, "--landscapes-only", "--group", "walker__realistic")
+    r = cli_inline("report", sweep_dir, "--landscapes-only", "--group", "walker__realistic")
     assert_usage_error(r, "no group walker__realistic in")
-    assert_usage_error(cli("report", sweep_dir, "--group", "snake-4__realistic"), "--group needs")
-    r = cli("report", sweep_dir, "--landscapes-only", "--landscape-limit", "27",
-            "--landscape-repeats", "1")  # fmt: skip
+    r = cli_inline("report", sweep_dir, "--group", "snake-4__realistic")
+    assert_usage_error(r, "--group needs")
+    r = cli_inline("report", sweep_dir, "--landscapes-only", "--landscape-limit", "27",
+                       "--landscape-repeats", "1")  # fmt: skip
     assert r.returncode == 0, r.stderr
     assert (
         "snake-4__realistic: 3^4 = 81 controllers > 27: its sample of 27 is computed already"
@@ -536,14 +540,16 @@ def test_landscapes_only_computes_the_ground_truth_of_groups_not_run_yet(tmp_pat
     assert not ground_truth.landscape_paths(sweep_dir, "snake-4", "realistic")[0].exists()
     assert checkpoint_progress(partial) == (27, 27)
     mtime = csv_path.stat().st_mtime_ns
-    r = cli("report", sweep_dir, "--landscapes-only", "--landscape-limit", "27",
-            "--landscape-repeats", "1")  # fmt: skip
+    r = cli_inline("report", sweep_dir, "--landscapes-only", "--landscape-limit", "27",
+                       "--landscape-repeats", "1")  # fmt: skip
     assert "two-wheeler__realistic: cached already" in r.stdout and r.returncode == 0, r.stderr
     assert csv_path.stat().st_mtime_ns == mtime
-    assert_usage_error(cli("report", sweep_dir, "--landscapes-only", "--out", tmp_path / "r"),
-                       "--landscapes-only")  # fmt: skip
-    assert_usage_error(cli("report", tmp_path, "--landscapes-only"), "not a sweep folder")
-    assert_usage_error(cli("report", sweep_dir, "--landscape-repeats", "0"), "landscape repeats")
+    r = cli_inline("report", sweep_dir, "--landscapes-only", "--out", tmp_path / "r")
+    assert_usage_error(r, "--landscapes-only")
+    r = cli_inline("report", tmp_path, "--landscapes-only")
+    assert_usage_error(r, "not a sweep folder")
+    r = cli_inline("report", sweep_dir, "--landscape-repeats", "0")
+    assert_usage_error(r, "landscape repeats")
 
 
 def test_a_running_folder_whose_later_blocks_have_no_chunk_yet_reads_as_zero_periods(tmp_path):
@@ -659,8 +665,6 @@ def test_run_writer_times_each_call_and_says_what_ran_untimed(tmp_path):
     """A folder started before calls were timed (no "calls" in its manifest) is timed from its
     next resume on, with the trial-periods done before that said to be untimed.
     """
-    from types import SimpleNamespace
-
     def chunk(k):
         return SimpleNamespace(reward=np.ones((2, k), np.float32), action=np.zeros((2, k, 3)),
                                q=np.zeros((2, k, 3, 3)), com=np.zeros((2, k, 3)),
@@ -711,8 +715,6 @@ def test_a_landscape_checkpoint_of_other_settings_is_kept_and_the_report_says_wh
     """A report that finds a checkpoint started with other settings (another --landscape-limit,
     say: hours of compute) renders without that landscape and leaves the file as it was.
     """
-    from mjx_atron.study.landscape import _save_checkpoint
-
     sweep_dir = tmp_path / "sweep"
     partial = ground_truth.landscape_checkpoint(sweep_dir, "two-wheeler", "realistic")
     partial.parent.mkdir(parents=True)
@@ -794,6 +796,7 @@ def test_a_cached_landscape_of_another_morphology_is_recomputed(tmp_path):
     assert notes["quadrupedal-4active__realistic"].startswith("read from the cache")
 
 
+@pytest.mark.slow
 def test_a_sampled_landscape_keeps_its_sample_and_adds_later_extras_with_the_same_numbers(
     tmp_path,
 ):
@@ -801,8 +804,6 @@ def test_a_sampled_landscape_keeps_its_sample_and_adds_later_extras_with_the_sam
     extras' is removed): computed again with more extras, it runs only those, and the extras
     both computations share get the same numbers (each one's headings come from its own code).
     """
-    from mjx_atron.study.landscape import checkpoint_files, checkpoint_progress, sampled_codes
-
     morph = get_robot("two-wheeler")
     sample = {code_to_letters(int(c), 3) for c in sampled_codes(3, 10)}
     outside = sorted({code_to_letters(c, 3) for c in range(27)} - sample)
@@ -862,8 +863,6 @@ def test_a_cached_landscape_of_other_settings_is_used_and_the_report_says_so(tmp
 
 
 def test_a_cached_sample_is_checked_against_the_sample_the_limit_draws():
-    from mjx_atron.study.landscape import sampled_codes
-
     codes = sampled_codes(5, 40)
     land = ground_truth.GroundTruth(
         robot="r", physics="realistic", controllers=[code_to_letters(int(c), 5) for c in codes],

@@ -60,8 +60,9 @@ namespace: dict = {}
 exec(SCRIPT, namespace)
 
 
+@pytest.mark.slow
 def test_the_exported_program_gives_the_traced_numbers_and_a_new_process_loads_it(
-    tmp_path, monkeypatch
+    tmp_path, monkeypatch, run_program
 ):
     exported = namespace["runner"]()
     assert exported.exported  # the CPU's programs go through export

@@ -10,7 +10,7 @@ from mjx_atron.sim.model import build_robot
 from mjx_atron.sim.morphology import get_robot
 
 
-def test_memory_sizing_narrows_a_block_that_does_not_fit():
+def test_memory_sizing_narrows_a_block_that_does_not_fit(run_program):
     # the program of cli_helpers.RUN (robot, period, chunk, lanes): cached by the
     # time this file's turn comes, where xdist runs the files in order
     morph = get_robot("two-wheeler")

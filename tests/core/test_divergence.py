@@ -3,6 +3,7 @@
 import jax
 import jax.numpy as jnp
 import numpy as np
+import pytest
 
 from mjx_atron.batch.runner import BatchRunner
 from mjx_atron.core.learner import stack_params, strategy_params, trial_key
@@ -11,7 +12,8 @@ from mjx_atron.sim.model import build_robot
 from mjx_atron.sim.morphology import get_robot
 
 
-def test_one_diverging_trial_is_frozen_and_the_others_are_untouched():
+@pytest.mark.slow
+def test_one_diverging_trial_is_frozen_and_the_others_are_untouched(ussr2008_run_program):
     # the runner's own programs, those of the ussr2008 groups of tests/test_reliability.py's
     # sweep (robot, preset, period, chunk of 3 periods, 8 lanes): often cached
     morph = get_robot("two-wheeler")

@@ -4,6 +4,7 @@ trials follow Algorithm 1 exactly when replayed from their recorded rewards.
 
 import jax
 import numpy as np
+import pytest
 from scipy import stats
 
 from mjx_atron.batch.runner import BatchRunner, plan_chunks
@@ -37,6 +38,7 @@ def run_batch():
     return specs, reward, action
 
 
+@pytest.mark.slow
 def test_learning_beats_random_and_greedy_trials_replay_exactly():
     specs, reward, action = run_batch()
     assert np.isfinite(reward).all() and (reward >= 0).all()

@@ -18,6 +18,9 @@ from mjx_atron.core.trial import TrialConfig
 from mjx_atron.sim.model import MOTOR_SPEED, build_mjcf, build_robot
 from mjx_atron.sim.morphology import get_robot
 from mjx_atron.sim.native import NativeSim, native_rollout
+from mjx_atron.study import pack as pack_module
+from mjx_atron.study import results as results_module
+from mjx_atron.study import sweep as sweep_module
 from mjx_atron.study.results import RunFolderError
 from mjx_atron.study.spec import pack_order, parse_sweep
 from mjx_atron.study.sweep import execute_sweep, pack_groups
@@ -80,6 +83,7 @@ def test_packed_world_moves_each_robot_as_it_moves_alone():
         assert err < 1e-6 * moved, (member.morph.name, err, moved)
 
 
+@pytest.mark.slow
 def test_members_of_a_pack_keep_their_own_streams_and_rewards():
     """Each member chooses what its own key says (the three periods of the initial phase: each
     module's random order of the actions, as alone), and the two-wheeler's rewards are the ones
@@ -133,6 +137,7 @@ SWEEP = {
 }
 
 
+@pytest.mark.slow
 def test_packed_sweep_writes_ordinary_group_folders_and_resumes_bit_identically(
     tmp_path, monkeypatch
 ):
@@ -155,12 +160,10 @@ def test_packed_sweep_writes_ordinary_group_folders_and_resumes_bit_identically(
 
     # stopped just after the pack finished, before the loop reached its second member: sweep.json
     # says both are complete (its programs are compiled already: ~12 s on the 2-core CPU)
-    import mjx_atron.study.run as run_mod
-
     def stop(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(run_mod, "describe_velocity", stop)
+    monkeypatch.setattr(sweep_module, "describe_velocity", stop)
     with pytest.raises(KeyboardInterrupt):
         execute_sweep(sweep, tmp_path / "stopped", "# pk\n", progress=False, pack=2)
     monkeypatch.undo()
@@ -172,10 +175,8 @@ def test_packed_sweep_writes_ordinary_group_folders_and_resumes_bit_identically(
     }
 
     # stop after the first chunk (the first of two), then resume: the same numbers
-    import mjx_atron.core.packed as packed_mod
-
     out = tmp_path / "out"
-    real_add = packed_mod.PackWriter.add_chunk
+    real_add = pack_module.PackWriter.add_chunk
     calls = []
 
     def add_then_die(self, block, start, records, checkpoint):
@@ -184,7 +185,7 @@ def test_packed_sweep_writes_ordinary_group_folders_and_resumes_bit_identically(
         if len(calls) == 1:
             raise KeyboardInterrupt
 
-    monkeypatch.setattr(packed_mod.PackWriter, "add_chunk", add_then_die)
+    monkeypatch.setattr(pack_module.PackWriter, "add_chunk", add_then_die)
     with pytest.raises(KeyboardInterrupt):
         execute_sweep(sweep, out, "# pk\n", progress=False, pack=2)
     monkeypatch.undo()
@@ -208,17 +209,15 @@ def test_packed_sweep_writes_ordinary_group_folders_and_resumes_bit_identically(
 
     # stopped while the pack's folders were being started: the first member has its run.json,
     # the second's folder is still empty; resume starts it in the first one's lanes
-    import mjx_atron.study.results as results_mod
-
     out = tmp_path / "out-starting"
-    real_init, made = results_mod.RunWriter.__init__, []
+    real_init, made = results_module.RunWriter.__init__, []
 
     def second_dies(self, *args, **kwargs):
         if made:
             raise KeyboardInterrupt
         made.append(real_init(self, *args, **kwargs))
 
-    monkeypatch.setattr(results_mod.RunWriter, "__init__", second_dies)
+    monkeypatch.setattr(results_module.RunWriter, "__init__", second_dies)
     with pytest.raises(KeyboardInterrupt):
         execute_sweep(sweep, out, "# pk\n", progress=False, pack=2)
     monkeypatch.undo()

@@ -9,14 +9,16 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from cli_helpers import ROOT, assert_usage_error, cli
+from cli_helpers import ROOT, assert_usage_error, cli, cli_inline
 
 from mjx_atron.core.trial import Trial, TrialConfig
 from mjx_atron.sim import physics as engine
+from mjx_atron.sim.mjx import mjx
 from mjx_atron.sim.model import build_robot
 from mjx_atron.sim.morphology import get_robot
 from mjx_atron.sim.native import native_rollout
 from mjx_atron.study.group import resume_check
+from mjx_atron.study.results import RunFolderError
 from mjx_atron.study.spec import SweepError, parse_sweep
 
 needs_warp = pytest.mark.skipif(not engine.warp_available(), reason="warp-lang not installed")
@@ -70,14 +72,13 @@ def test_a_run_resumes_only_with_the_engine_it_was_started_with(tmp_path):
     (tmp_path / "run.json").write_text(json.dumps(recorded))
     # a folder from before engines were recorded ran the jax engine
     assert resume_check(tmp_path, {"config": {"robot": "two-wheeler", "engine": "jax"}})
-    from mjx_atron.study.results import RunFolderError
 
     with pytest.raises(RunFolderError, match=r"engine='jax', not 'warp'.*\(--engine jax\)"):
         resume_check(tmp_path, {"config": {"robot": "two-wheeler", "engine": "warp"}})
 
 
 def test_bench_refuses_an_unknown_engine():
-    assert_usage_error(cli("bench", "--engine", "jax,cuda"), "unknown engine 'cuda'")
+    assert_usage_error(cli_inline("bench", "--engine", "jax,cuda"), "unknown engine 'cuda'")
 
 
 @pytest.mark.slow
@@ -96,7 +97,6 @@ def test_warp_steps_the_physics_of_native_mujoco():
     @jax.vmap
     def roll(_):
         d = trial.engine.make_data(robot.mj_model, trial.mx, 1)
-        from mjx_atron.sim.mjx import mjx
 
         d = mjx.forward(trial.mx, d)
         d = trial.run_physics(d, jnp.zeros(trial.n_modules, jnp.int32), trial.settle_steps)

@@ -51,6 +51,7 @@ def mjx_rollout(trial: Trial, period_actions):
     "robot,physics,horizon_s,atol",
     [("two-wheeler", "realistic", 3.5, 1e-3), ("quadrupedal", "ussr2008", 2.0, 1e-3)],
 )
+@pytest.mark.slow
 def test_mjx_matches_native_mujoco(robot, physics, horizon_s, atol):
     model = build_robot(get_robot(robot), physics)
     config = TrialConfig(period_s=3.5, settle_s=0.3)

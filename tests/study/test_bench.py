@@ -4,11 +4,13 @@ import json
 import os
 
 import numpy as np
-from cli_helpers import assert_usage_error, cli
+import pytest
+from cli_helpers import assert_usage_error, cli, cli_inline
 
 from mjx_atron.study.bench import overhead_line
 
 
+@pytest.mark.slow
 def test_bench_measures_mjx_and_native_mujoco_and_writes_json(tmp_path):
     out = tmp_path / "bench.json"
     # 1 s periods: a chunk of 200 steps (and as many bare ones), not the paper's 1,400
@@ -53,6 +55,6 @@ def test_the_overhead_line_says_when_bare_physics_was_slower_than_the_chunk():
 
 
 def test_bench_rejects_bad_input():
-    assert_usage_error(cli("bench", "--batches", "1,x"), "--batches")
-    assert_usage_error(cli("bench", "--robots", "tripod"), "tripod")
-    assert_usage_error(cli("bench", "--period", "0"), "--period", "> 0")
+    assert_usage_error(cli_inline("bench", "--batches", "1,x"), "--batches")
+    assert_usage_error(cli_inline("bench", "--robots", "tripod"), "tripod")
+    assert_usage_error(cli_inline("bench", "--period", "0"), "--period", "> 0")

@@ -2,7 +2,7 @@
 
 import json
 
-from cli_helpers import assert_usage_error, cli
+from cli_helpers import assert_usage_error, cli_inline
 
 from mjx_atron.study.catalog import describe, find_runs
 
@@ -39,8 +39,10 @@ def test_runs_and_sweeps_are_listed_with_their_progress(tmp_path):
 
 def test_the_command_lists_them_and_refuses_a_missing_folder(tmp_path):
     write_run(tmp_path / "a", "complete", 1, 1, command="mjx-atron run --robot walker")
-    r = cli("runs", tmp_path)
+    r = cli_inline("runs", tmp_path)
     assert r.returncode == 0 and "mjx-atron run --robot walker" in r.stdout, r.stderr
     (tmp_path / "empty").mkdir()
-    assert cli("runs", tmp_path / "empty").stdout.startswith("no run or sweep folder under")
-    assert_usage_error(cli("runs", tmp_path / "missing"), "is not a folder")
+    assert cli_inline("runs", tmp_path / "empty").stdout.startswith(
+        "no run or sweep folder under"
+    )
+    assert_usage_error(cli_inline("runs", tmp_path / "missing"), "is not a folder")

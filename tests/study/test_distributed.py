@@ -5,6 +5,7 @@ one-process reference in test_reliability.py). Real subprocesses and real files.
 
 import json
 
+import pytest
 from cli_helpers import ONE_DEVICE, RUN, assert_usage_error, cli, cluster
 from run_checks import assert_same_runs
 
@@ -25,7 +26,10 @@ trials = 13
 """
 
 
-def test_a_sweep_over_two_processes_gives_one_folder_with_the_numbers_of_one_process(tmp_path):
+@pytest.mark.slow
+def test_a_sweep_over_two_processes_gives_one_folder_with_the_numbers_of_one_process(
+    tmp_path, run_program, ussr2008_run_program
+):
     """Both groups of the sweep are dealt out in blocks: 0 and 2 to process 0, 1 and 3 (the
     partial one) to process 1. `run` deals out its blocks through the same run_group (its cluster
     test, beside its one-process reference: tests/test_reliability.py).

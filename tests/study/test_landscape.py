@@ -10,6 +10,7 @@ from mjx_atron.analysis.stats import code_to_letters
 from mjx_atron.sim.morphology import get_robot
 from mjx_atron.study.landscape import (
     CheckpointError,
+    Evaluator,
     checkpoint_files,
     checkpoint_progress,
     compute_landscape,
@@ -17,6 +18,7 @@ from mjx_atron.study.landscape import (
     letters,
     precompute_sample,
     sampled_codes,
+    warmup_actions,
     write_landscape,
 )
 
@@ -28,7 +30,8 @@ def test_controller_space_enumerates_or_samples_with_extras():
     assert not full and 50 <= len(codes) <= 51 and [2] * 12 in codes.tolist()
 
 
-def test_two_wheeler_best_controllers_drive_both_wheels_the_same_way(tmp_path):
+@pytest.mark.slow
+def test_two_wheeler_best_controllers_drive_both_wheels_the_same_way(tmp_path, landscape_program):
     morph = get_robot("two-wheeler")
     land = compute_landscape(morph, "realistic", periods=2, repeats=1, batch=8)  # as below
     write_landscape(land, morph, tmp_path)
@@ -49,7 +52,10 @@ class Interrupted(Exception):
     pass
 
 
-def test_an_interrupted_landscape_continues_to_the_numbers_of_an_uninterrupted_one(tmp_path):
+@pytest.mark.slow
+def test_an_interrupted_landscape_continues_to_the_numbers_of_an_uninterrupted_one(
+    tmp_path, landscape_program
+):
     morph, args = get_robot("two-wheeler"), dict(periods=2, repeats=1, batch=8)
     whole = compute_landscape(morph, "realistic", **args)
     partial, lines = tmp_path / "land.partial.npz", []
@@ -79,7 +85,10 @@ def test_an_interrupted_landscape_continues_to_the_numbers_of_an_uninterrupted_o
     assert resumed.controllers == whole.controllers
 
 
-def test_a_sample_computed_before_its_extras_gives_the_landscape_computed_in_one_go(tmp_path):
+@pytest.mark.slow
+def test_a_sample_computed_before_its_extras_gives_the_landscape_computed_in_one_go(
+    tmp_path, landscape_program
+):
     """A sampled landscape's sample can run before the trials that name the extras (the
     walker's, on a CPU, while its trials wait for a GPU): the landscape that then continues
     from it with the extras has the numbers of one computed in one go.
@@ -113,12 +122,11 @@ def test_a_sample_computed_before_its_extras_gives_the_landscape_computed_in_one
         precompute_sample(morph, "realistic", checkpoint=partial, **dict(args, limit=27))
 
 
+@pytest.mark.slow
 def test_a_warm_up_runs_its_actions_before_the_controller():
     """A warm-up of W periods of the controller itself gives the last periods of a run W periods
     longer without one; warm-up actions are each run's own, drawn from its code and repeat.
     """
-    from mjx_atron.study.landscape import Evaluator, warmup_actions
-
     morph = get_robot("two-wheeler")
     codes = np.array([[0, 2, 1], [0, 1, 2], [1, 1, 1]], np.int32)
     yaw = np.array([0.3, 1.1, 2.0], np.float32)

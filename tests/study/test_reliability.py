@@ -9,32 +9,48 @@ import shutil
 import signal
 import subprocess
 import sys
+import threading
 import time
 import tomllib
 
 import numpy as np
 import pytest
-from cli_helpers import ONE_DEVICE, ROOT, RUN, assert_usage_error, cli, cluster
+from cli_helpers import (
+    ONE_DEVICE,
+    ROOT,
+    RUN,
+    assert_usage_error,
+    cli,
+    cli_inline,
+    cluster,
+    once_per_cache,
+    shared_folder,
+)
 from run_checks import assert_same_runs
 
+from mjx_atron.batch import stopping
 from mjx_atron.batch.configure import MAX_CPU_DEVICES
 from mjx_atron.core.trial import TrialConfig
+from mjx_atron.sim.morphology import get_robot
 from mjx_atron.study.group import execute_group
-from mjx_atron.study.results import ARRAYS, load_run
+from mjx_atron.study.results import ARRAYS, RunWriter, load_run
 from mjx_atron.study.run import Bar
-from mjx_atron.study.spec import TrialSpec
+from mjx_atron.study.spec import TrialSpec, parse_sweep
+from mjx_atron.study.sweep import execute_sweep
 
 
-@pytest.fixture(scope="module")
-def reference(tmp_path_factory):
-    """An uninterrupted run on one device (the CLI's default is one CPU device per core), and how
-    long it took.
+@pytest.fixture(scope="session")
+def reference(run_program):
+    """An uninterrupted run on one device (the CLI's default is one CPU device per core): made
+    once for every worker of the session (the tests only read it).
     """
-    out = tmp_path_factory.mktemp("ref") / "run"
-    t = time.perf_counter()
-    r = cli(*RUN, "--out", out, **ONE_DEVICE)
-    assert r.returncode == 0, r.stderr
-    return out, time.perf_counter() - t
+    out = shared_folder("reference") / "run"
+    with once_per_cache("reference-run") as first:
+        if first:
+            shutil.rmtree(out, ignore_errors=True)  # a first try that failed half-way
+            r = cli(*RUN, "--out", out, **ONE_DEVICE)
+            assert r.returncode == 0, r.stderr
+    return out
 
 
 def start(out, *extra):
@@ -56,8 +72,9 @@ def block_periods_done(out) -> int:
     return sum(v["periods_done"] for v in blocks.values())
 
 
+@pytest.mark.slow
 def test_sigkill_at_random_moments_then_resume_gives_the_same_results(reference, tmp_path):
-    ref, _ = reference
+    ref = reference
     out = tmp_path / "run"
     rng = np.random.default_rng(7)
     total = 4 * 12  # blocks x periods
@@ -92,8 +109,9 @@ def test_sigkill_at_random_moments_then_resume_gives_the_same_results(reference,
     assert_same_runs(ref, out)
 
 
+@pytest.mark.slow
 def test_sigterm_stops_after_the_chunk_in_flight_then_resume_completes(reference, tmp_path):
-    ref, _ = reference
+    ref = reference
     out = tmp_path / "run"
     p = start(out)
     while block_periods_done(out) < 3 and p.poll() is None:
@@ -126,12 +144,13 @@ def test_sigterm_stops_after_the_chunk_in_flight_then_resume_completes(reference
     assert stopped["wall_s"] > 0 and last["wall_s"] > 0 and meta["untimed_trial_periods"] == 0
 
 
+@pytest.mark.slow
 def test_a_run_over_two_processes_gives_the_run_folder_of_one_process(reference, tmp_path):
     """`run` end to end over a cluster: 26 trials in blocks of 8 (0 and 2 to process 0, 1 and 3
     to process 1), joined into one ordinary run folder; process 0 alone prints the summary, and
     its steps/s is the cluster's (every part's steps over the slowest part's chunk time).
     """
-    one, _ = reference  # the same command in one process on one device
+    one = reference  # the same command in one process on one device
     two = tmp_path / "two"
     results = cluster([*RUN, "--out", two], 2)
     for r in results:
@@ -156,7 +175,7 @@ def test_a_scheduler_job_joins_its_cluster_without_flags(reference, tmp_path, sc
     """Under srun or mpirun every task finds the process count, its id and the coordinator in
     the scheduler's environment (jax.distributed's detection): the run of one process.
     """
-    one, _ = reference
+    one = reference
     many = tmp_path / "many"
     results = cluster([*RUN, "--out", many], n, scheduler)
     for r in results:
@@ -181,9 +200,10 @@ def test_sigterm_outside_a_run_ends_the_command_at_once(tmp_path):
     assert time.perf_counter() - t < 5.0
 
 
+@pytest.mark.slow
 def test_resume_refuses_other_settings_and_complete_runs(reference, tmp_path):
-    ref, _ = reference
-    assert_usage_error(cli(*RUN, "--out", ref, "--resume"), "already complete")
+    ref = reference
+    assert_usage_error(cli_inline(*RUN, "--out", ref, "--resume"), "already complete")
     out = tmp_path / "run"
     p = start(out)
     deadline = time.time() + 300
@@ -192,35 +212,37 @@ def test_resume_refuses_other_settings_and_complete_runs(reference, tmp_path):
     p.send_signal(signal.SIGKILL)
     p.wait()
     other = [a if a != "0.2" else "0.25" for a in RUN]
-    assert_usage_error(cli(*other, "--out", out, "--resume"), "minutes=0.2", "same settings")
+    assert_usage_error(cli_inline(*other, "--out", out, "--resume"), "minutes=0.2", "same settings")
     assert (out / "manifest.json").is_file()  # nothing was touched
 
 
+@pytest.mark.slow
 def test_existing_folder_is_kept_unless_force(reference, tmp_path):
-    ref, _ = reference
+    ref = reference
     before = (ref / "reward.npy").read_bytes()
-    assert_usage_error(cli(*RUN, "--out", ref), "already exists", "--resume")
+    assert_usage_error(cli_inline(*RUN, "--out", ref), "already exists", "--resume")
     assert (ref / "reward.npy").read_bytes() == before
     stranger = tmp_path / "mine"
     stranger.mkdir()
     (stranger / "notes.txt").write_text("precious")
-    assert_usage_error(cli(*RUN, "--out", stranger, "--force"), "not a run or sweep folder")
+    assert_usage_error(cli_inline(*RUN, "--out", stranger, "--force"), "not a run or sweep folder")
     assert (stranger / "notes.txt").read_text() == "precious"
 
 
+@pytest.mark.slow
 def test_force_replaces_a_run_folder(reference, tmp_path):
-    ref, _ = reference
+    ref = reference
     out = tmp_path / "run"
-    r = cli(*RUN[:4], "2", *RUN[5:], "--out", out)  # a smaller run there first
+    r = cli_inline(*RUN[:4], "2", *RUN[5:], "--out", out)  # a smaller run there first
     assert r.returncode == 0, r.stderr
-    r = cli(*RUN, "--out", out, "--force")
+    r = cli_inline(*RUN, "--out", out, "--force")
     assert r.returncode == 0, r.stderr
     assert_same_runs(ref, out)
     # one killed before its run.json (only trials.csv there) is a run folder to --force too
     early = tmp_path / "early"
     early.mkdir()
     shutil.copy(ref / "trials.csv", early)
-    r = cli(*RUN, "--out", early, "--force")
+    r = cli_inline(*RUN, "--out", early, "--force")
     assert r.returncode == 0, r.stderr
     assert_same_runs(ref, early)
 
@@ -230,8 +252,9 @@ def _limit_file_size():
     resource.setrlimit(resource.RLIMIT_FSIZE, (20_000, 20_000))  # run.json fits, a checkpoint not
 
 
+@pytest.mark.slow
 def test_full_disk_is_a_one_line_error_and_keeps_what_was_written(reference, tmp_path):
-    ref, _ = reference
+    ref = reference
     out = tmp_path / "run"
     env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONWARNINGS="ignore")
     r = subprocess.run(
@@ -266,12 +289,10 @@ def test_a_sweep_folder_write_that_fails_is_a_one_line_error(tmp_path):
 def test_unwritable_output_is_a_one_line_error(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("x")
-    assert_usage_error(cli(*RUN, "--out", blocker / "run"), "cannot create", str(blocker))
+    assert_usage_error(cli(*RUN, "--out", blocker / "run"), "is a file, not a folder", str(blocker))
 
 
 def _group(tmp_path, name, specs, chunk):
-    from mjx_atron.sim.morphology import get_robot
-
     out = tmp_path / name
     execute_group(out, get_robot("two-wheeler"), "realistic", TrialConfig(period_s=1.0),
                   specs, 6, chunk, {}, Bar(0, False, ""))  # fmt: skip
@@ -282,7 +303,8 @@ def spec(cell_strategy, index):
     return TrialSpec(index, "two-wheeler", cell_strategy, 0.1, 0.2, 3)
 
 
-def test_a_trial_does_not_depend_on_its_batch_neighbours_or_the_chunk_size(tmp_path):
+@pytest.mark.slow
+def test_a_trial_does_not_depend_on_its_batch_neighbours_or_the_chunk_size(tmp_path, run_program):
     alone = _group(tmp_path, "alone", [spec("accelerated", 4)], 2)
     mixed_specs = [spec("normal", i) for i in range(3)] + [spec("accelerated", i) for i in range(9)]
     mixed = _group(tmp_path, "mixed", mixed_specs, 2)  # trial 4 at block 0 lane 7 here
@@ -295,11 +317,12 @@ def test_a_trial_does_not_depend_on_its_batch_neighbours_or_the_chunk_size(tmp_p
     assert not np.array_equal(mixed.action[7], mixed.action[8])
 
 
+@pytest.mark.slow
 def test_results_do_not_depend_on_the_number_of_devices(reference, tmp_path):
     """Two CPU devices give the one-device numbers, from one compile that both devices load;
     four devices then load that compile too (the cache key names the machine, not the devices).
     """
-    ref, _ = reference
+    ref = reference
     cache = tmp_path / "cache"
 
     def programs():
@@ -339,17 +362,21 @@ trials = 2
 """
 
 
-@pytest.fixture(scope="module")
-def sweep_reference(tmp_path_factory):
-    """SWEEP run uninterrupted by the CLI: its folder."""
-    ref = tmp_path_factory.mktemp("sweep-ref") / "ref"
-    sweep = ref.parent / "tiny.toml"
-    sweep.write_text(SWEEP)
-    r = cli("sweep", sweep, "--out", ref, "--quiet")
-    assert r.returncode == 0, r.stderr
+@pytest.fixture(scope="session")
+def sweep_reference(run_program, ussr2008_run_program):
+    """SWEEP run uninterrupted by the CLI: its folder, made once for every worker."""
+    ref = shared_folder("sweep-reference") / "ref"
+    with once_per_cache("sweep-reference") as first:
+        if first:
+            shutil.rmtree(ref, ignore_errors=True)
+            sweep = ref.parent / "tiny.toml"
+            sweep.write_text(SWEEP)
+            r = cli("sweep", sweep, "--out", ref, "--quiet")
+            assert r.returncode == 0, r.stderr
     return ref
 
 
+@pytest.mark.slow
 def test_a_killed_sweep_resumes_keeping_its_complete_groups(sweep_reference, tmp_path):
     ref = sweep_reference
     sweep = tmp_path / "tiny.toml"
@@ -410,6 +437,7 @@ def test_a_killed_sweep_resumes_keeping_its_complete_groups(sweep_reference, tmp
         assert_same_runs(ref / "groups" / group, early / "groups" / group)
 
 
+@pytest.mark.slow
 def test_sigterm_in_a_groups_last_chunk_or_its_join_lets_it_finish_then_the_sweep_stops(
     sweep_reference, tmp_path, monkeypatch
 ):
@@ -418,13 +446,6 @@ def test_sigterm_in_a_groups_last_chunk_or_its_join_lets_it_finish_then_the_swee
     joined leaves that group complete, not for the next call to join, and stops the sweep
     between groups; the resumes give the uninterrupted sweep's numbers.
     """
-    import threading
-
-    from mjx_atron.batch import stopping
-    from mjx_atron.study.results import RunWriter
-    from mjx_atron.study.spec import parse_sweep
-    from mjx_atron.study.sweep import execute_sweep
-
     assert threading.current_thread() is threading.main_thread()  # SIGTERM is caught here
     ref = sweep_reference
     sweep = parse_sweep(tomllib.loads(SWEEP), "tiny.toml")
@@ -488,7 +509,8 @@ def test_sigterm_in_a_groups_last_chunk_or_its_join_lets_it_finish_then_the_swee
         assert_same_runs(ref / "groups" / group, out / "groups" / group)
 
 
-def test_a_killed_landscape_resumes_to_the_uninterrupted_one(tmp_path):
+@pytest.mark.slow
+def test_a_killed_landscape_resumes_to_the_uninterrupted_one(tmp_path, landscape_program):
     """SIGKILL after its first checkpoint, then `landscape --resume`: the same landscape.csv."""
     # the program of tests/test_landscape.py (batch 8: 4 batches of 27 runs, so 3 are left to
     # run after the first checkpoint, some seconds for the kill to land in)

@@ -1,13 +1,14 @@
 """Sweep files: validation, one batched program per robot, the sweep folder and load_run."""
 
 import json
+from pathlib import Path
 
 import jax
 import numpy as np
 import pytest
 
 import mjx_atron
-from mjx_atron.study.results import RunFolderError
+from mjx_atron.study.results import RunFolderError, command_line
 from mjx_atron.study.spec import SweepError, TrialSpec, load_sweep, parse_sweep
 from mjx_atron.study.sweep import execute_sweep
 
@@ -94,7 +95,7 @@ def test_trial_keys_depend_on_identity_only():
     assert not np.array_equal(key(a), key(c)) and not np.array_equal(key(a), key(d))
 
 
-def test_sweep_runs_every_cell_and_load_run_reads_it(tmp_path):
+def test_sweep_runs_every_cell_and_load_run_reads_it(tmp_path, run_program):
     # the program of cli_helpers.RUN (robot, period, chunk, lanes): often cached
     grid = with_(grid_epsilon=[0.0, 0.2], minutes=0.1, period_s=1.0, chunk_periods=3)
     sweep = parse_sweep(grid, "t.toml")
@@ -195,10 +196,6 @@ def test_fuzzed_grids_on_a_valid_file(grid):
 
 
 def test_the_recorded_command_reads_as_a_user_would_type_it():
-    from pathlib import Path
-
-    from mjx_atron.study.results import command_line
-
     main = str(Path(mjx_atron.__file__).with_name("__main__.py"))  # python -m mjx_atron
     assert command_line([main, "sweep", "my sweep.toml", "--out", "x"]) == (
         "mjx-atron sweep 'my sweep.toml' --out x"

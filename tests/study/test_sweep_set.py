@@ -5,7 +5,7 @@ file is, recorded in the sweep folder and required of a resume.
 import json
 
 import pytest
-from cli_helpers import assert_usage_error, cli
+from cli_helpers import assert_usage_error, cli_inline
 
 from mjx_atron.study.spec import SweepError, load_sweep
 
@@ -63,16 +63,16 @@ def test_bad_overrides_are_the_files_own_one_line_errors(sweep_file, item, words
 
 
 def test_the_command_line_records_overrides_and_a_resume_must_repeat_them(sweep_file, tmp_path):
-    assert_usage_error(cli("sweep", sweep_file, "--out", tmp_path / "x", "--set", "trials=0"),
-                       "trials must be >= 1")  # fmt: skip
-    r = cli("sweep", sweep_file, "--out", tmp_path / "x", "--set", "trials=1", "--dry-run")
-    assert r.returncode == 0 and "3 cells, 3 trials" in r.stdout, r.stdout
+    r = cli_inline("sweep", sweep_file, "--out", tmp_path / "x", "--set", "trials=0")
+    assert_usage_error(r, "trials must be >= 1")
+    r = cli_inline("sweep", sweep_file, "--out", tmp_path / "x", "--set", "trials=1", "--dry-run")
+    assert r.returncode == 0 and "4 cells, 4 trials" in r.stdout, r.stdout
     out = tmp_path / "out"
-    r = cli("sweep", sweep_file, "--out", out, "--quiet", "--set", "trials=1",
+    r = cli_inline("sweep", sweep_file, "--out", out, "--quiet", "--set", "trials=1",
             "--set", "robots=two-wheeler")  # fmt: skip
     assert r.returncode == 0, r.stderr
     manifest = json.loads((out / "sweep.json").read_text())
     assert manifest["overrides"] == ["trials=1", "robots=two-wheeler"]
     assert manifest["n_trials"] == 2 and list(manifest["groups"]) == ["two-wheeler__realistic"]
-    r = cli("sweep", sweep_file, "--out", out, "--resume", "--quiet")
+    r = cli_inline("sweep", sweep_file, "--out", out, "--resume", "--quiet")
     assert_usage_error(r, "--set trials=1 --set robots=two-wheeler", "resume it with the same")

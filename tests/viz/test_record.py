@@ -7,8 +7,14 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
-from cli_helpers import assert_usage_error, cli
+from cli_helpers import assert_usage_error, cli, cli_inline
 from mcap.reader import make_reader
+
+from mjx_atron.core.trial import TrialConfig
+from mjx_atron.sim.model import build_robot
+from mjx_atron.sim.morphology import get_robot
+from mjx_atron.sim.native import NativeSim
+from mjx_atron.study.results import load_run
 
 TOPICS = {
     "/robot": ("foxglove.SceneUpdate", "protobuf", "protobuf"),
@@ -99,8 +105,6 @@ def by_topic(messages, topic):
 
 def simulate_qpos(robot, config, action, n_periods):
     """The qpos after every step since t = 0 (index = step), from a fresh NativeSim."""
-    from mjx_atron.sim.native import NativeSim
-
     sim = NativeSim(robot, config)
     trace = [sim.data.qpos.copy()]
     sim.run(np.zeros(robot.n_modules, int), config.settle_steps(robot), trace)
@@ -170,10 +174,6 @@ def test_record_has_the_foxglove_channels_and_counts(controller_mcap):
 
 
 def test_record_poses_and_rewards_match_the_simulation(controller_mcap):
-    from mjx_atron.core.trial import TrialConfig
-    from mjx_atron.sim.model import build_robot
-    from mjx_atron.sim.morphology import get_robot
-
     robot = build_robot(get_robot("two-wheeler"), "ussr2008")
     config = TrialConfig(period_s=1.5)
     qpos, coms = simulate_qpos(robot, config, [0, 1, 2], 2)
@@ -213,9 +213,8 @@ def test_record_poses_and_rewards_match_the_simulation(controller_mcap):
     assert modules[0]["modules"][0]["q"] is None
 
 
-def test_replay_of_a_run_trial_publishes_the_recorded_numbers(tmp_path):
-    from mjx_atron.study.results import load_run
-
+@pytest.mark.slow
+def test_replay_of_a_run_trial_publishes_the_recorded_numbers(tmp_path, ussr2008_run_program):
     run_dir = tmp_path / "run"
     # the program of test_cli's run and test_reliability's ussr2008 groups (1 s periods, chunks
     # of 3, 8 lanes; the strategy, seed and trial count are arguments): often cached
@@ -226,7 +225,7 @@ def test_replay_of_a_run_trial_publishes_the_recorded_numbers(tmp_path):
     assert r.returncode == 0, r.stderr
     run = load_run(run_dir)
     out = tmp_path / "replay.mcap"
-    r = cli("record", "--run", run_dir, "--trial", 1, "--fps", 10, "--out", out, "--quiet")
+    r = cli_inline("record", "--run", run_dir, "--trial", 1, "--fps", 10, "--out", out, "--quiet")
     assert r.returncode == 0, r.stderr
     _, messages, metadata = read(out)
     rewards = [json.loads(d) for _, d in by_topic(messages, "/reward")]
@@ -260,23 +259,28 @@ def test_replay_of_a_run_trial_publishes_the_recorded_numbers(tmp_path):
     assert len(by_topic(exact_messages, "/tf")) == len(by_topic(messages, "/tf"))
     # --minutes keeps the first periods only
     short = tmp_path / "short.mcap"
-    r = cli("record", "--run", run_dir, "--minutes", "0.05", "--out", short, "--quiet")
+    r = cli_inline("record", "--run", run_dir, "--minutes", "0.05", "--out", short, "--quiet")
     assert r.returncode == 0, r.stderr
     _, messages, _ = read(short)
     rewards = [json.loads(d) for _, d in by_topic(messages, "/reward")]
     np.testing.assert_array_equal(np.float32([r["reward"] for r in rewards]), run.reward[0, :3])
     # bad replays: one line, exit 2
     bad = tmp_path / "x.mcap"
-    assert_usage_error(cli("record", "--run", run_dir, "--trial", 2, "--out", bad), "out of range")
     assert_usage_error(
-        cli("record", "--run", run_dir, "--period", 3, "--out", tmp_path / "x.mcap"), "--period"
+        cli_inline("record", "--run", run_dir, "--trial", 2, "--out", bad), "out of range"
     )
     assert_usage_error(
-        cli("record", "--run", run_dir, "--physics", "realistic", "--out", tmp_path / "x.mcap"),
+        cli_inline("record", "--run", run_dir, "--period", 3, "--out", tmp_path / "x.mcap"),
+        "--period",
+    )
+    assert_usage_error(
+        cli_inline(
+            "record", "--run", run_dir, "--physics", "realistic", "--out", tmp_path / "x.mcap"
+        ),
         "ussr2008",
     )
     assert_usage_error(
-        cli("record", "--run", run_dir, "--robot", "snake-4", "--out", tmp_path / "x.mcap"),
+        cli_inline("record", "--run", run_dir, "--robot", "snake-4", "--out", tmp_path / "x.mcap"),
         "two-wheeler",
     )
     assert not (tmp_path / "x.mcap").exists()
@@ -300,7 +304,7 @@ def test_record_bad_input_is_one_line(tmp_path, args, words):
     if "--fps" in args and "150" in args:
         args = [*args, "--physics", "ussr2008"]
     out = tmp_path / "x.mcap"
-    assert_usage_error(cli("record", *args, "--out", out), *words)
+    assert_usage_error(cli_inline("record", *args, "--out", out), *words)
     assert not out.exists()
 
 
@@ -308,13 +312,18 @@ def test_record_refuses_an_existing_file_and_a_wrong_suffix(tmp_path):
     out = tmp_path / "old.mcap"
     out.write_bytes(b"keep me")
     assert_usage_error(
-        cli("record", "--robot", "two-wheeler", "--controller", "SRL", "--out", out), "exists"
+        cli_inline("record", "--robot", "two-wheeler", "--controller", "SRL", "--out", out),
+        "exists",
     )
     assert out.read_bytes() == b"keep me"
     assert_usage_error(
-        cli("record", "--robot", "two-wheeler", "--controller", "SRL", "--out", tmp_path / "a.bag"),
+        cli_inline(
+            "record", "--robot", "two-wheeler", "--controller", "SRL", "--out", tmp_path / "a.bag"
+        ),
         ".mcap",
     )
     not_run = tmp_path / "empty"
     not_run.mkdir()
-    assert_usage_error(cli("record", "--run", not_run, "--out", tmp_path / "b.mcap"), "run.json")
+    assert_usage_error(
+        cli_inline("record", "--run", not_run, "--out", tmp_path / "b.mcap"), "run.json"
+    )

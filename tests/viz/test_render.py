@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from cli_helpers import assert_usage_error, cli
+from cli_helpers import assert_usage_error, cli, cli_inline
 from PIL import Image
 
 CLIP = ["--robot", "two-wheeler", "--controller", "LRL", "--period", "1", "--physics", "ussr2008"]
@@ -76,12 +76,12 @@ def test_mp4(tmp_path):
 )
 def test_render_bad_input_is_one_line(tmp_path, args, words):
     args = [tmp_path / a if a.startswith("x.") else a for a in args]
-    assert_usage_error(cli("render", *CLIP, *args), *words)
+    assert_usage_error(cli_inline("render", *CLIP, *args), *words)
     assert not list(tmp_path.iterdir())
 
 
 def test_render_never_overwrites(tmp_path):
     out = tmp_path / "old.png"
     out.write_bytes(b"keep me")
-    assert_usage_error(cli("render", *CLIP, "--out", out), "exists")
+    assert_usage_error(cli_inline("render", *CLIP, "--out", out), "exists")
     assert out.read_bytes() == b"keep me"
