@@ -151,8 +151,10 @@ def add_study_commands(sub, positive, float_in) -> None:
     )  # fmt: skip
     bench.add_argument("--out", type=Path, help="JSON file to write (a table goes to stdout)")
 
-    rep = sub.add_parser("report", help="convergence report of a sweep folder")
-    rep.add_argument("folder", type=Path, help="a sweep folder")
+    rep = sub.add_parser("report", help="convergence report of a sweep or run folder")
+    rep.add_argument("folder", type=Path,
+                     help="a sweep folder, or a run folder (reported as its one cell; its "
+                          "landscape goes in FOLDER/landscapes)")  # fmt: skip
     rep.add_argument("--out", type=Path, help="new folder for the report (default FOLDER/report)")
     rep.add_argument(
         "--landscape-limit",

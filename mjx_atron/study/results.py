@@ -520,6 +520,44 @@ def _select_group(sweep: SweepResults, robot: str, physics: str | None) -> Run:
     return sweep.runs[names[0]]
 
 
+def run_as_sweep(run: Run) -> SweepResults:
+    """A run folder seen as the one-cell sweep it is (`mjx-atron run` runs one: spec.RunRequest),
+    its manifest made from run.json: what a sweep's readers (the report) need of a run.
+    """
+    cfg, name = run.meta["config"], f"{run.robot}__{run.meta['config'].get('physics', '')}"
+    timing = run.meta.get("timing", {})
+    n = len(run.trials)
+    manifest = {
+        "format": "mjx-atron-sweep/1",
+        "name": run.path.name,
+        "status": run.meta.get("status"),
+        "minutes": cfg.get("minutes"),
+        "n_periods": cfg.get("n_periods"),
+        "period_s": cfg.get("period_s"),
+        "seed": cfg.get("seed"),
+        "n_trials": n,
+        "trial_hours": n * float(cfg.get("minutes") or 0.0) / 60.0,
+        "command": cfg.get("command"),
+        "environment": run.meta.get("environment"),
+        "wall_s": timing.get("wall_s"),
+        "calls": run.meta.get("calls"),
+        "groups": {name: {"folder": ".", "status": run.meta.get("status")}},
+    }
+    cells: dict[int, dict] = {}  # the cell of its trials (one for `run`), as cells.csv has it
+    for t in run.trials:
+        c = cells.setdefault(int(t.get("cell") or 0), {
+            "cell": int(t.get("cell") or 0), "robot": t["robot"],
+            "physics": t.get("physics") or cfg.get("physics"), "strategy": t["strategy"],
+            "alpha": t["alpha"], "epsilon": t["epsilon"],
+            "q_init": " ".join(f"{v:g}" for v in t.get("q_init") or []),
+            "trials": 0, "group": name,
+        })  # fmt: skip
+        c["trials"] += 1
+    manifest["groups"][name]["cells"] = sorted(cells)
+    return SweepResults(path=run.path, manifest=manifest, cells=list(cells.values()),
+                        runs={name: run})  # fmt: skip
+
+
 def load_sweep_results(path: Path) -> SweepResults:
     manifest = json.loads((path / "sweep.json").read_text())
     if manifest.get("format") != "mjx-atron-sweep/1":

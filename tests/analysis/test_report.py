@@ -552,6 +552,34 @@ def test_landscapes_only_computes_the_ground_truth_of_groups_not_run_yet(tmp_pat
     assert_usage_error(r, "landscape repeats")
 
 
+def test_a_run_folder_gets_the_report_of_its_one_cell(tmp_path):
+    """`report RUN`: a run folder is reported as the one-cell sweep it is (its landscape beside
+    it, in RUN/landscapes), with the constructed convergence times; through the command too.
+    """
+    quad = _quad_4active()
+    velocity = _landscape(4, QUAD_OPT)
+    cell = {"cell": 0, "robot": quad.name, "physics": "realistic", "strategy": "accelerated",
+            "alpha": 0.1, "epsilon": 0.2, "q_init": "0.1 0 0", "trials": 0}  # fmt: skip
+    accelerated = [(p, cn) for s, p, cn, _ in _quad_paths() if s == "accelerated"]
+    env = {"mjx_atron": "0.1.0", "python": "3.12", "platform": "cpu", "device": "cpu"}
+    rng = np.random.default_rng(0)
+    group = _write_group(tmp_path, quad, "realistic", [(0, p, "0.1 0 0") for p, _ in accelerated],
+                         {0: cell}, velocity, env, rng)  # fmt: skip
+    run_dir = tmp_path / "groups" / group
+    _write_landscape(run_dir, quad.name, "realistic", velocity, QUAD_OPT)
+    out = report.write_report(run_dir, tmp_path / "r", log=lambda m: None)
+    md = (out / "report.md").read_text()
+    assert md.startswith(f"# Run report: {run_dir.name}") and f"| run | `{run_dir.name}` |" in md
+    summary = json.loads((out / "summary.json").read_text())
+    assert [(c["strategy"], c["n_trials"]) for c in summary["cells"]] == [
+        ("accelerated", len(accelerated))
+    ]
+    got = [t["convergence_time_s"] for t in summary["trials"]]
+    assert got == [None if cn is None else (cn + 1) * PERIOD_S for _, cn in accelerated]
+    r = cli_inline("report", run_dir, "--out", tmp_path / "r2")
+    assert r.returncode == 0 and (tmp_path / "r2" / "report.html").is_file(), r.stderr
+
+
 def test_a_running_folder_whose_later_blocks_have_no_chunk_yet_reads_as_zero_periods(tmp_path):
     """A run stopped in its first round of blocks (more blocks than devices), as a sweep's next
     group is when a call ends: load_run (and so a report of the sweep) reads it with 0 periods

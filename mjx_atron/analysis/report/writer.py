@@ -20,7 +20,7 @@ from mjx_atron.analysis.report.sections import SECTIONS
 from mjx_atron.core.defaults import PERIOD_S
 from mjx_atron.core.learner import INIT_PERIODS
 from mjx_atron.study.ground_truth import TOLERANCE, ReportError, json_ready, log_to_stderr
-from mjx_atron.study.results import RunFolderError, SweepResults, load_run
+from mjx_atron.study.results import RunFolderError, SweepResults, load_run, run_as_sweep
 
 FORMAT = "mjx-atron-report/1"
 
@@ -32,9 +32,7 @@ def _load(sweep_dir: Path) -> SweepResults:
         raise ReportError(str(e)) from None
     except (OSError, json.JSONDecodeError, KeyError, ValueError) as e:
         raise ReportError(f"{sweep_dir}: cannot read the sweep folder: {e}") from None
-    if not hasattr(res, "manifest"):
-        raise ReportError(f"{sweep_dir} is a run folder, not a sweep folder (no sweep.json)")
-    return res
+    return res if isinstance(res, SweepResults) else run_as_sweep(res)
 
 
 def _cells(sweep: SweepResults) -> list[dict]:
@@ -66,7 +64,8 @@ def write_report(
     log=log_to_stderr,
     engine: str = "jax",
 ) -> Path:
-    """Write the report of a sweep folder into out_dir (default sweep_dir/report); returns it.
+    """Write the report of a sweep folder, or of a run folder (a one-cell sweep), into out_dir
+    (default sweep_dir/report); returns it.
 
     Refuses (ReportError) an out_dir that exists. Landscapes are read from, or computed into,
     sweep_dir/landscapes/ (computing runs physics with `engine`: minutes on a CPU).
@@ -109,7 +108,8 @@ def write_report(
     glance = {}
     for r in found["paper_comparison"]:
         glance[r["status"]] = glance.get(r["status"], 0) + 1
-    title = f"Sweep report: {man.get('name', sweep_dir.name)}"
+    kind = "Sweep" if (sweep_dir / "sweep.json").is_file() else "Run"
+    title = f"{kind} report: {man.get('name', sweep_dir.name)}"
     intro = [
         f"Folder `{sweep_dir}`; generated {time.strftime('%Y-%m-%d %H:%M:%S')} by "
         f"`mjx_atron.analysis.report` in {time.perf_counter() - t_start:.0f} s.",
