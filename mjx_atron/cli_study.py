@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 import sys
 from pathlib import Path
@@ -296,7 +297,7 @@ def prepare_output(args, usage_error) -> None:
         # (so that a job script can always pass --resume: the first attempt starts it)
         print(f"--resume: {out} does not exist yet; starting it", file=sys.stderr)
     if not out.exists():
-        can_write_into(out.parent, usage_error)
+        can_write_into(out.parent, usage_error, made_if_missing=True)
     if not out.exists() or args.resume:
         distributed.barrier("output checked")
         return
@@ -321,9 +322,15 @@ def prepare_output(args, usage_error) -> None:
     distributed.barrier("output cleared")
 
 
-def can_write_into(folder: Path, usage_error) -> None:
-    """Refuse, before any work, an output whose folder is missing, a file, or read-only."""
+def can_write_into(folder: Path, usage_error, made_if_missing: bool = False) -> None:
+    """Refuse, before any work, an output whose folder is a file, read-only, or missing (unless
+    made_if_missing: an output folder's missing parents are made with it, as `runs/` of
+    `--out runs/quick` on a fresh clone; then the nearest existing one must take writes).
+    """
     folder = folder if str(folder) else Path(".")
+    if made_if_missing:
+        while not folder.exists() and folder != folder.parent:
+            folder = folder.parent
     if not folder.is_dir():
         raise usage_error(f"folder {folder} does not exist" if not folder.exists()
                           else f"{folder} is a file, not a folder")  # fmt: skip
@@ -421,7 +428,7 @@ def cmd_landscape(args, usage_error, morphology_of) -> int:
         raise usage_error(f"robot {morph.name!r} has no active module")
     out = args.out or Path(f"landscape-{morph.name}-{args.physics}")
     if not out.exists():
-        can_write_into(out.parent, usage_error)
+        can_write_into(out.parent, usage_error, made_if_missing=True)
     partial = out / PARTIAL
     if args.resume and not partial.is_file():
         raise usage_error(f"--resume: {out} holds no unfinished landscape ({PARTIAL})")
@@ -602,7 +609,7 @@ def cmd_report(args, usage_error) -> int:
         raise usage_error(f"{args.folder} is not a folder (give a sweep or run folder)")
     target = args.out or args.folder / "report"
     if not target.exists():
-        can_write_into(target.parent, usage_error)
+        can_write_into(target.parent, usage_error, made_if_missing=True)
     out = write_report(
         args.folder,
         args.out,
@@ -611,6 +618,8 @@ def cmd_report(args, usage_error) -> int:
         engine=resolve_engine(args.engine),
     )
     print(f"wrote {out}/report.html, report.md, summary.json, summary.csv and figures")
+    answer = json.loads((out / "summary.json").read_text()).get("answer", [])
+    print("\n".join(answer))
     return 0
 
 

@@ -76,7 +76,7 @@ def test_resume_of_a_folder_that_does_not_exist_says_it_starts_it(tmp_path):
     """--resume on a missing folder starts the run and says so (a job script can always pass
     --resume); the run is the ordinary one.
     """
-    out = tmp_path / "new"
+    out = tmp_path / "runs" / "new"  # (runs/ is missing too: made with it)
     r = cli_inline(*RUN, "--out", out, "--resume", "--trials", "2")
     assert r.returncode == 0, r.stderr
     assert f"--resume: {out} does not exist yet; starting it" in r.stderr

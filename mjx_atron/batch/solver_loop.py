@@ -22,6 +22,10 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 import mujoco
+
+from mjx_atron.sim.mjx import mjx  # noqa: F401  (first: MJX's import, without its stdout chatter)
+
+# isort: split
 from mujoco.mjx._src import math as mjx_math
 from mujoco.mjx._src import solver as mjx_solver
 from mujoco.mjx._src.types import DisableBit, OptionJAX, SolverType

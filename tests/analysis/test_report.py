@@ -327,6 +327,24 @@ def test_files_exist_and_the_cache_is_used(built):
     assert not any("computing" in m for m in logs)
 
 
+def test_the_answer_tells_learning_against_random_and_where_the_learners_ended(built):
+    """The report's first lines (and summary.json's answer): per group, the learners' window
+    velocity against random's with its P, and the learners that ended in the optimal set.
+    """
+    _, out, _, _ = built
+    summary = json.loads((out / "summary.json").read_text())
+    answer = summary["answer"]
+    n_learning = sum(1 for s, *_ in _wheel_paths() if s != "random")
+    for physics in ("realistic", "ussr2008"):
+        mine = [line for line in answer if line.startswith(f"two-wheeler ({physics}): ")]
+        assert len(mine) == 2, answer
+        assert f"its {n_learning} learning trials moved at" in mine[0]
+        assert "its 3 random ones at" in mine[0] and mine[0].endswith(": learning beats random.")
+        assert f"{n_learning} of {n_learning} learning trials ended in the optimal set" in mine[1]
+    md = (out / "report.md").read_text().split("\n\n")
+    assert md[1 : 1 + len(answer)] == [f"**{line}**" for line in answer]
+
+
 def test_convergence_times_are_the_constructed_ones(built):
     _, out, expected, _ = built
     summary = json.loads((out / "summary.json").read_text())
@@ -576,8 +594,11 @@ def test_a_run_folder_gets_the_report_of_its_one_cell(tmp_path):
     ]
     got = [t["convergence_time_s"] for t in summary["trials"]]
     assert got == [None if cn is None else (cn + 1) * PERIOD_S for _, cn in accelerated]
-    r = cli_inline("report", run_dir, "--out", tmp_path / "r2")
-    assert r.returncode == 0 and (tmp_path / "r2" / "report.html").is_file(), r.stderr
+    r2 = tmp_path / "new" / "deeper" / "r2"  # missing parents are made, as for any output
+    r = cli_inline("report", run_dir, "--out", r2)
+    assert r.returncode == 0 and (r2 / "report.html").is_file(), r.stderr
+    assert r.stdout.splitlines()[1:] == summary["answer"] and len(summary["answer"]) == 1
+    assert summary["answer"][0].startswith(f"{quad.name} (realistic): its best fixed controller")
 
 
 def test_a_running_folder_whose_later_blocks_have_no_chunk_yet_reads_as_zero_periods(tmp_path):

@@ -101,7 +101,8 @@ def _md_cell(v) -> str:
 
 def render_markdown(doc: Doc, title: str, intro: list[str]) -> str:
     out = [f"# {title}", ""]
-    out += [*intro, ""]
+    for paragraph in intro:
+        out += [paragraph, ""]
     for b in doc.blocks:
         kind = b[0]
         if kind == "h2":

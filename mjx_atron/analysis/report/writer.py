@@ -12,6 +12,7 @@ import json
 import time
 from pathlib import Path
 
+from mjx_atron.analysis.report.answer import answer_lines
 from mjx_atron.analysis.report.comparison import load_paper_numbers
 from mjx_atron.analysis.report.context import ReportContext
 from mjx_atron.analysis.report.document import Doc, render_html, render_markdown
@@ -110,7 +111,9 @@ def write_report(
         glance[r["status"]] = glance.get(r["status"], 0) + 1
     kind = "Sweep" if (sweep_dir / "sweep.json").is_file() else "Run"
     title = f"{kind} report: {man.get('name', sweep_dir.name)}"
+    answer = answer_lines(groups)
     intro = [
+        *(f"**{line}**" for line in answer),
         f"Folder `{sweep_dir}`; generated {time.strftime('%Y-%m-%d %H:%M:%S')} by "
         f"`mjx_atron.analysis.report` in {time.perf_counter() - t_start:.0f} s.",
         "Ground truth: each robot's controller landscape; its optimal set defines convergence. "
@@ -120,6 +123,7 @@ def write_report(
     (out_dir / "report.html").write_text(render_html(doc, title, intro, out_dir, glance))
     _write_summary_csv(out_dir / "summary.csv", cell_rows)
     summary = _summary(sweep_dir, man, groups, cell_rows, found, missing, doc.figures)
+    summary["answer"] = answer
     (out_dir / "summary.json").write_text(json.dumps(json_ready(summary), indent=1) + "\n")
     log(f"report written to {out_dir} ({time.perf_counter() - t_start:.0f} s)")
     return out_dir

@@ -1,0 +1,57 @@
+"""The report's answer in a few sentences: per group, learning against random and where the
+learners ended on the ground truth (the top of the report, summary.json, and `report`'s last lines).
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+from scipy import stats
+
+from mjx_atron.analysis.report.groups import LEARNING, Group
+from mjx_atron.analysis.report.numbers import fmt_p
+
+SIGNIFICANT = 0.05  # one-sided P below which learning is said to beat random
+
+
+def answer_lines(groups: list[Group]) -> list[str]:
+    """Up to two sentences a group: its learning trials' window velocity against its random
+    trials' (one-sided Welch), and its landscape's best controller with how many learning trials
+    ended in the optimal set. Groups with neither say nothing.
+    """
+    lines = []
+    for g in groups:
+        name = f"{g.robot} ({g.physics})"
+        a, b = g.window
+        learned = [t for t in g.trials if t["strategy"] in LEARNING]
+        rnd = [t for t in g.trials if t["strategy"] == "random"]
+        vl = np.array([t["velocity"] for t in learned], float)
+        vr = np.array([t["velocity"] for t in rnd], float)
+        vl, vr = vl[np.isfinite(vl)], vr[np.isfinite(vr)]
+        if vl.size and vr.size:
+            text = (
+                f"{name}: its {vl.size} learning trials moved at {vl.mean():.4f} m/s over "
+                f"minutes {a:g}-{b:g}, its {vr.size} random ones at {vr.mean():.4f} m/s"
+            )
+            if vl.size >= 2 and vr.size >= 2:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")  # (identical samples: P is nan)
+                    p = float(stats.ttest_ind(vl, vr, equal_var=False,
+                                              alternative="greater").pvalue)  # fmt: skip
+                verdict = ("learning beats random" if p < SIGNIFICANT
+                           else "not yet told apart from random")  # fmt: skip
+                text += f" (one-sided Welch P = {fmt_p(p)}): {verdict}."
+            else:
+                text += " (too few trials for a test)."
+            lines.append(text)
+        if g.land is not None and learned:
+            best, v_best = g.land.best
+            ended = sum(bool(t["final_in_optimal"]) for t in learned)
+            opt = ", ".join(g.land.optimal_letters)
+            lines.append(
+                f"{name}: its best fixed controller is {best} at {v_best:.4f} m/s; {ended} of "
+                f"{len(learned)} learning trials ended in the optimal set ({opt}), "
+                f"{sum(t['converged'] for t in learned)} converged to it."
+            )
+    return lines
