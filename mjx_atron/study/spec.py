@@ -239,12 +239,12 @@ def parse_sweep(data: object, source: str = "<sweep>", base: Path = Path(".")) -
                 _fail(
                     source, f"{where}: unknown strategy {s!r} (choose from {', '.join(STRATEGIES)})"
                 )
-        for name, values in (("alpha", alphas), ("epsilon", epsilons)):
+        for parameter, values in (("alpha", alphas), ("epsilon", epsilons)):
             for v in values:
                 if not isinstance(v, int | float) or isinstance(v, bool):
-                    _fail(source, f"{where}: {name} must be a number, not {v!r}")
+                    _fail(source, f"{where}: {parameter} must be a number, not {v!r}")
                 try:
-                    strategies.check(name, v)
+                    strategies.check(parameter, v)
                 except ValueError as e:
                     _fail(source, f"{where}: {e}")
         q_init = grid.get("q_init")

@@ -1,6 +1,7 @@
 """Sweep files: validation, one batched program per robot, the sweep folder and load_run."""
 
 import json
+import tomllib
 from pathlib import Path
 
 import jax
@@ -205,3 +206,10 @@ def test_the_recorded_command_reads_as_a_user_would_type_it():
     )
     assert command_line(["/usr/bin/pytest", "-q"]) == "/usr/bin/pytest -q"
     assert command_line(["/x/other/__main__.py", "-q"]) == "/x/other/__main__.py -q"
+
+
+def test_the_sweep_keeps_its_name_and_the_shipped_sweeps_theirs():
+    """The name of the file (its folder's and its bar's), whatever grid keys come after it."""
+    assert parse_sweep(with_(name="mine", grid_epsilon=[0.1, 0.2]), "t.toml").name == "mine"
+    for path in sorted(Path("sweeps").glob("*.toml")):
+        assert load_sweep(path).name == tomllib.loads(path.read_text())["name"], path
