@@ -10,33 +10,45 @@ import warnings
 
 import numpy as np
 
-SUMMARY_MINUTES = 10.0  # the summary's "last minutes" (the paper's Fig. 4 uses minutes 50-60)
+SUMMARY_MINUTES = 10.0  # a run's "last minutes" where it does not reach the paper's window
+PAPER_WINDOW_MIN = (50.0, 60.0)  # the paper's Fig. 4 window (paper_numbers.json: fig4_window_min)
+
+
+def summary_window(n_periods: int, period_s: float) -> tuple[float, float]:
+    """The minutes (lo, hi] whose periods' mean velocity sums a run up, in the CLI's summary and
+    in the report alike: the paper's Fig. 4 window, minutes 50-60, where the run reaches it;
+    else its last 10 minutes, or the second half of a run shorter than 20 minutes (whole periods).
+    """
+    end = n_periods * period_s / 60.0
+    lo, hi = PAPER_WINDOW_MIN
+    if end >= hi - period_s / 60.0:
+        return lo, hi
+    window = SUMMARY_MINUTES if end >= 2 * SUMMARY_MINUTES else end / 2
+    k = max(1, int(round(window * 60.0 / period_s)))
+    return max(0, n_periods - k) * period_s / 60.0, end
+
+
+def window_periods(n_periods: int, period_s: float) -> np.ndarray:
+    """Which periods the summary window holds: those ending in its (lo, hi] minutes."""
+    lo, hi = summary_window(n_periods, period_s)
+    end_s = (np.arange(n_periods) + 1.0) * period_s
+    return (end_s > lo * 60.0 + 1e-9) & (end_s <= hi * 60.0 + 1e-9)
 
 
 def summary_velocity(reward: np.ndarray, period_s: float) -> tuple[np.ndarray, float]:
-    """(mean velocity of every trial over the summary window, the window in minutes); NaN for
-    a trial that diverged before the window.
+    """(mean velocity of every trial over the summary window, the window's length in minutes);
+    NaN for a trial that diverged before the window.
     """
-    first, window_min = summary_window(reward.shape[1], period_s)
+    lo, hi = summary_window(reward.shape[1], period_s)
+    inside = window_periods(reward.shape[1], period_s)
     with np.errstate(invalid="ignore"), warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN rows: diverged trials
-        return np.nanmean(reward[:, first:], axis=1) / period_s, window_min
-
-
-def summary_window(n_periods: int, period_s: float) -> tuple[int, float]:
-    """(first period of the summary window, its length in minutes): the last 10 minutes, or the
-    second half of a run shorter than 20 minutes.
-    """
-    minutes = n_periods * period_s / 60.0
-    window = SUMMARY_MINUTES if minutes >= 2 * SUMMARY_MINUTES else minutes / 2
-    k = max(1, int(round(window * 60.0 / period_s)))
-    return max(0, n_periods - k), k * period_s / 60.0
+        return np.nanmean(reward[:, inside], axis=1) / period_s, hi - lo
 
 
 def window_text(n_periods: int, period_s: float) -> str:
     """The summary window as the user reads it, e.g. "minutes 50-60" or "minutes 2.0-4.0"."""
-    first, _ = summary_window(n_periods, period_s)
-    a, b = first * period_s / 60.0, n_periods * period_s / 60.0
+    a, b = summary_window(n_periods, period_s)
     whole = all(abs(x - round(x)) < 1e-9 for x in (a, b))
     return f"minutes {a:.0f}-{b:.0f}" if whole else f"minutes {a:.1f}-{b:.1f}"
 

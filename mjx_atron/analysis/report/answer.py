@@ -32,7 +32,7 @@ def answer_lines(groups: list[Group]) -> list[str]:
         if vl.size and vr.size:
             text = (
                 f"{name}: its {vl.size} learning trials moved at {vl.mean():.4f} m/s over "
-                f"minutes {a:g}-{b:g}, its {vr.size} random ones at {vr.mean():.4f} m/s"
+                f"minutes {a:.1f}-{b:.1f}, its {vr.size} random ones at {vr.mean():.4f} m/s"
             )
             if vl.size >= 2 and vr.size >= 2:
                 with warnings.catch_warnings():

@@ -19,6 +19,7 @@ from mjx_atron.core.learner import INIT_PERIODS
 from mjx_atron.sim.morphology import MorphologyError, parse_morphology
 from mjx_atron.sim.presets import DEFAULT_PRESET
 from mjx_atron.study.ground_truth import TOLERANCE, GroundTruth, cached_or_computed
+from mjx_atron.study.progress import summary_window
 
 MAX_BLIP = 2  # controller changes lasting this many periods or less are censored
 # the landscape against the trials: a controller held this many periods in a row (70 s), over at
@@ -85,15 +86,11 @@ class Group:
         ]
 
 
-def velocity_window(minutes: float, n_periods: int, period_s: float, paper_window) -> tuple:
-    """The minutes whose mean velocity is compared: the paper's window where the trials reach
-    it, else as long a window at the end of the trials.
+def velocity_window(n_periods: int, period_s: float) -> tuple:
+    """The minutes whose mean velocity is compared: the CLI summary's window (the paper's
+    minutes 50-60 where the trials reach them, else their last 10 minutes or second half).
     """
-    end = n_periods * period_s / 60.0
-    lo, hi = paper_window
-    if minutes >= hi and end >= hi - period_s / 60.0:
-        return float(lo), float(hi)
-    return max(0.0, end - (hi - lo)), end
+    return summary_window(n_periods, period_s)
 
 
 def analyse_trials(g: Group) -> None:
@@ -406,8 +403,8 @@ def final_controllers(g: Group) -> list[str]:
     return sorted(set(extra))
 
 
-def build_groups(sweep, sweep_dir: Path, minutes: float, paper_window, landscape_limit: int,
-                 landscape_periods: int, landscape_repeats: int, engine: str,
+def build_groups(sweep, sweep_dir: Path, landscape_limit: int, landscape_periods: int,
+                 landscape_repeats: int, engine: str,
                  log) -> tuple[list[Group], list[str]]:  # fmt: skip
     """The sweep's recorded groups, each with its ground truth (read from sweep_dir/landscapes or
     computed into it) and its trials analysed, in the paper's robot order; and a line for each
@@ -434,7 +431,7 @@ def build_groups(sweep, sweep_dir: Path, minutes: float, paper_window, landscape
             morph=morph,
             n_periods=n_periods,
             period_s=run.period_s,
-            window=velocity_window(minutes, n_periods, run.period_s, paper_window),
+            window=velocity_window(n_periods, run.period_s),
         )
         if run.meta.get("status") != "complete":
             missing.append(

@@ -86,9 +86,8 @@ def write_report(
 
     # groups: runs, morphologies, landscapes, per-trial analysis
     groups, missing = build_groups(
-        sweep, sweep_dir, minutes, paper["fig4_window_min"]["value"], landscape_limit,
-        landscape_periods, landscape_repeats, engine, log,
-    )  # fmt: skip
+        sweep, sweep_dir, landscape_limit, landscape_periods, landscape_repeats, engine, log
+    )
     for gname, info in man.get("groups", {}).items():
         if gname not in sweep.runs:
             missing.append(

@@ -19,10 +19,8 @@ def _window_text(groups, minutes, paper) -> tuple[str, bool]:
     if len(wins) == 1:
         a, b = wins.pop()
         text = f"minutes {a:.3g}-{b:.3g}"
-        if a == 0:
-            text += " (the whole trial)"
     else:
-        text = "the last 10 minutes of each group"
+        text = "the last 10 minutes (or second half) of each group"
     return text, minutes >= hi
 
 
@@ -37,8 +35,9 @@ def velocity_section(ctx: ReportContext) -> Section:
     else:
         doc.p(
             f"Mean velocity over {text} ± 1 sd over trials. The sweep's trials last {minutes:g} "
-            f"min, shorter than the paper's 60, so the window is the last 10 minutes (or the whole "
-            "trial) instead of the paper's minutes 50-60."
+            f"min, shorter than the paper's 60, so the window is the last 10 minutes (the second "
+            "half of trials shorter than 20 minutes) instead of the paper's minutes 50-60, as in "
+            "the summary the sweep printed."
         )
     out = []
     doc.summary["fig4"] = out
