@@ -9,6 +9,7 @@ from mjx_atron.analysis.report.document import Section
 from mjx_atron.analysis.report.figures import fig_bars
 from mjx_atron.analysis.report.groups import main_trials, robot_order, strategy_order
 from mjx_atron.analysis.report.numbers import fmt_num, mean_ci, mean_sd
+from mjx_atron.study.progress import window_text
 
 TITLE = "6. Velocity per robot and strategy"
 
@@ -17,8 +18,7 @@ def _window_text(groups, minutes, paper) -> tuple[str, bool]:
     lo, hi = paper["fig4_window_min"]["value"]
     wins = {g.window for g in groups}
     if len(wins) == 1:
-        a, b = wins.pop()
-        text = f"minutes {a:.3g}-{b:.3g}"
+        text = window_text(groups[0].n_periods, groups[0].period_s)  # as the sweep printed it
     else:
         text = "the last 10 minutes (or second half) of each group"
     return text, minutes >= hi
