@@ -211,5 +211,7 @@ def test_the_recorded_command_reads_as_a_user_would_type_it():
 def test_the_sweep_keeps_its_name_and_the_shipped_sweeps_theirs():
     """The name of the file (its folder's and its bar's), whatever grid keys come after it."""
     assert parse_sweep(with_(name="mine", grid_epsilon=[0.1, 0.2]), "t.toml").name == "mine"
-    for path in sorted(Path("sweeps").glob("*.toml")):
+    shipped = sorted((Path(__file__).resolve().parents[2] / "sweeps").glob("*.toml"))
+    assert len(shipped) >= 3
+    for path in shipped:
         assert load_sweep(path).name == tomllib.loads(path.read_text())["name"], path
