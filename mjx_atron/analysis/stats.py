@@ -55,6 +55,7 @@ Statistics
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Iterable
 
 import numpy as np
@@ -401,6 +402,14 @@ def welch(a, b) -> tuple[float, float, float]:
     """Welch's unequal-variance t test: (t, df, two-sided p) from scipy.stats.ttest_ind."""
     r = stats.ttest_ind(np.asarray(a, float), np.asarray(b, float), equal_var=False)
     return float(r.statistic), float(r.df), float(r.pvalue)
+
+
+def welch_greater(a, b) -> float:
+    """One-sided Welch P that a's mean exceeds b's (nan where a test cannot be made)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # (identical or one-value samples: P is nan)
+        return float(stats.ttest_ind(np.asarray(a, float), np.asarray(b, float), equal_var=False,
+                                     alternative="greater").pvalue)  # fmt: skip
 
 
 def welch_manual(a, b) -> tuple[float, float, float]:

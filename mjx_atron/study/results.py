@@ -207,9 +207,17 @@ def trial_periods_written(folder: Path) -> int | None:
         blocks = json.loads((folder / MANIFEST).read_text()).get("blocks", {})
     except (OSError, ValueError):
         return 0
-    lanes = int(meta.get("lanes") or n_trials or 1)
-    return sum(int(info["periods_done"]) * (min(n_trials, (int(b) + 1) * lanes) - int(b) * lanes)
-               for b, info in blocks.items())  # fmt: skip
+    return blocks_trial_periods(blocks, n_trials, int(meta.get("lanes") or n_trials or 1))
+
+
+def blocks_trial_periods(blocks: dict, n_trials: int, lanes: int) -> int:
+    """Periods a manifest's blocks have written, summed over their real trials (the last block's
+    padding lanes not counted).
+    """
+    return sum(
+        int(info.get("periods_done", 0)) * (min(n_trials, (int(b) + 1) * lanes) - int(b) * lanes)
+        for b, info in blocks.items()
+    )
 
 
 def folder_holds_only(path: Path, names: set[str]) -> bool:
@@ -330,10 +338,7 @@ class RunWriter:
 
     def trial_periods_done(self) -> int:
         """Periods written so far, summed over the real trials of every block."""
-        return sum(
-            self.periods_done(b) * (self.block_trials(b)[1] - self.block_trials(b)[0])
-            for b in range(self.n_blocks)
-        )
+        return blocks_trial_periods(self.manifest["blocks"], self.n_trials, self.lanes)
 
     def checkpoint_path(self, block: int) -> Path | None:
         info = self.manifest["blocks"].get(str(block))

@@ -195,6 +195,10 @@ def test_welch_against_scipy_and_formula(seed):
     np.testing.assert_allclose([t, p], [ref.statistic, ref.pvalue], rtol=1e-12)
     np.testing.assert_allclose([t, df, p], an.welch_manual(a, b), rtol=1e-10)
     assert 0 < p < 1 and min(a.size, b.size) - 1 <= df <= a.size + b.size - 2
+    # one-sided: half the two-sided P on the side of the difference, the rest on the other
+    greater, less = an.welch_greater(a, b), an.welch_greater(b, a)
+    assert greater == pytest.approx(p / 2 if t > 0 else 1 - p / 2, rel=1e-10)
+    assert greater + less == pytest.approx(1.0, rel=1e-12)
 
 
 def test_bootstrap_ci_contains_mean_and_shrinks():

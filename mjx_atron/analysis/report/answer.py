@@ -4,13 +4,11 @@ learners ended on the ground truth (the top of the report, summary.json, and `re
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
-from scipy import stats
 
 from mjx_atron.analysis.report.groups import LEARNING, Group
 from mjx_atron.analysis.report.numbers import fmt_p
+from mjx_atron.analysis.stats import welch_greater
 
 SIGNIFICANT = 0.05  # one-sided P below which learning is said to beat random
 
@@ -35,10 +33,7 @@ def answer_lines(groups: list[Group]) -> list[str]:
                 f"minutes {a:.1f}-{b:.1f}, its {vr.size} random ones at {vr.mean():.4f} m/s"
             )
             if vl.size >= 2 and vr.size >= 2:
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore")  # (identical samples: P is nan)
-                    p = float(stats.ttest_ind(vl, vr, equal_var=False,
-                                              alternative="greater").pvalue)  # fmt: skip
+                p = welch_greater(vl, vr)
                 verdict = ("learning beats random" if p < SIGNIFICANT
                            else "not yet told apart from random")  # fmt: skip
                 text += f" (one-sided Welch P = {fmt_p(p)}): {verdict}."

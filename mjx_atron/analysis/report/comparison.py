@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import json
 import math
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -67,10 +66,7 @@ def _greater(a, b) -> tuple[float, str]:
     """One-sided Welch P that a's mean exceeds b's, and the claim's status: agrees when it does
     significantly, differs when b's exceeds a's significantly, else inconclusive.
     """
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        p = float(stats.ttest_ind(a, b, equal_var=False, alternative="greater").pvalue)
-        p_rev = float(stats.ttest_ind(a, b, equal_var=False, alternative="less").pvalue)
+    p, p_rev = an.welch_greater(a, b), an.welch_greater(b, a)
     return p, AGREES if p < 0.05 else DIFFERS if p_rev < 0.05 else INCONCLUSIVE
 
 

@@ -86,13 +86,6 @@ class Group:
         ]
 
 
-def velocity_window(n_periods: int, period_s: float) -> tuple:
-    """The minutes whose mean velocity is compared: the CLI summary's window (the paper's
-    minutes 50-60 where the trials reach them, else their last 10 minutes or second half).
-    """
-    return summary_window(n_periods, period_s)
-
-
 def analyse_trials(g: Group) -> None:
     """Each trial's window velocity, censored controller path, convergence and final controller."""
     run = g.run
@@ -431,7 +424,7 @@ def build_groups(sweep, sweep_dir: Path, landscape_limit: int, landscape_periods
             morph=morph,
             n_periods=n_periods,
             period_s=run.period_s,
-            window=velocity_window(n_periods, run.period_s),
+            window=summary_window(n_periods, run.period_s),  # the CLI summary's window
         )
         if run.meta.get("status") != "complete":
             missing.append(

@@ -46,7 +46,8 @@ def setup_section(ctx: ReportContext) -> Section:
         (g.run.meta.get("environment") for g in groups if g.run.meta.get("environment")), {}
     )
     rows = [
-        ["sweep" if toml.is_file() else "run", f"`{man.get('name', '?')}`"
+        ["sweep" if (Path(sweep.path) / "sweep.json").is_file() else "run",
+         f"`{man.get('name', '?')}`"
          + (f": {desc}" if desc else "")],  # fmt: skip
         ["status", str(man.get("status", "?"))],
         [
