@@ -25,16 +25,26 @@ Blip censoring (``censor_blips``)
 Transition
     A change of the censored preferred controller between periods t-1 and t, reported at period t
     with its size: the number of modules whose action differs (Hamming distance of the digits).
-Convergence period (``convergence_period``)
+Convergence (``first_entry_convergence``, the paper's: its sections 3.1-3.3)
+    The first period at which the censored preferred controller enters the optimal set in a run
+    of periods inside it (moves within the set allowed) that lasts at least ``hold`` periods
+    (HOLD_PERIODS = 10 by default); -1 if there is none. Later fallbacks out of the set are
+    allowed and counted: each later run outside the set (after censoring, so each lasted more
+    than max_blip periods) is one fallback. An entry fewer than ``hold`` periods before the end
+    of the trial does not count: it cannot be told from a blip.
+Convergence at the end (``convergence_period``, the stricter rule)
     The first period from which the censored preferred controller is in the optimal set for the
     rest of the trial (moves within the optimal set are allowed); -1 if the censored controller
     is not in the optimal set at the end. Because censoring uses controller runs, leaving the set
-    for <= max_blip periods (through any controllers, each of them a blip) does not count.
+    for <= max_blip periods (through any controllers, each of them a blip) does not count. A
+    trial converged by the first rule that fell back out of the set at the end is not converged
+    by this one; one that entered the set in its last ``hold`` periods is converged only by this.
 Convergence time
     ``(period + 1) * period_s``: the time at the end of the convergence period (NaN if -1).
 Transitions before convergence (``transitions_before_convergence``, the paper's Table 1)
     The transitions at periods <= the convergence period (so the transition into the optimal set
-    counts), per trial; by default only converged trials are counted.
+    counts), per trial, by either rule (``rule``: AT_END by default, or FIRST_ENTRY); by default
+    only converged trials are counted.
 Executed controller (``executed_codes``)
     The controller the modules actually ran in period t (the recorded actions, exploration
     included), as a code like the preferred one.
@@ -71,6 +81,12 @@ from mjx_atron.sim.actions import (
     letters_to_code,
 )
 
+# the two convergence rules (the module's docstring defines them)
+FIRST_ENTRY = "first_entry"  # the paper's: first entry held HOLD_PERIODS, fallbacks allowed
+AT_END = "at_end"  # the stricter: in the set from that period to the end of the trial
+CONVERGENCE_RULES = (FIRST_ENTRY, AT_END)
+HOLD_PERIODS = 10  # periods a first entry must be held to count as the paper's convergence
+
 __all__ = [
     "LETTERS",
     "PERIOD_S",
@@ -80,6 +96,10 @@ __all__ = [
     "code_to_letters",
     "codes_to_digits",
     "controller_codes",
+    "AT_END",
+    "CONVERGENCE_RULES",
+    "FIRST_ENTRY",
+    "HOLD_PERIODS",
     "convergence_period",
     "first_entry_convergence",
     "convergence_time_s",
@@ -234,13 +254,14 @@ def _first_entry_1d(censored: np.ndarray, opt: np.ndarray, hold: int) -> tuple[i
     return -1, 0
 
 
-def first_entry_convergence(seq_codes, optimal_set, hold: int = 10, max_blip: int = 2):
-    """The paper's convergence (its sections 3.1-3.3): the first period at which the censored
-    controller (blips of up to max_blip periods absorbed) enters the optimal set and then stays
-    in it for at least `hold` periods (an entry fewer than `hold` periods before the end does not
-    count: it cannot be told from a blip); later fallbacks out of the set are allowed and
-    counted. Returns (period, fallbacks), arrays over
-    the leading axes; period -1 (and 0 fallbacks) where the trial never converges so.
+def first_entry_convergence(seq_codes, optimal_set, hold: int = HOLD_PERIODS, max_blip: int = 2):
+    """The paper's convergence (its sections 3.1-3.3; the module's docstring): the first period
+    at which the censored controller (runs of up to max_blip periods absorbed) enters the optimal
+    set in a stay of at least `hold` periods, and the fallbacks out of the set after it.
+
+    Returns (period, fallbacks), ints for one trial or arrays over the leading axes; period -1
+    (and 0 fallbacks) where no entry is held `hold` periods, an entry fewer than `hold` periods
+    before the end included.
     """
     if hold < 1:
         raise ValueError(f"hold must be >= 1 period, not {hold}")
@@ -267,21 +288,32 @@ def transitions_before_convergence(
     max_blip: int = 2,
     converged_only: bool = True,
     start: int = 0,
+    rule: str = AT_END,
+    hold: int = HOLD_PERIODS,
 ) -> dict:
     """Table 1 over trials (trials, periods): transitions per trial and fractions by size.
 
-    Counts the transitions at periods <= each trial's convergence period. With converged_only,
+    Counts the transitions at periods <= each trial's convergence period, by `rule` (AT_END, or
+    FIRST_ENTRY with entries held `hold` periods: see the module's docstring). With converged_only,
     trials that never converge are left out; otherwise all their transitions count. Periods
     before ``start`` (e.g. the initial phase) are dropped first. Returns a dict: n_trials,
     n_converged, n_counted, per_trial (transitions of each counted trial), mean, sd (ddof=1),
     n_transitions, size_counts {k: count} and fractions {k: share} for k = 1..n_active.
     """
+    if rule not in CONVERGENCE_RULES:
+        raise ValueError(f"rule must be one of {', '.join(CONVERGENCE_RULES)}, not {rule!r}")
+    if hold < 1:
+        raise ValueError(f"hold must be >= 1 period, not {hold}")
     codes = np.asarray(seq_codes, dtype=np.int64)
     codes = codes.reshape(-1, codes.shape[-1])[:, start:]
     opt = optimal_codes(optimal_set, n_active)
     per_trial, sizes, n_converged = [], [], 0
     for row in codes:
-        conv = _convergence_1d(censor_blips(row, max_blip), opt)
+        censored = censor_blips(row, max_blip)
+        if rule == FIRST_ENTRY:
+            conv = _first_entry_1d(censored, opt, hold)[0]
+        else:
+            conv = _convergence_1d(censored, opt)
         n_converged += conv >= 0
         if conv < 0 and converged_only:
             continue

@@ -4,7 +4,9 @@ The folder has the layout sweep.py writes (sweep.json, cells.csv, groups/ROBOT__
 folders written by results.RunWriter) plus cached landscapes, so write_report never simulates.
 Each trial's Q is built so that its preferred controller follows a planned path: it enters the
 optimal set at a known period, with blips that censoring must ignore and one fallback that it
-must not.
+must not (the paper's convergence allows it and counts it; the stricter one waits for the return
+after it). The random trials' preferred controllers enter the optimal set too, while what they
+run (and are rewarded for) stays slow: they must get no convergence.
 """
 
 import csv
@@ -42,7 +44,9 @@ QUAD_OPT = ("LRLR", "RLRL", "RRLL", "LLRR")
 WHEEL_OPT = ("SLR", "SRL")
 QUAD_NORMAL_CONV = [240, 260, 280, 300]
 QUAD_ACCEL_CONV = [150, 160, 170, None]
-WHEEL_CONV = {"normal": [12, 20, 3], "accelerated": [5, 8, 40]}
+WHEEL_LATE = N_PERIODS - 5  # an entry too late to be held 10 periods: converged at the end only
+WHEEL_CONV = {"normal": [12, 20, 3, WHEEL_LATE], "accelerated": [5, 8, 40]}
+RANDOM_ENTERS = 100  # where the random trials' preferred controller enters the optimal set
 
 
 @dataclass
@@ -52,6 +56,23 @@ class Record:
     q: np.ndarray
     com: np.ndarray
     diverged: np.ndarray
+
+
+@dataclass
+class Expected:
+    """A synthetic trial's right answers: convergence times (s) by the paper's rule and at the
+    end (None: not converged), transitions to convergence (None: not checked), fallbacks.
+    """
+
+    time_s: float | None
+    n_transitions: int | None
+    at_end_s: float | None
+    fallbacks: int | None
+    learner: bool = True
+
+
+def _time(period):
+    return None if period is None else (period + 1) * PERIOD_S
 
 
 def _landscape(k: int, optimal) -> dict:
@@ -103,38 +124,45 @@ def _path(segments, n=N_PERIODS) -> list[str]:
 
 
 def _quad_paths():
-    """(strategy, path, expected convergence period or None, transitions to convergence)."""
+    """(strategy, path, expected convergence period or None, transitions to convergence, the
+    convergence period at the end or None, fallbacks after convergence).
+    """
     trials = []
     for i, cn in enumerate(QUAD_NORMAL_CONV):
         seg = [(0, "SSSS"), (cn - 90, "LSSS"), (cn - 60, "LRSS"), (cn - 30, "LRLS"), (cn, "LRLR")]
         path = _path(seg)
-        expected, n_tr = cn, 4
+        at_end, n_tr, fallbacks = cn, 4, 0
         if i == 0:  # a 1-period blip before and a 2-period excursion after: both censored
             path[cn - 75] = "RRRR"
             path[cn + 50 : cn + 52] = ["LRLS"] * 2
-        if i == 1:  # a 3-period fallback is real: convergence comes after it (2 more moves)
-            path[cn + 40 : cn + 43] = ["LRLS"] * 3
-            expected, n_tr = cn + 43, 6
+        if i == 1:  # a 3-period fallback is real: the paper's convergence keeps its first entry
+            path[cn + 40 : cn + 43] = ["LRLS"] * 3  # and counts it; at the end: after it
+            at_end, fallbacks = cn + 43, 1
         if i == 2:  # one extra 1-step move before converging, within the optimal set after
             path[cn - 10 : cn] = ["LRLL"] * 10
             path[cn + 100 :] = ["RLRL"] * (N_PERIODS - cn - 100)
             n_tr = 5
-        trials.append(("normal", path, expected, n_tr))
+        trials.append(("normal", path, cn, n_tr, at_end, fallbacks))
     for cn in QUAD_ACCEL_CONV:
         if cn is None:
-            trials.append(("accelerated", _path([(0, "SSSS"), (40, "LLLL")]), None, None))
+            trials.append(("accelerated", _path([(0, "SSSS"), (40, "LLLL")]), None, None, None, 0))
             continue
         seg = [(0, "SSSS"), (cn - 60, "RSSS"), (cn - 30, "RLSS"), (cn, "RLRL")]
-        trials.append(("accelerated", _path(seg), cn, 3))
+        trials.append(("accelerated", _path(seg), cn, 3, cn, 0))
     return trials
 
 
 def _wheel_paths():
+    """(strategy, alpha, epsilon, preferred path, expected convergence period or None, the path
+    run or None where it is the preferred one).
+    """
     trials = []
     rng = np.random.default_rng(1)
     init = ["RRR", "LLL", "SSS"]  # the initial phase: ignored by the report
     for _ in range(3):
-        trials.append(("random", 0.1, 1.0, init + _path([(0, "SSS"), (200, "RSS")])[3:], None))
+        preferred = init + _path([(0, "SSS"), (RANDOM_ENTERS, WHEEL_OPT[0])])[3:]
+        run = init + _path([(0, "SSS"), (200, "RSS")])[3:]
+        trials.append(("random", 0.1, 1.0, preferred, None, run))
     for strategy, convs in WHEEL_CONV.items():
         for alpha in (0.1, 0.5):
             for cn in convs:
@@ -142,7 +170,7 @@ def _wheel_paths():
                 seg = [(0, start_c), (cn, WHEEL_OPT[int(rng.integers(2))])]
                 if cn <= 3:
                     seg = [(0, WHEEL_OPT[0])]
-                trials.append((strategy, alpha, 0.2, init + _path(seg)[3:], cn))
+                trials.append((strategy, alpha, 0.2, init + _path(seg)[3:], cn, None))
     return trials
 
 
@@ -155,23 +183,28 @@ def _q_of(path, active, n_modules) -> np.ndarray:
 
 
 def _write_group(sweep_dir, morph, physics, trials, cells_of, velocity, env, rng):
-    """trials: (cell, path, q_init); writes groups/ROBOT__PHYSICS with RunWriter."""
+    """trials: (cell, preferred path, q_init[, path run]); writes groups/ROBOT__PHYSICS with
+    RunWriter: each trial runs (and is rewarded for) its preferred path unless it has one of its
+    own to run.
+    """
     group = f"{morph.name}__{physics}"
     folder = create_run_folder(sweep_dir / "groups" / group)
     active = np.flatnonzero(morph.active)
     n = len(trials)
-    q = np.stack([_q_of(p, active, morph.n_modules) for _, p, _ in trials])
-    v = np.array([[velocity[c] for c in p] for _, p, _ in trials])
+    q = np.stack([_q_of(t[1], active, morph.n_modules) for t in trials])
+    run = [t[3] if len(t) > 3 and t[3] is not None else t[1] for t in trials]
+    v = np.array([[velocity[c] for c in p] for p in run])
     reward = ((v + rng.normal(0, 0.001, v.shape)) * PERIOD_S).astype(np.float32)
     rec = Record(
         reward=reward,
-        action=q.argmax(-1).astype(np.int8),
+        action=np.stack([_q_of(p, active, morph.n_modules) for p in run]).argmax(-1).astype(
+            np.int8),
         q=q,
         com=np.zeros((n, N_PERIODS, 3), np.float32),
         diverged=np.zeros((n, N_PERIODS), bool),
     )
     specs = []
-    for i, (cell, _, q_init) in enumerate(trials):
+    for i, (cell, _, q_init, *_) in enumerate(trials):
         c = cells_of[cell]
         specs.append(
             {
@@ -241,33 +274,37 @@ def make_sweep(tmp_path):
     qt = _quad_paths()
     c_norm = cell(quad.name, "realistic", "normal", 0.1, 0.2, "0.1 0 0", 4)
     c_acc = cell(quad.name, "realistic", "accelerated", 0.1, 0.2, "0.1 0 0", 4)
-    rows = [(c_norm if s == "normal" else c_acc, p, "0.1 0 0") for s, p, _, _ in qt]
+    rows = [(c_norm if s == "normal" else c_acc, p, "0.1 0 0") for s, p, *_ in qt]
     by = {c["cell"]: c for c in cells}
     g = _write_group(sweep_dir, quad, "realistic", rows, by, quad_v, env, rng)
     groups[g] = [c_norm, c_acc]
-    for i, (s, _, cn, ntr) in enumerate(qt):
+    for i, (s, _, cn, ntr, at_end, fallbacks) in enumerate(qt):
         cid = c_norm if s == "normal" else c_acc
         index = sum(1 for x in rows[:i] if x[0] == cid)
-        expected[(g, cid, index)] = (None if cn is None else (cn + 1) * PERIOD_S, ntr)
+        expected[(g, cid, index)] = Expected(_time(cn), ntr, _time(at_end), fallbacks)
 
     wheel_v = _landscape(3, WHEEL_OPT)
     for physics in ("realistic", "ussr2008"):
         _write_landscape(sweep_dir, wheel.name, physics, wheel_v, WHEEL_OPT)
         wt = _wheel_paths()
         ids = {}
-        for s, a, e, _, _ in wt:
+        for s, a, e, *_ in wt:
             if (s, a) not in ids:
                 ids[(s, a)] = cell(wheel.name, physics, s, a, e, "", 0)
-        for s, a, _, _, _ in wt:
+        for s, a, *_ in wt:
             cells[ids[(s, a)]]["trials"] += 1
-        rows = [(ids[(s, a)], p, "") for s, a, _, p, _ in wt]
+        rows = [(ids[(s, a)], p, "", run) for s, a, _, p, _, run in wt]
         by = {c["cell"]: c for c in cells}
         g = _write_group(sweep_dir, wheel, physics, rows, by, wheel_v, env, rng)
         groups[g] = sorted(set(ids.values()))
-        for i, (s, a, _, _, cn) in enumerate(wt):
+        for i, (s, a, _, _, cn, _) in enumerate(wt):
             cid = ids[(s, a)]
             index = sum(1 for x in rows[:i] if x[0] == cid)
-            expected[(g, cid, index)] = (None if cn is None else (cn + 1) * PERIOD_S, None)
+            if s == "random":  # not a learner: no convergence by either rule
+                expected[(g, cid, index)] = Expected(None, None, None, None, learner=False)
+                continue
+            first = None if cn == WHEEL_LATE else cn  # (too late to be held HOLD_PERIODS)
+            expected[(g, cid, index)] = Expected(_time(first), None, _time(cn), 0)
 
     write_csv(sweep_dir / "cells.csv", list(cells[0]), cells)
     (sweep_dir / "sweep.toml").write_text('name = "synthetic"\ndescription = "test sweep"\n')
@@ -346,31 +383,45 @@ def test_the_answer_tells_learning_against_random_and_where_the_learners_ended(b
 
 
 def test_convergence_times_are_the_constructed_ones(built):
+    """Both rules per trial (the paper's first entry, the stricter at the end), none for random
+    trials; per cell, both columns in summary.json and summary.csv.
+    """
     _, out, expected, _ = built
     summary = json.loads((out / "summary.json").read_text())
     got = {(t["group"], t["cell"], t["index"]): t for t in summary["trials"]}
     assert set(got) == set(expected)
-    for key, (time_s, n_tr) in expected.items():
+    for key, want in expected.items():
         t = got[key]
-        assert t["convergence_time_s"] == time_s, (key, t["convergence_time_s"], time_s)
-        assert t["converged"] == (time_s is not None)
-        if n_tr is not None:
-            assert t["n_transitions_to_convergence"] == n_tr, key
+        assert t["convergence_time_s"] == want.time_s, (key, t["convergence_time_s"], want)
+        assert t["convergence_at_end_time_s"] == want.at_end_s, (key, t, want)
+        assert t["fallbacks"] == want.fallbacks, key
+        if want.learner:
+            assert t["converged"] == (want.time_s is not None), key
+            assert t["converged_at_end"] == (want.at_end_s is not None), key
+        else:
+            assert t["converged"] is None and t["converged_at_end"] is None, key
+            assert t["convergence_period"] is None and t["final_in_optimal"] is None, key
+        if want.n_transitions is not None:
+            assert t["n_transitions_to_convergence"] == want.n_transitions, key
     # per cell: mean of the constructed convergence times of the converged trials
     cells = {c["cell"]: c for c in summary["cells"]}
-    normal = [(c + 1) * PERIOD_S for c in QUAD_NORMAL_CONV]
-    normal[1] += 43 * PERIOD_S  # the fallback
+    normal = [(c + 1) * PERIOD_S for c in QUAD_NORMAL_CONV]  # the paper's: the first entries
     assert cells[0]["convergence_s_mean"] == pytest.approx(np.mean(normal))
-    assert cells[0]["converged_fraction"] == 1.0
+    assert cells[0]["converged_fraction"] == 1.0 and cells[0]["n_with_fallbacks"] == 1
+    normal[1] += 43 * PERIOD_S  # at the end: after the fallback
+    assert cells[0]["convergence_at_end_s_mean"] == pytest.approx(np.mean(normal))
+    assert cells[0]["converged_at_end_fraction"] == 1.0
     assert cells[1]["converged_fraction"] == 0.75
     assert cells[1]["convergence_s_mean"] == pytest.approx(np.mean([151, 161, 171]) * PERIOD_S)
+    first = [(c + 1) * PERIOD_S for c in QUAD_NORMAL_CONV]
     lo, hi = cells[0]["convergence_s_ci_lo"], cells[0]["convergence_s_ci_hi"]
-    assert min(normal) <= lo <= np.mean(normal) <= hi <= max(normal)
-    assert cells[0]["transitions_mean"] == pytest.approx(np.mean([4, 6, 5, 4]))
+    assert min(first) <= lo <= np.mean(first) <= hi <= max(first)
+    assert cells[0]["transitions_mean"] == pytest.approx(np.mean([4, 4, 5, 4]))
     with open(out / "summary.csv", newline="") as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == len(summary["cells"])
-    assert float(rows[0]["convergence_s_mean"]) == pytest.approx(np.mean(normal))
+    assert float(rows[0]["convergence_s_mean"]) == pytest.approx(np.mean(first))
+    assert float(rows[0]["convergence_at_end_s_mean"]) == pytest.approx(np.mean(normal))
 
 
 def test_table1_counts_censored_transitions(built):
@@ -378,10 +429,11 @@ def test_table1_counts_censored_transitions(built):
     summary = json.loads((out / "summary.json").read_text())
     quad = [t for t in summary["transitions"] if t["robot"] == "quadrupedal-4active"]
     normal = next(t for t in quad if t["strategy"] == "normal")
-    assert sorted(normal["per_trial"]) == [4, 4, 5, 6]
-    # all moves are 1-step except none: every planned change differs in one module, save the
-    # fallback's return (LRLS -> LRLR is 1-step too)
-    assert normal["size_counts"] == {"1": 19, "2": 0, "3": 0, "4": 0}
+    # up to the paper's convergence (the first held entry): the fallback and its return after it
+    # are not counted
+    assert sorted(normal["per_trial"]) == [4, 4, 4, 5]
+    # all moves are 1-step: every planned change differs in one module
+    assert normal["size_counts"] == {"1": 17, "2": 0, "3": 0, "4": 0}
     acc = next(t for t in quad if t["strategy"] == "accelerated")
     assert acc["n_counted"] == 3 and acc["per_trial"] == [3, 3, 3]
 
@@ -578,7 +630,7 @@ def test_a_run_folder_gets_the_report_of_its_one_cell(tmp_path):
     velocity = _landscape(4, QUAD_OPT)
     cell = {"cell": 0, "robot": quad.name, "physics": "realistic", "strategy": "accelerated",
             "alpha": 0.1, "epsilon": 0.2, "q_init": "0.1 0 0", "trials": 0}  # fmt: skip
-    accelerated = [(p, cn) for s, p, cn, _ in _quad_paths() if s == "accelerated"]
+    accelerated = [(p, cn) for s, p, cn, *_ in _quad_paths() if s == "accelerated"]
     env = {"mjx_atron": "0.1.0", "python": "3.12", "platform": "cpu", "device": "cpu"}
     rng = np.random.default_rng(0)
     group = _write_group(tmp_path, quad, "realistic", [(0, p, "0.1 0 0") for p, _ in accelerated],

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mjx_atron.analysis.report.groups import LEARNING, Group
+from mjx_atron.analysis.report.groups import HOLD_PERIODS, LEARNING, Group
 from mjx_atron.analysis.report.numbers import fmt_p
 from mjx_atron.analysis.stats import welch_greater
 
@@ -16,7 +16,8 @@ SIGNIFICANT = 0.05  # one-sided P below which learning is said to beat random
 def answer_lines(groups: list[Group]) -> list[str]:
     """Up to two sentences a group: its learning trials' window velocity against its random
     trials' (one-sided Welch), and its landscape's best controller with how many learning trials
-    ended in the optimal set. Groups with neither say nothing.
+    ended in the optimal set (converged at the end) and how many converged by the paper's rule.
+    Groups with neither say nothing.
     """
     lines = []
     for g in groups:
@@ -47,6 +48,7 @@ def answer_lines(groups: list[Group]) -> list[str]:
             lines.append(
                 f"{name}: its best fixed controller is {best} at {v_best:.4f} m/s; {ended} of "
                 f"{len(learned)} learning trials ended in the optimal set ({opt}), "
-                f"{sum(t['converged'] for t in learned)} converged to it."
+                f"{sum(bool(t['converged']) for t in learned)} converged to it by the paper's "
+                f"rule (a first entry held {HOLD_PERIODS} periods)."
             )
     return lines

@@ -1,7 +1,10 @@
 """The comparison with the paper: each figure it gives for its simulations beside the sweep's.
 
 The paper's numbers, each with its source, are in ``paper_numbers.json`` beside this file. Each
-row of the comparison gets a status (``document.AGREES``, ``DIFFERS``, ...) from a test.
+row of the comparison gets a status (``document.AGREES``, ``DIFFERS``, ...) from a test. Every
+convergence number is by the paper's rule (the trial records' ``converged``: the first entry
+into the optimal set held HOLD_PERIODS periods, fallbacks allowed), as the paper measured it;
+the rows say how many trials were still in the set at the end beside it.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ from mjx_atron.analysis.report.document import (
     NOT_COMPARABLE,
 )
 from mjx_atron.analysis.report.groups import (
+    HOLD_PERIODS,
     LEARNING,
     Group,
     ground_truth_doubt,
@@ -142,9 +146,14 @@ class Comparison:
         return hits[0] if hits else None
 
     def conv(self, g: Group, rows) -> np.ndarray:
+        """The convergence times (s) of the trials converged by the paper's rule."""
         return np.array(
             [g.trials[r]["convergence_time_s"] for r in rows if g.trials[r]["converged"]]
         )
+
+    def at_end(self, g: Group, rows) -> int:
+        """How many of the trials were in the optimal set at the end (the stricter rule)."""
+        return sum(bool(g.trials[r]["converged_at_end"]) for r in rows)
 
     @property
     def length_note(self) -> str:
@@ -202,7 +211,9 @@ class Comparison:
                     label,
                     physics,
                     f"{value} (n {pn[key]['n']})",
-                    f"{fmt_num(m, 0)} (sd {fmt_num(s, 0)}), {c.size}/{len(rows)} converged",
+                    f"{fmt_num(m, 0)} (sd {fmt_num(s, 0)}), {c.size}/{len(rows)} converged "
+                    f"(first entry held {HOLD_PERIODS} periods; {self.at_end(g, rows)} in the set "
+                    "at the end)",
                     f"{m - value:+.0f} s" if c.size else "-",
                     test,
                     self.limit(status),
@@ -438,13 +449,14 @@ class Comparison:
         """
         others = [r for r in self.paper["seven_robots"]["value"] if r != "snake-4"]
         present = [r for r in others if r in by_robot and by_robot[r].land is not None]
-        n_trials, converged = 0, []
+        n_trials, converged, at_end = 0, [], 0
         for r in present:
             g = by_robot[r]
             for s in LEARNING:
                 rows = self.main_rows(g, s)
                 n_trials += len(rows)
                 converged += self.conv(g, rows).tolist()
+                at_end += self.at_end(g, rows)
         partial = len(present) < len(others)
         why = ""
         if partial:
@@ -455,14 +467,15 @@ class Comparison:
         # only the rows that count convergence to the landscapes' optimal sets carry the doubt
         doubt = ground_truth_doubt([by_robot[r] for r in present])
         note = "; ".join(x for x in (why, self.length_note, doubt) if x)
-        self.rows.append(
-            self._nonsnake_converged_row(physics, len(converged), n_trials, partial, why, note)
-        )
+        self.rows.append(self._nonsnake_converged_row(physics, len(converged), n_trials, at_end,
+                                                      partial, why, note))  # fmt: skip
         self.rows.append(self._nonsnake_mean_row(physics, converged, partial, why, note))
 
-    def _nonsnake_converged_row(self, physics, k: int, n: int, partial: bool, why: str,
-                                note: str) -> dict:  # fmt: skip
-        """The k of n trials that converged against the paper's 115 of 120 (Fisher exact)."""
+    def _nonsnake_converged_row(self, physics, k: int, n: int, at_end: int, partial: bool,
+                                why: str, note: str) -> dict:  # fmt: skip
+        """The k of n trials that converged (the paper's rule) against the paper's 115 of 120
+        (Fisher exact); at_end of them were still in the set at the end.
+        """
         ref = self.paper["nonsnake_converged"]
         label = "six non-snake robots: trials converged within 60 min"
         if n == 0:
@@ -483,7 +496,8 @@ class Comparison:
             label,
             physics,
             f"{ref['value']}/{ref['of']} ({fmt_pct(ref['value'] / ref['of'])})",
-            f"{k}/{n} ({fmt_pct(k / n)}; Wilson 95% {fmt_pct(lo)}-{fmt_pct(hi)})",
+            f"{k}/{n} ({fmt_pct(k / n)}; Wilson 95% {fmt_pct(lo)}-{fmt_pct(hi)}); first entry "
+            f"held {HOLD_PERIODS} periods; in the set at the end {at_end}/{n}",
             f"{100 * (k / n - ref['value'] / ref['of']):+.0f} points",
             f"Fisher exact vs {ref['value']}/{ref['of']}: P = {fmt_p(p)}",
             status,
@@ -628,8 +642,9 @@ class Comparison:
                 label,
                 physics,
                 f"{ref} (strategy not stated)",
-                f"{fmt_num(m, 0)} (sd {fmt_num(s, 0)}), {c.size}/{len(rows)} converged, both "
-                "strategies",
+                f"{fmt_num(m, 0)} (sd {fmt_num(s, 0)}), {c.size}/{len(rows)} converged (first "
+                f"entry held {HOLD_PERIODS} periods; {self.at_end(g, rows)} in the set at the "
+                "end), both strategies",
                 f"{m - ref:+.0f} s" if c.size else "-",
                 test,
                 self.limit(status),

@@ -20,6 +20,7 @@ from matplotlib.ticker import MaxNLocator
 from mjx_atron.analysis import stats as an
 from mjx_atron.analysis.report.groups import (
     HELD_PERIODS,
+    HOLD_PERIODS,
     MAX_BLIP,
     Group,
     robot_order,
@@ -31,6 +32,7 @@ from mjx_atron.study.ground_truth import safe_name
 DPI = 100
 COLOURS = {"random": "#7f7f7f", "normal": "#1f77b4", "accelerated": "#d62728"}
 PAIR_ORDER = ("LL", "SL", "RL", "RS", "SS", "LS", "LR", "SR", "RR")  # the paper's Fig. 2b axes
+RULE = f"convergence: first entry into the optimal set held {HOLD_PERIODS} periods (the paper's)"
 
 
 def _figure(w: float, h: float, nrows: int = 1, ncols: int = 1, **kw):
@@ -131,7 +133,7 @@ def fig_velocity_map(g: Group, paths: dict, out_dir: Path) -> str:
         )
     ax.set_title(
         f"{g.robot} ({g.physics}): velocity of every controller, preferred-controller paths\n"
-        f"stars: optimal set; circle: first controller after start, square: last"
+        f"stars: optimal set; circle: first controller after start, square: last\n{RULE}"
     )
     fig.tight_layout()
     return _save(fig, out_dir, f"s3-map-{safe_name(g.name)}.png")
@@ -273,13 +275,14 @@ def fig_traces(g: Group, picks: dict, out_dir: Path) -> str:
                 color="#2ca02c",
                 ls="--",
                 lw=1.2,
-                label=f"converged ({t['convergence_time_s'] / 60:.1f} min)",
+                label=f"converged ({t['convergence_time_s'] / 60:.1f} min, first entry held "
+                f"{HOLD_PERIODS} periods)",
             )
         conv = (
             "not converged"
             if not t["converged"]
             else f"converged at {t['convergence_time_s']:.0f} s"
-        )
+        ) + ("; in the optimal set at the end" if t["converged_at_end"] else "")
         ax.set_title(
             f"{strategy}, trial {t['index']} (cell {t['cell']}): {conv}, final controller "
             f"{t['final_controller']}",
@@ -289,7 +292,8 @@ def fig_traces(g: Group, picks: dict, out_dir: Path) -> str:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
     axes[-1, 0].set_xlabel("time (min)")
-    fig.suptitle(f"{g.robot} ({g.physics}): reward traces of the median-convergence trials")
+    fig.suptitle(f"{g.robot} ({g.physics}): reward traces of the median-convergence trials; "
+                 f"{RULE}", fontsize=10)  # fmt: skip
     fig.tight_layout()
     return _save(fig, out_dir, f"s4-traces-{safe_name(g.name)}.png")
 
@@ -364,7 +368,7 @@ def fig_mean_velocity(g: Group, main: dict, out_dir: Path) -> str:
     ax.legend(fontsize=8, loc="lower right")
     ax.set_title(
         f"{g.robot} ({g.physics}): mean over trials, per minute (band ± 1 s.e.m.); "
-        f"bars: convergence time mean ± sd",
+        f"bars: convergence time mean ± sd\n{RULE}",
         fontsize=10,
     )
     fig.tight_layout()
@@ -411,7 +415,8 @@ def fig_heatmaps(g: Group, strategy: str, cells: list[dict], out_dir: Path) -> s
     fig, axes = _figure(11.0, 0.5 * len(alphas) + 3.4, ncols=2)
     for ax, data, label, cmap in (
         (axes[0, 0], vel, "final velocity (m/s)", "viridis"),
-        (axes[0, 1], conv, "mean convergence time (min)", "magma_r"),
+        (axes[0, 1], conv, f"mean convergence time (min), first entry held {HOLD_PERIODS}",
+         "magma_r"),  # fmt: skip
     ):
         im = ax.imshow(data, cmap=cmap, origin="lower", aspect="auto")
         fig.colorbar(im, ax=ax, label=label)

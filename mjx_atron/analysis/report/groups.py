@@ -1,9 +1,13 @@
 """The sweep's (robot, physics) groups analysed: ground truth, trials, cells, landscape check.
 
-Convergence is as in ``mjx_atron.analysis.stats``: the first period from which the censored
-preferred controller (blips of MAX_BLIP periods or less absorbed) stays in the landscape's
-optimal set. Trials without an explicit initial Q skip the initial phase (one period per action)
-before controllers are read.
+Convergence is by the two rules of ``mjx_atron.analysis.stats``, on the censored preferred
+controller (blips of MAX_BLIP periods or less absorbed) against the landscape's optimal set:
+``converged`` / ``convergence_*`` the paper's (the first entry held HOLD_PERIODS periods,
+fallbacks allowed and counted), ``converged_at_end`` / ``convergence_at_end_*`` the stricter
+(in the set from then to the end). Only learning trials have either: a random trial's preferred
+controller is never what it runs, so its convergence fields are None (NaN in a cell's row).
+Trials without an explicit initial Q skip the initial phase (one period per action) before
+controllers are read.
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ from mjx_atron.study.ground_truth import TOLERANCE, GroundTruth, cached_or_compu
 from mjx_atron.study.progress import summary_window
 
 MAX_BLIP = 2  # controller changes lasting this many periods or less are censored
+HOLD_PERIODS = an.HOLD_PERIODS  # a first entry held this long is the paper's convergence
 # the landscape against the trials: a controller held this many periods in a row (70 s), over at
 # least this many such periods, is compared with its landscape velocity
 HELD_PERIODS = 10
@@ -119,12 +124,9 @@ def analyse_trials(g: Group) -> None:
             "final_in_optimal": None,
             "final_landscape_velocity": float("nan"),
             "final_share_of_best": float("nan"),
-            "converged": False,
-            "convergence_period": -1,
-            "convergence_time_s": float("nan"),
             "transitions": [],
             "n_transitions": 0,
-            "n_transitions_to_convergence": -1,
+            **_no_convergence(learner=t["strategy"] in LEARNING and opt is not None),
         }
         if row.size:
             censored = an.censor_blips(row, MAX_BLIP)
@@ -135,21 +137,56 @@ def analyse_trials(g: Group) -> None:
             rec["n_transitions"] = len(tr)
             rec["initial_controller"] = an.code_to_letters(int(censored[0]), g.k)
             if opt is not None:
-                conv = an.convergence_period(row, opt, MAX_BLIP)
-                rec["final_in_optimal"] = bool(np.isin(final, opt))
                 rec["final_landscape_velocity"] = float(g.land.velocity_of(final))
                 rec["final_share_of_best"] = (
                     rec["final_landscape_velocity"] / g.land.best[1]
                     if g.land.best[1] > 0
                     else float("nan")
                 )
-                if conv >= 0:
-                    rec["converged"] = True
-                    rec["convergence_period"] = int(conv + start)
-                    rec["convergence_time_s"] = an.convergence_time_s(conv + start, g.period_s)
-                    rec["n_transitions_to_convergence"] = sum(1 for x in tr if x[0] <= conv + start)
+                if t["strategy"] in LEARNING:  # (a random trial's preferred controller never ran)
+                    rec["final_in_optimal"] = bool(np.isin(final, opt))
+                    rec |= _convergence(row, opt, start, tr, g.period_s)
         g.trials.append(rec)
     g.check = landscape_check(g)
+
+
+def _no_convergence(learner: bool) -> dict:
+    """A trial's convergence fields before (or without) its analysis: not converged where it is a
+    learner with a landscape, None (no figure) where it is not.
+    """
+    no = False if learner else None
+    return {
+        "converged": no,
+        "convergence_period": -1 if learner else None,
+        "convergence_time_s": float("nan"),
+        "fallbacks": 0 if learner else None,
+        "n_transitions_to_convergence": -1 if learner else None,
+        "converged_at_end": no,
+        "convergence_at_end_period": -1 if learner else None,
+        "convergence_at_end_time_s": float("nan"),
+    }
+
+
+def _convergence(row, opt, start: int, tr: list, period_s: float) -> dict:
+    """A learning trial's convergence by both rules (periods absolute: `row` starts at `start`)."""
+    first, fallbacks = an.first_entry_convergence(row, opt, HOLD_PERIODS, MAX_BLIP)
+    at_end = an.convergence_period(row, opt, MAX_BLIP)
+    out = _no_convergence(learner=True)
+    if first >= 0:
+        out |= {
+            "converged": True,
+            "convergence_period": int(first + start),
+            "convergence_time_s": an.convergence_time_s(first + start, period_s),
+            "fallbacks": int(fallbacks),
+            "n_transitions_to_convergence": sum(1 for x in tr if x[0] <= first + start),
+        }
+    if at_end >= 0:
+        out |= {
+            "converged_at_end": True,
+            "convergence_at_end_period": int(at_end + start),
+            "convergence_at_end_time_s": an.convergence_time_s(at_end + start, period_s),
+        }
+    return out
 
 
 def main_cells(cells: list[dict], strategy: str) -> list[int]:
@@ -189,7 +226,9 @@ def typical_trials(g: Group, rows: list[int], count: int) -> list[int]:
 
 
 def transition_table(g: Group, rows: list[int]) -> dict | None:
-    """Table 1 of some trials: their transitions up to convergence (None without a landscape)."""
+    """Table 1 of some trials: their transitions up to the paper's convergence (the first entry
+    held HOLD_PERIODS periods); None without a landscape.
+    """
     if g.land is None or not rows or g.codes is None:
         return None
     starts = {g.trials[r]["start_period"] for r in rows}
@@ -199,14 +238,17 @@ def transition_table(g: Group, rows: list[int]) -> dict | None:
     if g.codes.shape[1] <= start:
         return None
     res = an.transitions_before_convergence(
-        g.codes[rows], g.k, g.land.optimal_codes, MAX_BLIP, converged_only=True, start=start
-    )
+        g.codes[rows], g.k, g.land.optimal_codes, MAX_BLIP, converged_only=True, start=start,
+        rule=an.FIRST_ENTRY, hold=HOLD_PERIODS,
+    )  # fmt: skip
     res["per_trial"] = res["per_trial"].tolist()
     return res
 
 
 def cell_summary(g: Group | None, cell: dict) -> dict:
-    """One cell's row of summary.csv: velocity, convergence and transitions of its trials."""
+    """One cell's row of summary.csv: velocity, convergence (both rules) and transitions of its
+    trials; the convergence and final-controller columns are NaN for a random cell (CSV_COLUMNS).
+    """
     base = {
         "cell": cell["cell"],
         "group": cell["group"],
@@ -221,40 +263,62 @@ def cell_summary(g: Group | None, cell: dict) -> dict:
     if g is None:
         return base | {"note": "group not run"}
     rows = g.rows(cells={cell["cell"]})
-    v = np.array([g.trials[r]["velocity"] for r in rows], float)
-    conv = np.array([g.trials[r]["convergence_time_s"] for r in rows if g.trials[r]["converged"]])
-    tr = transition_table(g, rows)
+    trials = [g.trials[r] for r in rows]
+    v = np.array([t["velocity"] for t in trials], float)
     vm, vs = mean_sd(v)
-    cm, cs = mean_sd(conv)
-    known = g.land is not None
-    return base | {
+    out = base | {
         "n_trials": len(rows),
         "velocity_mean": vm,
         "velocity_sd": vs,
         "velocity_ci_lo": mean_ci(v)[0],
         "velocity_ci_hi": mean_ci(v)[1],
-        "n_converged": int(conv.size) if known else None,
-        "converged_fraction": conv.size / len(rows) if rows and known else float("nan"),
+        "window_min": list(g.window),
+    }
+    if g.land is None or not rows or cell["strategy"] not in LEARNING:
+        return out | {k: None if k.startswith("n_") else float("nan") for k in CONVERGENCE_COLUMNS}
+    first = np.array([t["convergence_time_s"] for t in trials if t["converged"]])
+    end = np.array([t["convergence_at_end_time_s"] for t in trials if t["converged_at_end"]])
+    tr = transition_table(g, rows)
+    cm, cs = mean_sd(first)
+    em, es = mean_sd(end)
+    return out | {
+        "n_converged": int(first.size),
+        "converged_fraction": first.size / len(rows),
         "convergence_s_mean": cm,
         "convergence_s_sd": cs,
-        "convergence_s_ci_lo": mean_ci(conv)[0],
-        "convergence_s_ci_hi": mean_ci(conv)[1],
+        "convergence_s_ci_lo": mean_ci(first)[0],
+        "convergence_s_ci_hi": mean_ci(first)[1],
+        "n_with_fallbacks": sum(1 for t in trials if t["converged"] and t["fallbacks"]),
+        "n_converged_at_end": int(end.size),
+        "converged_at_end_fraction": end.size / len(rows),
+        "convergence_at_end_s_mean": em,
+        "convergence_at_end_s_sd": es,
         "transitions_mean": tr["mean"] if tr else float("nan"),
         "transitions_sd": tr["sd"] if tr else float("nan"),
-        "final_optimal_fraction": (
-            float(np.mean([bool(g.trials[r]["final_in_optimal"]) for r in rows]))
-            if rows and known
-            else float("nan")
-        ),
-        "final_share_median": (
-            float(np.median([g.trials[r]["final_share_of_best"] for r in rows]))
-            if rows and known
-            else float("nan")
-        ),
-        "window_min": list(g.window),
+        "final_optimal_fraction": float(np.mean([bool(t["final_in_optimal"]) for t in trials])),
+        "final_share_median": float(np.median([t["final_share_of_best"] for t in trials])),
     }
 
 
+# summary.csv's columns of convergence and final controllers, by the paper's rule first: what the
+# report's text ("Convergence, two rules") defines; NaN (empty) for random cells
+CONVERGENCE_COLUMNS = [
+    "n_converged",  # learning trials with a first entry into the optimal set held HOLD_PERIODS
+    "converged_fraction",
+    "convergence_s_mean",  # of those trials: (the first entry's period + 1) * period_s
+    "convergence_s_sd",
+    "convergence_s_ci_lo",
+    "convergence_s_ci_hi",
+    "n_with_fallbacks",  # converged trials that left the set (for more than MAX_BLIP) after
+    "n_converged_at_end",  # the stricter rule: in the optimal set from then to the end
+    "converged_at_end_fraction",
+    "convergence_at_end_s_mean",  # (the period from which it stayed + 1) * period_s
+    "convergence_at_end_s_sd",
+    "transitions_mean",  # Table 1: transitions up to the paper's convergence, converged trials
+    "transitions_sd",
+    "final_optimal_fraction",  # the censored final controller in the optimal set (= at the end)
+    "final_share_median",  # its landscape velocity as a share of the best
+]
 CSV_FIELDS = [
     "cell",
     "group",
@@ -269,16 +333,7 @@ CSV_FIELDS = [
     "velocity_sd",
     "velocity_ci_lo",
     "velocity_ci_hi",
-    "n_converged",
-    "converged_fraction",
-    "convergence_s_mean",
-    "convergence_s_sd",
-    "convergence_s_ci_lo",
-    "convergence_s_ci_hi",
-    "transitions_mean",
-    "transitions_sd",
-    "final_optimal_fraction",
-    "final_share_median",
+    *CONVERGENCE_COLUMNS,
 ]
 
 

@@ -16,7 +16,14 @@ from mjx_atron.analysis.report.answer import answer_lines
 from mjx_atron.analysis.report.comparison import load_paper_numbers
 from mjx_atron.analysis.report.context import ReportContext
 from mjx_atron.analysis.report.document import Doc, render_html, render_markdown
-from mjx_atron.analysis.report.groups import CSV_FIELDS, MAX_BLIP, Group, build_groups, cell_summary
+from mjx_atron.analysis.report.groups import (
+    CSV_FIELDS,
+    HOLD_PERIODS,
+    MAX_BLIP,
+    Group,
+    build_groups,
+    cell_summary,
+)
 from mjx_atron.analysis.report.sections import SECTIONS
 from mjx_atron.core.defaults import PERIOD_S
 from mjx_atron.core.learner import INIT_PERIODS
@@ -24,6 +31,17 @@ from mjx_atron.study.ground_truth import TOLERANCE, ReportError, json_ready, log
 from mjx_atron.study.results import RunFolderError, SweepResults, load_run, run_as_sweep
 
 FORMAT = "mjx-atron-report/1"
+CONVERGENCE_TEXT = (
+    "**Convergence, two rules.** *Converged* (the paper's, sections 3.1-3.3, and the report's "
+    "unless a table says otherwise): the censored preferred controller enters the optimal set "
+    f"and stays in it at least {HOLD_PERIODS} periods; its time is that first entry's, and later "
+    "fallbacks out of the set are allowed and counted (`fallbacks`, `n_with_fallbacks`). An entry "
+    f"fewer than {HOLD_PERIODS} periods before the end does not count. *Converged at the end* "
+    "(stricter): in the optimal set from some period to the end of the trial, timed from that "
+    "period (`converged_at_end`, `convergence_at_end_*` in summary.csv and summary.json). Random "
+    "trials are not learners (their preferred controller is never what they run): they have "
+    "neither, and their convergence columns are empty."
+)
 
 
 def _load(sweep_dir: Path) -> SweepResults:
@@ -117,6 +135,7 @@ def write_report(
         f"`mjx_atron.analysis.report` in {time.perf_counter() - t_start:.0f} s.",
         "Ground truth: each robot's controller landscape; its optimal set defines convergence. "
         f"Controller changes lasting {MAX_BLIP} periods or less are censored (as in the paper).",
+        CONVERGENCE_TEXT,
     ]
     (out_dir / "report.md").write_text(render_markdown(doc, title, intro))
     (out_dir / "report.html").write_text(render_html(doc, title, intro, out_dir, glance))
@@ -173,7 +192,17 @@ def _summary(sweep_dir: Path, man: dict, groups: list[Group], cell_rows: list[di
         "definitions": {
             "max_blip": MAX_BLIP,
             "initial_phase_periods": INIT_PERIODS,
-            "convergence_time_s": "(convergence period + 1) * period_s, from the trial's start",
+            "hold_periods": HOLD_PERIODS,
+            "converged": (
+                f"first entry into the optimal set held {HOLD_PERIODS} periods (the paper's); "
+                "fallbacks after it allowed and counted"
+            ),
+            "converged_at_end": "in the optimal set from the convergence period to the end",
+            "convergence_time_s": (
+                "(convergence period + 1) * period_s, from the trial's start "
+                "(convergence_at_end_time_s likewise)"
+            ),
+            "random_trials": "no convergence: not learners",
             "optimal_set": f"landscape controllers within {TOLERANCE:.0%} of the best",
         },
         "landscapes": {g.name: _landscape_summary(g) for g in groups},

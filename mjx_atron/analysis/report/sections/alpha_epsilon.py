@@ -5,7 +5,7 @@ from __future__ import annotations
 from mjx_atron.analysis.report.context import ReportContext
 from mjx_atron.analysis.report.document import Section
 from mjx_atron.analysis.report.figures import fig_heatmaps
-from mjx_atron.analysis.report.groups import LEARNING
+from mjx_atron.analysis.report.groups import HOLD_PERIODS, LEARNING
 
 TITLE = "8. ALPHA x EPSILON"
 
@@ -33,7 +33,8 @@ def alpha_epsilon_section(ctx: ReportContext) -> Section:
             doc.fig(
                 name,
                 f"{g.robot} ({g.physics}), {s}: final velocity and convergence time per "
-                "ALPHA and EPSILON.",
+                "ALPHA and EPSILON (convergence by the paper's rule: the first entry into the "
+                f"optimal set held {HOLD_PERIODS} periods).",
             )
             drawn = True
     if not drawn:

@@ -5,7 +5,12 @@ from __future__ import annotations
 from mjx_atron.analysis.report.context import ReportContext
 from mjx_atron.analysis.report.document import Section
 from mjx_atron.analysis.report.figures import fig_held
-from mjx_atron.analysis.report.groups import HELD_MIN_PERIODS, HELD_MIN_TRIALS, HELD_PERIODS
+from mjx_atron.analysis.report.groups import (
+    HELD_MIN_PERIODS,
+    HELD_MIN_TRIALS,
+    HELD_PERIODS,
+    LEARNING,
+)
 from mjx_atron.study.ground_truth import TOLERANCE, GroundTruth
 
 TITLE = "2. Ground truth: controller landscapes"
@@ -33,8 +38,9 @@ def landscapes_section(ctx: ReportContext) -> Section:
         if land is None:
             rows.append([g.robot, g.physics, "-", "-", "-", "-", "-", "-", g.land_note])
             continue
-        ends = [t["final_controller"] for t in g.trials if t["final_controller"]]
-        in_opt = sum(bool(t["final_in_optimal"]) for t in g.trials)
+        learners = [t for t in g.trials if t["strategy"] in LEARNING]
+        ends = [t["final_controller"] for t in learners if t["final_controller"]]
+        in_opt = sum(bool(t["final_in_optimal"]) for t in learners)
         opt = land.optimal_letters
         how = (
             f"enumerated: all {land.space}"
@@ -56,7 +62,7 @@ def landscapes_section(ctx: ReportContext) -> Section:
                 + ", ".join(f"`{c}`" for c in opt[:12])
                 + (" ..." if len(opt) > 12 else ""),
                 f"{land.periods} x {land.repeats}",
-                f"{in_opt} of {len(ends)} trials",
+                f"{in_opt} of {len(ends)} learning trials",
                 g.land_note,
             ]
         )
@@ -69,7 +75,7 @@ def landscapes_section(ctx: ReportContext) -> Section:
             "fastest outside the set",
             "optimal set",
             "periods x repeats",
-            "ended in the optimal set",
+            "ended in the optimal set (= converged at the end)",
             "source",
         ],
         rows,

@@ -5,7 +5,13 @@ from __future__ import annotations
 from mjx_atron.analysis.report.context import ReportContext
 from mjx_atron.analysis.report.document import Section
 from mjx_atron.analysis.report.figures import fig_ranked, fig_velocity_map
-from mjx_atron.analysis.report.groups import LEARNING, controller_path, main_trials, typical_trials
+from mjx_atron.analysis.report.groups import (
+    HOLD_PERIODS,
+    LEARNING,
+    controller_path,
+    main_trials,
+    typical_trials,
+)
 
 TITLE = "3. Velocity map with learned paths"
 
@@ -18,8 +24,10 @@ def maps_section(ctx: ReportContext) -> Section:
         "Robots with 4 active modules: the velocity of every controller on a 9x9 map (the paper's "
         "Fig. 2b; rows: actions of active modules 1 and 3, columns: modules 2 and 4, in the "
         "paper's order), with the censored preferred-controller paths of two typical trials per "
-        "learning strategy (around the median convergence time). Other robots: the landscape "
-        "ranked by velocity, with the controllers the trials ended on."
+        "learning strategy (around the median convergence time, the paper's rule: the first "
+        f"entry into the optimal set held {HOLD_PERIODS} periods). Other robots: the landscape "
+        "ranked by velocity, with the controllers the learning trials ended on (a random trial's "
+        "preferred controller is never what it runs, so random trials are not drawn)."
     )
     done = False
     for g in groups:
@@ -40,10 +48,10 @@ def maps_section(ctx: ReportContext) -> Section:
                 "(arrows: transitions of the censored preferred controller)."
             )
         else:
-            name = fig_ranked(g, main, out_dir)
+            name = fig_ranked(g, {s: main[s] for s in LEARNING if s in main}, out_dir)
             cap = (
                 f"{g.robot} ({g.physics}): landscape ranked by velocity; "
-                "triangles: final controllers."
+                "triangles: the learning trials' final controllers."
             )
         doc.h3(f"{g.robot} ({g.physics})")
         doc.fig(name, cap)

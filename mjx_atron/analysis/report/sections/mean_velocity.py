@@ -7,7 +7,7 @@ import numpy as np
 from mjx_atron.analysis.report.context import ReportContext
 from mjx_atron.analysis.report.document import Section
 from mjx_atron.analysis.report.figures import fig_mean_velocity
-from mjx_atron.analysis.report.groups import main_cells_note, main_trials
+from mjx_atron.analysis.report.groups import HOLD_PERIODS, LEARNING, main_cells_note, main_trials
 from mjx_atron.study.ground_truth import TOLERANCE
 
 TITLE = "5. Mean velocity over time and convergence"
@@ -20,7 +20,8 @@ def mean_velocity_section(ctx: ReportContext) -> Section:
     groups, cells, out_dir = ctx.groups, ctx.cells, ctx.out_dir
     doc.p(
         "Mean velocity over trials, per minute, per strategy (the paper's Fig. 3); the bars are "
-        "the mean ± sd of the convergence time of the converged trials."
+        "the mean ± sd of the convergence time of each learning strategy's converged trials, by "
+        f"the paper's rule (the first entry into the optimal set held {HOLD_PERIODS} periods)."
     )
     for g in groups:
         main = main_trials(g, cells)
@@ -45,7 +46,7 @@ def _ended_table(doc: Section, groups, cells):
     for g in groups:
         if g.land is None:
             continue
-        for strategy, trial_rows in main_trials(g, cells).items():
+        for strategy, trial_rows in main_trials(g, cells, LEARNING).items():
             share = np.array([g.trials[r]["final_share_of_best"] for r in trial_rows])
             if share.size == 0:
                 continue
@@ -57,10 +58,10 @@ def _ended_table(doc: Section, groups, cells):
     if not rows:
         return
     doc.p(
-        "**Where the trials ended.** Convergence asks for the optimal set (within "
+        "**Where the learning trials ended.** Convergence asks for the optimal set (within "
         f"{TOLERANCE:.0%} of the best); the table says how near the rest came: the landscape "
-        "velocity of each trial's final controller (censored, as for convergence) as a share of "
-        "the landscape's best, counted at three levels."
+        "velocity of each learning trial's final controller (censored, as for convergence) as a "
+        "share of the landscape's best, counted at three levels."
     )
     doc.table(
         ["robot", "physics", "strategy", "trials"]

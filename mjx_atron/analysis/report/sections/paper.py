@@ -5,6 +5,7 @@ from __future__ import annotations
 from mjx_atron.analysis.report.comparison import Comparison
 from mjx_atron.analysis.report.context import ReportContext
 from mjx_atron.analysis.report.document import Section, Status, glance_counts
+from mjx_atron.analysis.report.groups import HOLD_PERIODS
 
 TITLE = "9. Comparison with the paper"
 
@@ -32,8 +33,10 @@ def paper_section(ctx: ReportContext) -> Section:
         "(significant)**, **differs (qualitative)** (a claim the paper makes without a number, "
         "against ours, untested), **inconclusive** (the claim is neither confirmed nor "
         "contradicted significantly), **not comparable** (the sweep lacks the robot or strategy, "
-        "or is shorter than the paper's 60-minute trials). Convergence times are over converged "
-        "trials only. The paper's numbers, with their sources, are in "
+        "or is shorter than the paper's 60-minute trials). Convergence is the paper's rule (the "
+        f"first entry into the optimal set held {HOLD_PERIODS} periods, fallbacks allowed), "
+        "with the trials still in the set at the end beside it; convergence times are over "
+        "converged trials only. The paper's numbers, with their sources, are in "
         "`mjx_atron/paper_numbers.json`."
     )
     counts = {}

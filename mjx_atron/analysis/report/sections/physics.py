@@ -7,7 +7,14 @@ import numpy as np
 from mjx_atron.analysis import stats as an
 from mjx_atron.analysis.report.context import ReportContext
 from mjx_atron.analysis.report.document import Section
-from mjx_atron.analysis.report.groups import STRATEGY_ORDER, main_trials, robot_order
+from mjx_atron.analysis.report.groups import (
+    HOLD_PERIODS,
+    LEARNING,
+    STRATEGY_ORDER,
+    Group,
+    main_trials,
+    robot_order,
+)
 from mjx_atron.analysis.report.numbers import fmt_num, fmt_p, mean_sd
 
 TITLE = "10. Physics presets"
@@ -26,7 +33,12 @@ def physics_section(ctx: ReportContext) -> Section:
         )
         return doc
     a, b = presets[:2]
-    doc.p(f"The same robots and strategies under `{a}` and `{b}`: window velocity, convergence.")
+    doc.p(
+        f"The same robots and strategies under `{a}` and `{b}`: window velocity, and for the "
+        "learning strategies convergence by the paper's rule (the first entry into the optimal "
+        f"set held {HOLD_PERIODS} periods: converged trials, their mean time) and how many were "
+        "still in the set at the end."
+    )
     rows = []
     robots = sorted({g.robot for g in groups}, key=robot_order)
     for robot in robots:
@@ -41,8 +53,6 @@ def physics_section(ctx: ReportContext) -> Section:
                 continue
             va = np.array([ga.trials[r]["velocity"] for r in ma[s]])
             vb = np.array([gb.trials[r]["velocity"] for r in mb[s]])
-            ca = [ga.trials[r]["convergence_time_s"] for r in ma[s] if ga.trials[r]["converged"]]
-            cb = [gb.trials[r]["convergence_time_s"] for r in mb[s] if gb.trials[r]["converged"]]
             p = (
                 an.welch(va, vb)[2]
                 if va.size > 1 and vb.size > 1 and np.ptp(np.r_[va, vb]) > 0
@@ -55,8 +65,8 @@ def physics_section(ctx: ReportContext) -> Section:
                     f"{fmt_num(va.mean())} ± {fmt_num(mean_sd(va)[1])}",
                     f"{fmt_num(vb.mean())} ± {fmt_num(mean_sd(vb)[1])}",
                     fmt_p(p),
-                    f"{len(ca)}/{va.size}" + (f", {np.mean(ca):.0f} s" if ca else ""),
-                    f"{len(cb)}/{vb.size}" + (f", {np.mean(cb):.0f} s" if cb else ""),
+                    _converged(ga, ma[s], s),
+                    _converged(gb, mb[s], s),
                     f"{fmt_num(ga.land.best[1])} / {fmt_num(gb.land.best[1])}"
                     if ga.land and gb.land
                     else "-",
@@ -69,10 +79,20 @@ def physics_section(ctx: ReportContext) -> Section:
             f"velocity {a} (m/s)",
             f"velocity {b} (m/s)",
             "Welch P",
-            f"converged {a}, mean",
-            f"converged {b}, mean",
+            f"converged {a}: first entry, mean; at the end",
+            f"converged {b}: first entry, mean; at the end",
             f"best landscape {a} / {b}",
         ],
         rows,
     )
     return doc
+
+
+def _converged(g: Group, rows: list[int], strategy: str) -> str:
+    """'k/n, mean s; at the end m/n' of some learning trials ('-' for random or no landscape)."""
+    if strategy not in LEARNING or g.land is None:
+        return "-"
+    first = [g.trials[r]["convergence_time_s"] for r in rows if g.trials[r]["converged"]]
+    at_end = sum(bool(g.trials[r]["converged_at_end"]) for r in rows)
+    mean = f", {np.mean(first):.0f} s" if first else ""
+    return f"{len(first)}/{len(rows)}{mean}; at the end {at_end}/{len(rows)}"

@@ -5,7 +5,7 @@ from __future__ import annotations
 from mjx_atron.analysis.report.context import ReportContext
 from mjx_atron.analysis.report.document import Section
 from mjx_atron.analysis.report.figures import fig_traces
-from mjx_atron.analysis.report.groups import LEARNING, main_trials, typical_trials
+from mjx_atron.analysis.report.groups import HOLD_PERIODS, LEARNING, main_trials, typical_trials
 
 TITLE = "4. Reward traces of typical trials"
 
@@ -15,9 +15,10 @@ def traces_section(ctx: ReportContext) -> Section:
     doc = Section(TITLE)
     groups, cells, out_dir = ctx.groups, ctx.cells, ctx.out_dir
     doc.p(
-        "The median-convergence trial of each learning strategy: its velocity in every period, "
-        "and as a step line the landscape velocity of its censored preferred controller (the "
-        "paper's Fig. 2c/d), labelled with the controller at each transition."
+        "The median-convergence trial of each learning strategy (convergence by the paper's rule: "
+        f"the first entry into the optimal set held {HOLD_PERIODS} periods): its velocity in "
+        "every period, and as a step line the landscape velocity of its censored preferred "
+        "controller (the paper's Fig. 2c/d), labelled with the controller at each transition."
     )
     any_fig = False
     for g in groups:

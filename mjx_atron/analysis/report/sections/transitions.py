@@ -5,6 +5,7 @@ from __future__ import annotations
 from mjx_atron.analysis.report.context import ReportContext
 from mjx_atron.analysis.report.document import Section
 from mjx_atron.analysis.report.groups import (
+    HOLD_PERIODS,
     LEARNING,
     MAX_BLIP,
     main_trials,
@@ -23,9 +24,11 @@ def transitions_section(ctx: ReportContext) -> Section:
     groups, cells, paper = ctx.groups, ctx.cells, ctx.paper
     doc.p(
         "Transitions of the censored preferred controller up to and including the one into the "
-        "optimal set, per converged trial; a transition's size is the number of modules whose "
-        f"action changed. Changes lasting {MAX_BLIP} periods or less are censored; trials without "
-        f"an explicit initial Q are read from period {INIT_PERIODS} on (after the initial phase)."
+        "optimal set, per converged trial, by the paper's rule (the first entry held "
+        f"{HOLD_PERIODS} periods; later fallbacks are not counted); a transition's size is the "
+        f"number of modules whose action changed. Changes lasting {MAX_BLIP} periods or less are "
+        "censored; trials without an explicit initial Q are read from period "
+        f"{INIT_PERIODS} on (after the initial phase)."
     )
     out = []
     doc.summary["transitions"] = out
