@@ -393,3 +393,50 @@ def test_first_entry_convergence_as_the_paper_measured_it():
     np.testing.assert_array_equal(falls, [0, 0])
     with pytest.raises(ValueError, match="hold must be >= 1"):
         conv([7] * 3, hold=0)
+
+
+def test_first_entry_edges_blips_after_the_entry_and_moves_within_the_set():
+    """The edges of the paper's rule: an entry exactly `hold` periods before the end counts, one
+    period later does not; a blip out of the set after the entry is neither a fallback nor a
+    break in the hold; moves within the set hold it; each real fallback counts once.
+    """
+    opt = [B, C]
+
+    def conv(text, hold=10):
+        return an.first_entry_convergence(seq(text), opt, hold=hold)
+
+    assert conv("A" * 20 + "B" * 10) == (20, 0)  # held exactly 10 periods, to the end
+    assert conv("A" * 21 + "B" * 9) == (-1, 0)  # 9 left: too late, though in the set at the end
+    assert an.convergence_period(seq("A" * 21 + "B" * 9), opt) == 21  # the stricter rule has it
+    # a 2-period blip out of the set after 6 periods in it: censored, so held 14 from period 3
+    assert conv("AAA" + "B" * 6 + "AA" + "B" * 6 + "A" * 5) == (3, 1)  # (the last 5: a fallback)
+    # moving B -> C -> B inside the set holds it
+    assert conv("AA" + "BBBB" + "CCCC" + "BBBB") == (2, 0)
+    # three fallbacks of 3 periods each, the last one at the end
+    assert conv("A" + "B" * 10 + ("AAA" + "C" * 4) * 2 + "AAA") == (1, 3)
+    # blips into the set and out of it never add up to an entry
+    assert conv(("AAA" + "BB") * 10) == (-1, 0)
+    # max_blip 0 censors nothing: a 1-period fallback counts
+    assert an.first_entry_convergence(seq("A" + "B" * 10 + "A" + "B" * 3), opt, 10, 0) == (1, 1)
+
+
+def test_transitions_before_convergence_by_either_rule():
+    """Table 1 counts up to the first held entry by the paper's rule, and up to the return after
+    the last fallback by the stricter one.
+    """
+    s = an.letters_to_code
+    opt = {"LL"}
+    fallback = [s("SS")] * 3 + [s("RS")] * 3 + [s("LL")] * 12 + [s("LS")] * 4 + [s("LL")] * 10
+    late = [s("SS")] * 20 + [s("LL")] * 5  # in the set only for its last 5 periods
+    codes = np.array([fallback, late + [s("LL")] * 7])
+    first = an.transitions_before_convergence(codes, 2, opt, rule=an.FIRST_ENTRY)
+    np.testing.assert_array_equal(first["per_trial"], [2, 1])
+    assert first["size_counts"] == {1: 1, 2: 2}
+    end = an.transitions_before_convergence(codes, 2, opt, rule=an.AT_END)
+    np.testing.assert_array_equal(end["per_trial"], [4, 1])
+    short = an.transitions_before_convergence(np.array([late]), 2, opt, rule=an.FIRST_ENTRY)
+    assert short["n_converged"] == 0 and short["n_counted"] == 0
+    assert an.transitions_before_convergence(np.array([late]), 2, opt, rule=an.AT_END)[
+        "n_converged"] == 1  # fmt: skip
+    with pytest.raises(ValueError, match="rule must be one of"):
+        an.transitions_before_convergence(codes, 2, opt, rule="last")

@@ -22,7 +22,7 @@ from cli_helpers import assert_usage_error, cli_inline
 from scipy import stats as scipy_stats
 
 from mjx_atron.analysis import report
-from mjx_atron.analysis.report import comparison, document
+from mjx_atron.analysis.report import comparison, document, groups
 from mjx_atron.analysis.report.numbers import fmt_p
 from mjx_atron.analysis.report.sections import setup as report_setup
 from mjx_atron.analysis.stats import code_to_letters
@@ -422,6 +422,41 @@ def test_convergence_times_are_the_constructed_ones(built):
     assert len(rows) == len(summary["cells"])
     assert float(rows[0]["convergence_s_mean"]) == pytest.approx(np.mean(first))
     assert float(rows[0]["convergence_at_end_s_mean"]) == pytest.approx(np.mean(normal))
+
+
+def test_random_trials_get_no_convergence_and_both_rules_are_columns(built):
+    """The random trials' preferred controllers enter the optimal set (as a random robot's Q
+    does): they are not learners, so no convergence, fallback or final-controller figure of
+    theirs is in summary.csv, summary.json or the report's tables; both rules are columns.
+    """
+    _, out, _, _ = built
+    with open(out / "summary.csv", newline="") as f:
+        reader = csv.DictReader(f)
+        rows = list(reader)
+    assert {"n_converged", "converged_fraction", "convergence_s_mean", "n_with_fallbacks",
+            "n_converged_at_end", "converged_at_end_fraction",
+            "convergence_at_end_s_mean"} <= set(reader.fieldnames)  # fmt: skip
+    random_rows = [r for r in rows if r["strategy"] == "random"]
+    assert len(random_rows) == 2  # (the two-wheeler under each preset)
+    for r in random_rows:
+        assert r["velocity_mean"] != ""
+        for k in groups.CONVERGENCE_COLUMNS:
+            assert r[k] == "", (k, r[k])
+    learner = next(r for r in rows if r["robot"] == "two-wheeler" and r["strategy"] == "normal")
+    # alpha 0.1: entries at 12, 20, 3 and the late one, in the set at the end for 5 periods
+    assert float(learner["converged_fraction"]) == 0.75
+    assert float(learner["converged_at_end_fraction"]) == 1.0
+    assert int(learner["n_converged"]) == 3 and int(learner["n_converged_at_end"]) == 4
+    md = (out / "report.md").read_text()
+    assert "**Convergence, two rules.**" in md
+    physics = md[md.index("## 10. Physics presets") :]
+    lines = [x for x in physics.splitlines() if x.startswith("| two-wheeler | ")]
+    rnd = next(x for x in lines if x.startswith("| two-wheeler | random |"))
+    assert rnd.split("|")[6:8] == [" - ", " - "]
+    assert "; at the end 4/4" in next(x for x in lines if x.startswith("| two-wheeler | normal |"))
+    landscape = next(x for x in md.splitlines() if x.startswith("| two-wheeler | realistic | enum"))
+    n_learning = sum(1 for s, *_ in _wheel_paths() if s != "random")
+    assert f"| {n_learning} of {n_learning} learning trials |" in landscape
 
 
 def test_table1_counts_censored_transitions(built):
