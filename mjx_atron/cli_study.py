@@ -175,6 +175,16 @@ def add_study_commands(sub, positive, float_in) -> None:
         "only landscapes not cached yet are computed",
     )
     rep.add_argument(
+        "--refine", type=positive("refine", int, 10**6), default=None, metavar="K",
+        help="ground truth's second stage: run the screen's best K controllers and every one a "
+        "trial ended on --refine-repeats times each, and cut the optimal set from those means "
+        "(default: the sweep file's `refine`, none if it has none); cached beside the landscape",
+    )  # fmt: skip
+    rep.add_argument("--refine-repeats", type=positive("refine repeats", int, 10**4),
+                     default=None, metavar="R",
+                     help="runs of each controller in the second stage (default: the sweep "
+                          "file's `refine_repeats`, else 10)")  # fmt: skip
+    rep.add_argument(
         "--landscapes-only",
         action="store_true",
         help="only compute the ground truth of every group in the folder's sweep file (run yet "
@@ -602,6 +612,8 @@ def cmd_report(args, usage_error) -> int:
             landscape_repeats=args.landscape_repeats,
             groups=args.group,
             engine=resolve_engine(args.engine),
+            refine=args.refine,
+            refine_repeats=args.refine_repeats,
         )
         print("\n".join(lines))
         return 0
@@ -616,6 +628,8 @@ def cmd_report(args, usage_error) -> int:
         landscape_limit=args.landscape_limit,
         landscape_repeats=args.landscape_repeats,
         engine=resolve_engine(args.engine),
+        refine=args.refine,
+        refine_repeats=args.refine_repeats,
     )
     print(f"wrote {out}/report.html, report.md, summary.json, summary.csv and figures")
     answer = json.loads((out / "summary.json").read_text()).get("answer", [])

@@ -7,6 +7,12 @@ computing it runs physics (minutes on a CPU), continuing from a ``.partial.npz``
 beside it. Its optimal set, the controllers within TOLERANCE of the best, defines convergence.
 ``prepare_landscapes`` fills the cache from a sweep file before its groups have run.
 
+Where the sweep file asks for it (``refine = K``, ``refine_repeats = R``; ``report --refine``
+overrides), a landscape gets its second stage (``mjx_atron.study.refine``): the screen's best K
+and every controller a trial ended on run R more times, the optimal set is cut from those means
+and the best is theirs; it is cached beside the landscape as ``landscape-ROBOT-PHYSICS.refined
+.csv`` and completed (only the controllers it lacks run) when later trials end elsewhere.
+
 The report (``mjx_atron.analysis.report``) reads its ground truth from here, and raises this
 module's ReportError, which ``prepare_landscapes`` raises too.
 """
@@ -18,6 +24,7 @@ import json
 import math
 import re
 import sys
+import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -25,10 +32,13 @@ import numpy as np
 
 from mjx_atron.core.defaults import PERIOD_S, REWARD, SETTLE_S
 from mjx_atron.core.trial import TrialConfig
-from mjx_atron.sim.actions import ACTION_LETTERS, letters_to_code
+from mjx_atron.sim.actions import ACTION_LETTERS, code_to_letters, letters_to_code
 from mjx_atron.sim.presets import PRESETS
 from mjx_atron.study import landscape as ls
-from mjx_atron.study.spec import SweepError, load_sweep
+from mjx_atron.study import refine as second_stage
+from mjx_atron.study.refine import Refinement
+from mjx_atron.study.spec import REFINE_REPEATS, SweepError, apply_overrides, load_sweep
+from mjx_atron.study.spec import refine_settings as parse_refine_settings
 
 TOLERANCE = 0.10  # the optimal set: controllers within 10% of the best
 
@@ -88,8 +98,10 @@ class GroundTruth:
     origin: str = "cached"  # or "computed"
     calls: int = 1
     files: tuple = ()
+    refinement: Refinement | None = None  # the second stage, where one ran (optimal is its)
 
     def order(self) -> np.ndarray:
+        """The controllers by screened velocity, fastest first."""
         return np.argsort(-self.mean_velocity, kind="stable")
 
     @property
@@ -106,12 +118,21 @@ class GroundTruth:
 
     @property
     def best(self) -> tuple[str, float]:
+        """The best controller and its velocity: the second stage's where there is one."""
+        r = self.refinement
+        if r is not None:
+            return code_to_letters(r.best, len(self.controllers[0])), float(r.mean[0])
         i = int(self.order()[0])
         return self.controllers[i], float(self.mean_velocity[i])
 
     def velocity_of(self, codes) -> np.ndarray:
-        """Landscape mean velocity of each code (NaN where the controller was not evaluated)."""
+        """Landscape mean velocity of each code (the second stage's where it ran the controller;
+        NaN where the controller was not evaluated).
+        """
         lookup = dict(zip(self.codes.tolist(), self.mean_velocity.tolist(), strict=True))
+        if self.refinement is not None:
+            lookup |= dict(zip(self.refinement.codes.tolist(), self.refinement.mean.tolist(),
+                               strict=True))  # fmt: skip
         codes = np.asarray(codes, np.int64)
         return np.vectorize(lambda c: lookup.get(int(c), np.nan), otypes=[float])(codes)
 
@@ -127,14 +148,27 @@ def landscape_paths(sweep_dir: Path, robot: str, physics: str) -> tuple[Path, Pa
     return folder / f"{stem}.csv", folder / f"{stem}.json"
 
 
+def refined_path(csv_path: Path) -> Path:
+    """The second stage's CSV beside a cached landscape's CSV."""
+    return csv_path.with_suffix(".refined.csv")
+
+
 def landscape_checkpoint(sweep_dir: Path, robot: str, physics: str) -> Path:
     """Where a landscape being computed into sweep_dir/landscapes keeps its progress."""
     return landscape_paths(sweep_dir, robot, physics)[0].with_suffix(".partial.npz")
 
 
 def write_landscape_cache(land: GroundTruth, csv_path: Path, json_path: Path, extra: dict):
+    """The landscape's CSV and JSON (with `extra` in it), and its second stage's CSV where it has
+    one (else any earlier one is removed: it belonged to another screen).
+    """
     csv_path.parent.mkdir(parents=True, exist_ok=True)
     ls.write_landscape_csv(land, csv_path)
+    r, refined = land.refinement, refined_path(csv_path)
+    if r is not None:
+        second_stage.write_csv(r, len(land.controllers[0]), refined)
+    else:
+        refined.unlink(missing_ok=True)
     meta = {
         "robot": land.robot,
         "physics": land.physics,
@@ -149,8 +183,11 @@ def write_landscape_cache(land: GroundTruth, csv_path: Path, json_path: Path, ex
         "optimal": land.optimal_letters,
         "wall_s": land.wall_s,
         "calls": land.calls,
-        **extra,
     }
+    # (extra: what the landscape's computation knew; a rewritten cache's own keys are its own)
+    meta |= {k: v for k, v in extra.items() if k not in meta and k != "refined"}
+    if r is not None:
+        meta["refined"] = second_stage.summary(r, len(land.controllers[0]))
     json_path.write_text(json.dumps(json_ready(meta), indent=2) + "\n")
 
 
@@ -186,6 +223,13 @@ def read_landscape_cache(
         calls=int(meta.get("calls", 1)),
         files=(csv_path, json_path),
     )
+    refined = refined_path(csv_path)
+    if "refined" in meta and refined.is_file():
+        info = meta["refined"]
+        land.refinement = second_stage.read_csv(refined, int(info["runs_each"]),
+                                                float(info.get("tolerance", land.tolerance)),
+                                                int(info.get("top_k", 0)))  # fmt: skip
+        land.files += (refined,)
     return land, meta
 
 
@@ -260,13 +304,88 @@ def compute_ground_truth(morph, physics, config: dict, limit, extra, periods, re
     )
 
 
+def sweep_refine_settings(sweep_dir: Path) -> tuple[int, int]:
+    """(refine, refine_repeats) of a sweep folder's sweep.toml with its recorded `--set`
+    overrides: (0, REFINE_REPEATS) where it has none (a run folder); ReportError where they are
+    invalid. Only these two keys are read, so a sweep file the package no longer parses still
+    reports.
+    """
+    toml, manifest = Path(sweep_dir) / "sweep.toml", Path(sweep_dir) / "sweep.json"
+    if not toml.is_file():
+        return 0, REFINE_REPEATS
+    try:
+        data = tomllib.loads(toml.read_text())
+        if manifest.is_file():
+            overrides = json.loads(manifest.read_text()).get("overrides", [])
+            mine = [o for o in overrides
+                    if str(o).partition("=")[0].strip() in ("refine", "refine_repeats")]
+            data = apply_overrides(data, mine, str(toml))  # fmt: skip
+        return parse_refine_settings(data, str(toml))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, json.JSONDecodeError) as e:
+        raise ReportError(f"{toml}: cannot read its refine settings: {e}") from None
+    except SweepError as e:
+        raise ReportError(str(e)) from None
+
+
+def with_second_stage(land: GroundTruth | None, morph, cfg: dict, extra: list[str],
+                      refine_top: int, refine_repeats: int, log) -> str:  # fmt: skip
+    """Give a landscape its second stage (study/refine.py), or complete the one it has, where
+    refine_top > 0 asks for one: the screen's refine_top best and every controller in `extra`
+    (those the trials ended on), refine_repeats runs each (a refinement with more runs is kept
+    as it is). The optimal set becomes the second stage's, and the cache beside `land.files` is
+    rewritten. Returns a note ('' where nothing ran).
+    """
+    if land is None or refine_top <= 0:
+        return ""
+    include = [letters_to_code(e) for e in extra]
+    r = land.refinement
+    repeats = max(refine_repeats, r.runs) if r is not None else refine_repeats
+    if r is not None and r.runs >= refine_repeats and not r.lacks(land.codes, land.mean_velocity,
+                                                                   refine_top, include):
+        return ""  # (it holds every controller asked, with as many runs or more)
+    known = r if r is not None and r.runs == repeats else None
+    lacking = "all" if known is None else len(known.lacks(land.codes, land.mean_velocity,
+                                                          refine_top, include))  # fmt: skip
+    log(f"{land.robot} ({land.physics}): second stage of the landscape, {lacking} of the "
+        f"screen's best {refine_top} and the trials' final controllers x {repeats} runs ...")
+    try:
+        r, wall = ls.refine_landscape(morph, land.physics, land.periods, land.codes,
+                                      land.mean_velocity, refine_top, repeats, include, TOLERANCE,
+                                      trial_config(cfg), known=known, log=log)  # fmt: skip
+    except Exception as e:  # noqa: BLE001 - the screen is still a landscape: used, saying why
+        log(f"{land.robot} ({land.physics}): the second stage failed: {e}")
+        return f"; its second stage could not be computed ({type(e).__name__}: {e})"
+    land.refinement = r
+    land.optimal = np.isin(land.codes, r.codes[r.optimal])
+    note = f"; its second stage ({len(r.codes)} controllers x {r.runs} runs) ran in {wall:.0f} s"
+    if len(land.files) >= 2:
+        csv_path, json_path = land.files[:2]
+        try:
+            meta = json.loads(json_path.read_text())
+            write_landscape_cache(land, csv_path, json_path, meta)
+            land.files = (csv_path, json_path, refined_path(csv_path))
+            note += " and cached"
+        except (OSError, ValueError) as e:
+            note += f"; could not cache it ({e})"
+    return note
+
+
 def cached_or_computed(sweep_dir: Path, group: str, robot: str, physics: str, morph, cfg: dict,
-                       extra: list[str], limit, periods, repeats, log):  # fmt: skip
+                       extra: list[str], limit, periods, repeats, log, refine_top: int = 0,
+                       refine_repeats: int = REFINE_REPEATS):  # fmt: skip
     """The ground truth of one group (`group` names it in the log) of a sweep folder: its cached
     landscape where that fits the group and holds every controller in `extra` (those its trials
-    ended on), else one computed into the cache. Returns (landscape or None, a note saying where
-    it came from).
+    ended on), else one computed into the cache; with its second stage where refine_top asks for
+    one (with_second_stage). Returns (landscape or None, a note saying where it came from).
     """
+    land, note = _cached_or_computed(sweep_dir, group, robot, physics, morph, cfg, extra, limit,
+                                     periods, repeats, log)  # fmt: skip
+    return land, note + with_second_stage(land, morph, cfg, extra, refine_top, refine_repeats, log)
+
+
+def _cached_or_computed(sweep_dir: Path, group: str, robot: str, physics: str, morph, cfg: dict,
+                        extra: list[str], limit, periods, repeats, log):  # fmt: skip
+    """cached_or_computed without the second stage."""
     k = int(morph.active.sum())
     note = ""
     csv_path, json_path = landscape_paths(sweep_dir, robot, physics)
@@ -377,15 +496,19 @@ def prepare_landscapes(
     log=log_to_stderr,
     groups: list[str] | None = None,
     engine: str = "jax",
+    refine: int | None = None,
+    refine_repeats: int | None = None,
 ) -> list[str]:
     """Compute the ground truth of every group in a sweep folder's sweep.toml into its
     landscapes/ cache, whether the group has run yet or not, so that the report only reads it.
 
     A group whose 3^k controllers exceed landscape_limit gets its uniform sample of
     landscape_limit controllers computed into the landscape's checkpoint: the report continues
-    from it, adding the controllers its trials ended on. groups: those groups (ROBOT__PHYSICS)
-    alone, e.g. to use two CPU cores with two processes. Returns one line per group saying what
-    was done.
+    from it, adding the controllers its trials ended on. Where the sweep file has `refine`, an
+    enumerated landscape gets its second stage of the screen's best (the report adds the
+    controllers the trials end on), a sampled one gets it in the report. groups: those groups
+    (ROBOT__PHYSICS) alone, e.g. to use two CPU cores with two processes. refine,
+    refine_repeats: None for the sweep file's. Returns one line per group saying what was done.
     """
     sweep_dir = Path(sweep_dir)
     if not (sweep_dir / "sweep.json").is_file() or not (sweep_dir / "sweep.toml").is_file():
@@ -395,6 +518,8 @@ def prepare_landscapes(
         sweep = load_sweep(sweep_dir / "sweep.toml", overrides)
     except SweepError as e:
         raise ReportError(str(e)) from None
+    refine = sweep.refine if refine is None else refine
+    refine_repeats = sweep.refine_repeats if refine_repeats is None else refine_repeats
     in_sweep = sweep.groups()
     unknown = sorted(set(groups or ()) - set(in_sweep))
     if unknown:
@@ -419,17 +544,21 @@ def prepare_landscapes(
                 f"{landscape_periods} periods ...")  # fmt: skip
             note = _sample_into_checkpoint(morph, physics, cfg, landscape_limit, landscape_periods,
                                            landscape_repeats, sweep_dir, log)  # fmt: skip
+            then = " and runs its second stage" if refine else ""
             lines.append(f"{name}: 3^{len(active)} = {space} controllers > {landscape_limit}: "
-                         f"{note}; the report adds the controllers its trials end on")  # fmt: skip
+                         f"{note}; the report adds the controllers its trials end on"
+                         f"{then}")  # fmt: skip
             continue
         log(f"computing the landscape of {morph.name} ({physics}): all {space} controllers x "
             f"{landscape_repeats} repeats x {landscape_periods} periods ...")  # fmt: skip
         land, note = compute_into_cache(morph, physics, cfg, landscape_limit, [],
                                         landscape_periods, landscape_repeats, active, sweep_dir,
                                         log)  # fmt: skip
-        lines.append(f"{name}: {note}")
         if land is None:
             raise ReportError(f"{name}: the landscape {note}")
+        # (the report completes the second stage with the controllers the trials end on)
+        note += with_second_stage(land, morph, cfg, [], refine, refine_repeats, log)
+        lines.append(f"{name}: {note}")
     return lines
 
 
@@ -440,6 +569,9 @@ __all__ = [
     "cache_settings_differ",
     "cached_or_computed",
     "compute_ground_truth",
+    "refined_path",
+    "sweep_refine_settings",
+    "with_second_stage",
     "compute_into_cache",
     "json_ready",
     "landscape_checkpoint",

@@ -41,6 +41,7 @@ from mjx_atron.sim.mjx import mjx
 from mjx_atron.sim.model import build_robot
 from mjx_atron.sim.morphology import Morphology
 from mjx_atron.sim.presets import DEFAULT_PRESET
+from mjx_atron.study import refine as second_stage
 from mjx_atron.study.refine import Refinement, refine
 
 
@@ -504,6 +505,37 @@ def compute_landscape(
     )
 
 
+def refine_landscape(
+    morph: Morphology,
+    physics: str,
+    periods: int,
+    codes: np.ndarray,
+    mean: np.ndarray,
+    top_k: int = 32,
+    repeats: int = 10,
+    include=(),
+    tolerance: float = 0.10,
+    config: TrialConfig | None = None,
+    known: Refinement | None = None,
+    seed: int = 0,
+    warmup: int = 0,
+    batch: int = 0,
+    log: Callable[[str], None] | None = None,
+) -> tuple[Refinement, float]:
+    """The second stage of a screened landscape on its own (study/refine.py): its top_k
+    controllers by screened `mean` and every code of `include` run `repeats` times each, as
+    compute_landscape's refine_top runs them (the same headings: each controller's from its
+    code). known: an earlier refinement to complete (only the controllers it lacks run).
+    Returns (refinement, seconds).
+    """
+    start = time.perf_counter()
+    k = int(morph.active.sum())
+    ev = Evaluator(morph, physics, periods, config, warmup)
+    r = refine(_refined_runs(ev, k, seed, warmup, batch, log), np.asarray(codes, np.int64),
+               np.asarray(mean), top_k, repeats, include, tolerance, known)  # fmt: skip
+    return r, time.perf_counter() - start
+
+
 def _refined_runs(ev: Evaluator, k: int, seed: int, warmup: int, batch: int, log):
     """evaluate(codes, repeats) for refine(): each run's mean velocity over its periods after
     the first, from headings (and warm-ups) of the second stage's own, drawn from each code.
@@ -614,19 +646,6 @@ def write_landscape(land: Landscape, morph: Morphology, out: Path) -> None:
     }
     r = land.refinement
     if r is not None:
-        names = letters(_digits(r.codes, len(active_names)))
-        meta["refined"] = {
-            "controllers": len(r.codes),
-            "runs_each": r.runs,
-            "best": names[0],
-            "best_velocity": float(r.mean[0]),
-            "best_standard_error": float(r.se[0]),
-            "tied_with_best": [n for n, t in zip(names, r.tied, strict=True) if t],
-            "edge_z": r.edge_z,
-        }
-        with open(out / "landscape-refined.csv", "w") as f:
-            f.write("controller,mean_velocity,sd_velocity,standard_error,tied_with_best,optimal\n")
-            for i, name in enumerate(names):
-                f.write(f"{name},{r.mean[i]:.6g},{r.sd[i]:.6g},{r.se[i]:.6g},{int(r.tied[i])},"
-                        f"{int(r.optimal[i])}\n")  # fmt: skip
+        meta["refined"] = second_stage.summary(r, len(active_names))
+        second_stage.write_csv(r, len(active_names), out / "landscape-refined.csv")
     (out / "landscape.json").write_text(json.dumps(meta, indent=2) + "\n")

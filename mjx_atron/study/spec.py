@@ -14,6 +14,10 @@ A sweep file:
                                    # warp-lang, else jax; --engine overrides it)
     max_contacts = 0               # optional, warp: contacts a world may hold (0: from the model)
     max_rows = 0                   # optional, warp: constraint rows a world may hold
+    refine = 32                    # optional: the landscapes' second stage (study/refine.py):
+                                   # the screen's best 32 and every controller a trial ended on
+                                   # run again; 0 (the default): no second stage
+    refine_repeats = 10            # optional, default 10: runs of each in the second stage
 
     [[grid]]                       # one or more grids; each is a full product
     robots = ["two-wheeler"]       # shipped names, millipede-N, or morphology files (relative to
@@ -61,8 +65,11 @@ TOP_KEYS = {
     "engine",
     "max_contacts",
     "max_rows",
+    "refine",
+    "refine_repeats",
     "grid",
 }
+REFINE_REPEATS = 10  # runs of each controller in a landscape's second stage, by default
 
 
 GRID_KEYS = {"robots", "physics", "strategies", "alpha", "epsilon", "trials", "q_init", "disabled"}
@@ -106,6 +113,8 @@ class Sweep:
     engine: str | None = None  # None: the machine's default (engine.resolve)
     max_contacts: int = 0
     max_rows: int = 0
+    refine: int = 0  # the landscapes' second stage: the screen's best this many (0: none)
+    refine_repeats: int = REFINE_REPEATS
 
     @property
     def n_periods(self) -> int:
@@ -207,6 +216,7 @@ def parse_sweep(data: object, source: str = "<sweep>", base: Path = Path(".")) -
         _fail(source, f"engine must be one of {', '.join(ENGINES)}, not {engine!r}")
     budgets = [_number(source, k, data.get(k, 0), 0, 10**7, integer=True)
                for k in ("max_contacts", "max_rows")]  # fmt: skip
+    refine = refine_settings(data, source)
     grids = data.get("grid")
     if not isinstance(grids, list) or not grids or not all(isinstance(g, dict) for g in grids):
         _fail(source, "at least one [[grid]] table is required")
@@ -296,7 +306,16 @@ def parse_sweep(data: object, source: str = "<sweep>", base: Path = Path(".")) -
         morphs,
         engine,
         *budgets,
+        *refine,
     )
+
+
+def refine_settings(data: dict, source: str) -> tuple[int, int]:
+    """(refine, refine_repeats) of a sweep file's table: the landscapes' second stage."""
+    top = _number(source, "refine", data.get("refine", 0), 0, 10**6, integer=True)
+    repeats = _number(source, "refine_repeats", data.get("refine_repeats", REFINE_REPEATS), 2,
+                      10**4, integer=True)  # fmt: skip
+    return int(top), int(repeats)
 
 
 LIST_KEYS = {"robots", "physics", "strategies", "alpha", "epsilon", "q_init", "disabled"}

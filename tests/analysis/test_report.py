@@ -25,7 +25,7 @@ from mjx_atron.analysis import report
 from mjx_atron.analysis.report import comparison, document, groups
 from mjx_atron.analysis.report.numbers import fmt_p
 from mjx_atron.analysis.report.sections import setup as report_setup
-from mjx_atron.analysis.stats import code_to_letters
+from mjx_atron.analysis.stats import code_to_letters, letters_to_code
 from mjx_atron.sim.morphology import get_robot, parse_morphology
 from mjx_atron.study import ground_truth, results
 from mjx_atron.study.group import module_rows
@@ -35,6 +35,9 @@ from mjx_atron.study.landscape import (
     checkpoint_progress,
     sampled_codes,
 )
+from mjx_atron.study.refine import Refinement, refine
+from mjx_atron.study.refine import summary as refinement_summary
+from mjx_atron.study.refine import write_csv as write_refinement_csv
 from mjx_atron.study.results import RunWriter, create_run_folder, write_csv, write_json
 
 PERIOD_S = 7.0
@@ -112,6 +115,23 @@ def _write_landscape(sweep_dir, robot, physics, velocity: dict, optimal) -> None
             }
         )
     )
+
+
+# the two-wheeler's ussr2008 landscape has a second stage: its two optimal gaits tied, and the
+# screen's third best far below (controller, mean, sd over 10 runs)
+WHEEL_REFINED = [("SRL", 0.0302, 0.0010), ("SLR", 0.0301, 0.0012), ("RRS", 0.0129, 0.0008)]
+
+
+def _write_refinement(sweep_dir, robot, physics, rows, top_k) -> None:
+    """A cached landscape's second stage: its CSV and the JSON's summary of it."""
+    csv_path, json_path = ground_truth.landscape_paths(sweep_dir, robot, physics)
+    codes = np.array([letters_to_code(c) for c, _, _ in rows])
+    r = Refinement(codes, np.array([m for _, m, _ in rows]), np.array([d for *_, d in rows]), 10,
+                   0.1, top_k)  # fmt: skip
+    write_refinement_csv(r, len(rows[0][0]), ground_truth.refined_path(csv_path))
+    meta = json.loads(json_path.read_text())
+    meta["refined"] = refinement_summary(r, len(rows[0][0]))
+    json_path.write_text(json.dumps(ground_truth.json_ready(meta)))
 
 
 def _path(segments, n=N_PERIODS) -> list[str]:
@@ -286,6 +306,8 @@ def make_sweep(tmp_path):
     wheel_v = _landscape(3, WHEEL_OPT)
     for physics in ("realistic", "ussr2008"):
         _write_landscape(sweep_dir, wheel.name, physics, wheel_v, WHEEL_OPT)
+        if physics == "ussr2008":
+            _write_refinement(sweep_dir, wheel.name, physics, WHEEL_REFINED, top_k=3)
         wt = _wheel_paths()
         ids = {}
         for s, a, e, *_ in wt:
@@ -1152,3 +1174,58 @@ def test_where_the_trials_ended_is_the_final_controllers_share_of_the_best(built
         if c["robot"] == "quadrupedal-4active" and c["strategy"] == "accelerated"
     )
     np.testing.assert_allclose(cell["final_share_median"], np.median(accel))
+
+
+def test_the_second_stage_is_shown_with_its_noise(built):
+    """A cached second stage sets the best (its mean, with its standard error) and the edge test;
+    the groups without one say how to get one.
+    """
+    _, out, _, _ = built
+    summary = json.loads((out / "summary.json").read_text())
+    refined = summary["landscapes"]["two-wheeler__ussr2008"]["refined"]
+    (best, m, sd), (second, m2, sd2) = WHEEL_REFINED[:2]
+    assert refined["best"] == best and refined["best_velocity"] == pytest.approx(m)
+    assert refined["best_standard_error"] == pytest.approx(sd / np.sqrt(10))
+    assert set(refined["tied_with_best"]) == {best, second}  # 0.0001 apart, SE 0.0003-0.0004
+    assert summary["landscapes"]["two-wheeler__ussr2008"]["best_velocity"] == pytest.approx(m)
+    assert summary["landscapes"]["two-wheeler__realistic"]["refined"] is None
+    # the cut at 90% of 0.0302 lies 3 SE below SLR's mean and 67 SE above RRS's: outside the noise
+    z = min((m2 - 0.9 * m) / (sd2 / np.sqrt(10)), (0.9 * m - 0.0129) / (0.0008 / np.sqrt(10)))
+    assert refined["edge_z"] == pytest.approx(z, rel=1e-4) and refined["edge_outside_noise"]
+    md = (out / "report.md").read_text()
+    assert "**Second stage (the de-noised sets).**" in md
+    row = next(x for x in md.splitlines() if x.startswith("| two-wheeler | ussr2008 | 3 (best 3"))
+    assert f"`{best}` {m:.4f} ± {sd / np.sqrt(10):.4f} m/s" in row
+    assert f"2: `{best}`, `{second}`" in row and f"{z:.1f} SE: outside the noise" in row
+
+
+def test_a_second_stage_asked_for_runs_only_what_the_cache_lacks(tmp_path, monkeypatch):
+    """with_second_stage: a cached second stage lacking a trial's final controller runs just it
+    and rewrites the cache; one that holds all asked runs nothing; more runs asked run all.
+    """
+    wheel = get_robot("two-wheeler")
+    _write_landscape(tmp_path, wheel.name, "realistic", _landscape(3, WHEEL_OPT), WHEEL_OPT)
+    _write_refinement(tmp_path, wheel.name, "realistic", WHEEL_REFINED[:2], top_k=2)
+    paths = ground_truth.landscape_paths(tmp_path, wheel.name, "realistic")
+    land, _ = ground_truth.read_landscape_cache(*paths, 3)
+    ran = []
+
+    def evaluate(codes, repeats):  # 0.0300 m/s for every controller run now
+        ran.append(sorted(code_to_letters(codes, 3).tolist()))
+        return np.full((len(codes), repeats), 0.03) + 1e-4 * np.arange(repeats)
+
+    def refine_landscape(morph, physics, periods, codes, mean, top_k, repeats, include,
+                         tolerance, config, known=None, log=None):  # fmt: skip
+        return refine(evaluate, codes, mean, top_k, repeats, include, tolerance, known), 1.0
+
+    monkeypatch.setattr(ground_truth.ls, "refine_landscape", refine_landscape)
+    note = ground_truth.with_second_stage(land, wheel, {}, ["RSS", "SLR"], 2, 10, lambda m: None)
+    assert ran == [["RSS"]] and "second stage (3 controllers x 10 runs)" in note, note
+    assert "RSS" in land.optimal_letters  # (0.0300 + its noise is within 10% of the best)
+    again, meta = ground_truth.read_landscape_cache(*paths, 3)
+    assert sorted(code_to_letters(again.refinement.codes, 3).tolist()) == ["RSS", "SLR", "SRL"]
+    assert meta["refined"]["controllers"] == 3 and "RSS" in meta["optimal"]
+    assert ground_truth.with_second_stage(again, wheel, {}, ["RSS"], 2, 10, print) == ""
+    assert ground_truth.with_second_stage(again, wheel, {}, ["RSS"], 2, 20, print)
+    assert ran[-1] == ["RSS", "SLR", "SRL"]  # 20 runs each asked: all of them anew
+    assert ground_truth.with_second_stage(again, wheel, {}, [], 0, 10, print) == ""  # not asked

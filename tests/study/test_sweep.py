@@ -54,6 +54,9 @@ def with_(**changes):
         (with_(grid_trials=10**400), ["trials"]),
         (with_(reward="2d"), ["reward", "3d", "horizontal", "2d"]),
         (with_(settle_s=-1), ["settle_s"]),
+        (with_(refine=-1), ["refine", ">= 0"]),
+        (with_(refine=2.5), ["refine", "integer"]),
+        (with_(refine_repeats=1), ["refine_repeats", ">= 2"]),
     ],
 )
 def test_bad_sweeps_are_one_line_errors(data, words):
@@ -75,6 +78,14 @@ def test_shipped_sweeps_parse():
     grid = load_sweep("sweeps/alpha-epsilon.toml")
     assert len({c.alpha for c in grid.cells}) >= 6 and len({c.epsilon for c in grid.cells}) >= 6
     assert load_sweep("sweeps/quick.toml").trial_hours() < 2
+    assert load_sweep("sweeps/quick.toml").refine == 0  # (no second stage unless asked)
+
+
+def test_a_sweep_file_asks_for_the_landscapes_second_stage():
+    s = parse_sweep(with_(refine=32), "t.toml")
+    assert (s.refine, s.refine_repeats) == (32, 10)
+    s = parse_sweep(with_(refine=8, refine_repeats=20), "t.toml")
+    assert (s.refine, s.refine_repeats) == (8, 20)
 
 
 def test_random_cells_collapse_to_epsilon_one():

@@ -452,11 +452,11 @@ def final_controllers(g: Group) -> list[str]:
 
 
 def build_groups(sweep, sweep_dir: Path, landscape_limit: int, landscape_periods: int,
-                 landscape_repeats: int, engine: str,
-                 log) -> tuple[list[Group], list[str]]:  # fmt: skip
+                 landscape_repeats: int, engine: str, log, refine_top: int = 0,
+                 refine_repeats: int = 10) -> tuple[list[Group], list[str]]:  # fmt: skip
     """The sweep's recorded groups, each with its ground truth (read from sweep_dir/landscapes or
-    computed into it) and its trials analysed, in the paper's robot order; and a line for each
-    group left out or unfinished.
+    computed into it, with its second stage where refine_top asks for one) and its trials
+    analysed, in the paper's robot order; and a line for each group left out or unfinished.
     """
     groups: list[Group] = []
     missing: list[str] = []
@@ -488,7 +488,7 @@ def build_groups(sweep, sweep_dir: Path, landscape_limit: int, landscape_periods
             )
         g.land, g.land_note = cached_or_computed(
             sweep_dir, g.name, g.robot, g.physics, g.morph, cfg, final_controllers(g),
-            landscape_limit, landscape_periods, landscape_repeats, log,
+            landscape_limit, landscape_periods, landscape_repeats, log, refine_top, refine_repeats,
         )  # fmt: skip
         analyse_trials(g)
         groups.append(g)

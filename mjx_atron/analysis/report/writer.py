@@ -27,7 +27,14 @@ from mjx_atron.analysis.report.groups import (
 from mjx_atron.analysis.report.sections import SECTIONS
 from mjx_atron.core.defaults import PERIOD_S
 from mjx_atron.core.learner import INIT_PERIODS
-from mjx_atron.study.ground_truth import TOLERANCE, ReportError, json_ready, log_to_stderr
+from mjx_atron.study.ground_truth import (
+    TOLERANCE,
+    ReportError,
+    json_ready,
+    log_to_stderr,
+    sweep_refine_settings,
+)
+from mjx_atron.study.refine import summary as refinement_summary
 from mjx_atron.study.results import RunFolderError, SweepResults, load_run, run_as_sweep
 
 FORMAT = "mjx-atron-report/1"
@@ -82,12 +89,16 @@ def write_report(
     landscape_repeats: int = 2,
     log=log_to_stderr,
     engine: str = "jax",
+    refine: int | None = None,
+    refine_repeats: int | None = None,
 ) -> Path:
     """Write the report of a sweep folder, or of a run folder (a one-cell sweep), into out_dir
     (default sweep_dir/report); returns it.
 
     Refuses (ReportError) an out_dir that exists. Landscapes are read from, or computed into,
-    sweep_dir/landscapes/ (computing runs physics with `engine`: minutes on a CPU).
+    sweep_dir/landscapes/ (computing runs physics with `engine`: minutes on a CPU). refine,
+    refine_repeats: the landscapes' second stage (ground_truth.with_second_stage); None: the
+    sweep file's (none by default).
     """
     t_start = time.perf_counter()
     sweep_dir = Path(sweep_dir)
@@ -101,11 +112,14 @@ def write_report(
     paper = load_paper_numbers()
     cells = _cells(sweep)
     minutes = float(man.get("minutes", 0.0))
+    file_refine, file_repeats = sweep_refine_settings(sweep_dir)
+    refine = file_refine if refine is None else refine
+    refine_repeats = file_repeats if refine_repeats is None else refine_repeats
 
     # groups: runs, morphologies, landscapes, per-trial analysis
-    groups, missing = build_groups(
-        sweep, sweep_dir, landscape_limit, landscape_periods, landscape_repeats, engine, log
-    )
+    groups, missing = build_groups(sweep, sweep_dir, landscape_limit, landscape_periods,
+                                   landscape_repeats, engine, log, refine,
+                                   refine_repeats)  # fmt: skip
     for gname, info in man.get("groups", {}).items():
         if gname not in sweep.runs:
             missing.append(
@@ -170,6 +184,8 @@ def _landscape_summary(g: Group) -> dict | None:
         "best_velocity": g.land.best[1],
         "optimal": g.land.optimal_letters,
         "files": [str(p) for p in g.land.files],
+        "refined": (refinement_summary(g.land.refinement, g.k)
+                    if g.land.refinement is not None else None),  # fmt: skip
     }
 
 

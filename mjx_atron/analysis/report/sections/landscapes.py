@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from mjx_atron.analysis.report.context import ReportContext
 from mjx_atron.analysis.report.document import Section
 from mjx_atron.analysis.report.figures import fig_held
@@ -11,7 +13,9 @@ from mjx_atron.analysis.report.groups import (
     HELD_PERIODS,
     LEARNING,
 )
+from mjx_atron.analysis.stats import code_to_letters
 from mjx_atron.study.ground_truth import TOLERANCE, GroundTruth
+from mjx_atron.study.refine import TIE_Z
 
 TITLE = "2. Ground truth: controller landscapes"
 HELD_FIGURE_LINES = 6  # the most disagreeing controllers a held-velocity figure draws
@@ -80,16 +84,65 @@ def landscapes_section(ctx: ReportContext) -> Section:
         ],
         rows,
     )
+    _second_stage_table(doc, groups)
     _landscape_check_table(doc, groups, ctx.out_dir)
     if tight:
         doc.note(
             "The edge of the optimal set lies within the landscape's noise for "
             f"{', '.join(tight)}: the fastest controller outside the set and the slowest "
-            "inside it are less than one sd (over periods and repeats) apart, so which of "
-            "them count as converged rests on noise. More repeats would sharpen it: delete "
-            "the cached landscape and run `mjx-atron report FOLDER --landscape-repeats N`."
+            "inside it are less than one sd (over periods and repeats) apart (or, after a "
+            f"second stage, a refined mean lies within {TIE_Z:g} standard errors of the cut), so "
+            "which of them count as converged rests on noise. More runs would sharpen it: "
+            "`mjx-atron report FOLDER --refine 32 --refine-repeats N` (the second stage), or "
+            "delete the cached landscape and run `mjx-atron report FOLDER --landscape-repeats N`."
         )
     return doc
+
+
+def _second_stage_table(doc: Section, groups) -> None:
+    """The de-noised sets: each second stage's winner with its standard error, the controllers
+    tied with it, and whether the set's edge lies outside the noise.
+    """
+    refined = [g for g in groups if g.land is not None and g.land.refinement is not None]
+    if not refined:
+        doc.p(
+            "**Second stage.** No landscape here has one: each best is the maximum of the "
+            "screen's noisy estimates (biased up). `refine = 32` in the sweep file (or `report "
+            "--refine 32`) runs the screen's best 32 and every controller a trial ended on 10 "
+            "more times each from fresh headings and cuts the optimal set from those means."
+        )
+        return
+    doc.p(
+        "**Second stage (the de-noised sets).** The screen's best K controllers and every "
+        "controller a trial ended on, run again from fresh headings; each run is one sample. The "
+        "best and the optimal set (within "
+        f"{TOLERANCE:.0%} of the refined best) are these means'. Tied: not told apart from the "
+        f"best (their difference under {TIE_Z:g} standard errors). The edge is outside the noise "
+        f"where every refined mean lies {TIE_Z:g} standard errors or more from the set's cut."
+    )
+    rows = []
+    for g in refined:
+        r = g.land.refinement
+        names = code_to_letters(r.codes, g.k).tolist()
+        tied = [n for n, t in zip(names, r.tied, strict=True) if t]
+        opt = [n for n, o in zip(names, r.optimal, strict=True) if o]
+        rows.append([
+            g.robot,
+            g.physics,
+            f"{len(names)} (best {r.top_k} of the screen and the trials' final controllers) "
+            f"x {r.runs} runs",
+            f"`{names[0]}` {r.mean[0]:.4f} ± {r.se[0]:.4f} m/s",
+            f"{len(tied)}: " + ", ".join(f"`{n}`" for n in tied[:8])
+            + (" ..." if len(tied) > 8 else ""),
+            f"{len(opt)}",
+            f"{r.edge_z:.1f} SE: " + ("outside the noise" if r.edge_outside_noise
+                                      else "within the noise"),
+        ])  # fmt: skip
+    doc.table(
+        ["robot", "physics", "controllers refined", "best ± standard error", "tied with the best",
+         "optimal set", "edge from the cut"],
+        rows,
+    )  # fmt: skip
 
 
 def _landscape_check_table(doc: Section, groups, out_dir):
@@ -169,7 +222,19 @@ def _landscape_check_table(doc: Section, groups, out_dir):
 
 
 def _edge(land: GroundTruth) -> tuple[str, bool]:
-    """The fastest controller outside the optimal set, and whether the edge is within noise."""
+    """The fastest controller outside the optimal set, and whether the edge is within noise (the
+    second stage's test where it ran, else the screen's sd).
+    """
+    r = land.refinement
+    if r is not None:
+        outside = np.flatnonzero(~r.optimal)
+        if not outside.size:
+            return "-", not r.edge_outside_noise
+        i = int(outside[0])
+        k = len(land.controllers[0])
+        share = r.mean[i] / r.mean[0]
+        return (f"`{code_to_letters(r.codes[i], k)}` {r.mean[i]:.4f} m/s ({share:.0%} of the best; "
+                "second stage)", not r.edge_outside_noise)  # fmt: skip
     out = [i for i in land.order() if not land.optimal[i]]
     if not out:
         return "-", False
