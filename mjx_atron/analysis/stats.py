@@ -59,7 +59,8 @@ Window mean velocity (``window_mean_velocity``, the paper's Fig. 4)
     (start_min * 60, end_min * 60]; in m/s when reward is in metres.
 Statistics
     ``welch``: Welch's unequal-variance t test (scipy), two-sided P; ``welch_manual`` the same by
-    the Welch-Satterthwaite formula. ``bootstrap_ci``: percentile bootstrap (scipy.stats.bootstrap
+    the Welch-Satterthwaite formula. ``label_permutation_p``: a permutation test that two samples
+    of labels share one distribution. ``bootstrap_ci``: percentile bootstrap (scipy.stats.bootstrap
     with method="percentile" by default; "BCa" or "basic" on request).
 """
 
@@ -104,6 +105,7 @@ __all__ = [
     "first_entry_convergence",
     "convergence_time_s",
     "hamming",
+    "label_permutation_p",
     "letters_to_code",
     "optimal_codes",
     "summarize_trials",
@@ -442,6 +444,29 @@ def welch_greater(a, b) -> float:
         warnings.simplefilter("ignore")  # (identical or one-value samples: P is nan)
         return float(stats.ttest_ind(np.asarray(a, float), np.asarray(b, float), equal_var=False,
                                      alternative="greater").pvalue)  # fmt: skip
+
+
+def label_permutation_p(a, b, n: int = 2000, seed: int = 0) -> float:
+    """P that two samples of labels (e.g. the controllers two strategies' trials ended on) come
+    from one distribution: a permutation test of the total variation distance between their
+    label frequencies, n label shuffles from `seed`, P = (shuffles at least as far + 1) / (n + 1).
+    """
+    labels = np.asarray(list(a) + list(b))
+    na = len(a)
+    if na == 0 or na == len(labels):
+        return float("nan")
+    _, idx = np.unique(labels, return_inverse=True)
+    k = int(idx.max()) + 1
+
+    def distance(order: np.ndarray) -> float:
+        fa = np.bincount(order[:na], minlength=k) / na
+        fb = np.bincount(order[na:], minlength=k) / (len(order) - na)
+        return float(np.abs(fa - fb).sum())
+
+    observed = distance(idx)
+    rng = np.random.default_rng(seed)
+    hits = sum(distance(rng.permutation(idx)) >= observed - 1e-12 for _ in range(n))
+    return (hits + 1) / (n + 1)
 
 
 def welch_manual(a, b) -> tuple[float, float, float]:

@@ -440,3 +440,15 @@ def test_transitions_before_convergence_by_either_rule():
         "n_converged"] == 1  # fmt: skip
     with pytest.raises(ValueError, match="rule must be one of"):
         an.transitions_before_convergence(codes, 2, opt, rule="last")
+
+
+def test_label_permutation_p_tells_apart_two_strategies_final_controllers():
+    same = ["LRLR", "RLRL"] * 5
+    assert an.label_permutation_p(same, list(reversed(same))) == 1.0  # identical frequencies
+    # a shuffle as far apart as 15 LRLR against 15 RRLL has chance 2 / C(30, 15) ~ 1e-8
+    apart = an.label_permutation_p(["LRLR"] * 15, ["RRLL"] * 15, n=500)
+    assert apart == pytest.approx(1 / 501)  # the smallest P 500 shuffles can give
+    mixed = an.label_permutation_p(["A"] * 6 + ["B"] * 4, ["A"] * 4 + ["B"] * 6, n=500)
+    assert 0.2 < mixed < 1.0  # 10 trials each cannot tell 60/40 from 40/60
+    assert mixed == an.label_permutation_p(["A"] * 6 + ["B"] * 4, ["A"] * 4 + ["B"] * 6, n=500)
+    assert np.isnan(an.label_permutation_p([], ["A"]))

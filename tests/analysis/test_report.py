@@ -22,7 +22,7 @@ from cli_helpers import assert_usage_error, cli_inline
 from scipy import stats as scipy_stats
 
 from mjx_atron.analysis import report
-from mjx_atron.analysis.report import comparison, document, groups
+from mjx_atron.analysis.report import claims, comparison, document, groups
 from mjx_atron.analysis.report.numbers import fmt_p
 from mjx_atron.analysis.report.sections import setup as report_setup
 from mjx_atron.analysis.stats import code_to_letters, letters_to_code
@@ -757,7 +757,8 @@ def test_an_unfinished_sweep_is_not_compared_with_the_paper(tmp_path):
     run_json.write_text(json.dumps(meta))
     out = report.write_report(sweep_dir, tmp_path / "r", log=lambda m: None)
     rows = json.loads((out / "summary.json").read_text())["paper_comparison"]
-    numeric = [r for r in rows if not r["result"].startswith("snake-4 has no good gait")]
+    # (the landscapes' qualitative rows do not depend on how long the trials have run)
+    numeric = [r for r in rows if r["claim"] not in (comparison.SNAKE_GAIT, claims.QUAD4_OPTIMA)]
     assert numeric and all(r["status"] == document.NOT_COMPARABLE for r in numeric)
     welch = next(r for r in rows if r["result"].endswith("faster than normal (Welch P)"))
     assert "unfinished: 1 group(s) have run" in welch["note"]
@@ -1229,3 +1230,33 @@ def test_a_second_stage_asked_for_runs_only_what_the_cache_lacks(tmp_path, monke
     assert ground_truth.with_second_stage(again, wheel, {}, ["RSS"], 2, 20, print)
     assert ran[-1] == ["RSS", "SLR", "SRL"]  # 20 runs each asked: all of them anew
     assert ground_truth.with_second_stage(again, wheel, {}, [], 0, 10, print) == ""  # not asked
+
+
+def test_the_claims_table_has_one_row_per_claim_with_a_verdict_per_preset(built):
+    """Every claim of the paper, in order, with a verdict under each preset; its checks are the
+    comparison's rows of its key; the claims this package cannot test say why.
+    """
+    _, out, _, _ = built
+    summary = json.loads((out / "summary.json").read_text())
+    table = {c["claim"]: c for c in summary["claims"]}
+    assert [c["claim"] for c in summary["claims"]] == [c.key for c in claims.CLAIMS]
+    assert all(set(c["physics"]) == {"realistic", "ussr2008"} for c in table.values())
+    assert {r["claim"] for r in summary["paper_comparison"]} <= set(table)
+    real = {k: c["physics"]["realistic"] for k, c in table.items()}
+    # 7 of the 8 quadrupedal trials converge (Fisher exact against 20/20: P = 8/28)
+    assert real[claims.QUAD4_CONVERGED]["ours"].startswith("7/8 ")
+    assert real[claims.QUAD4_CONVERGED]["verdict"] == document.AGREES
+    assert real[claims.QUAD4_FALLBACKS]["ours"] == "1 of 7 (1 fallback in all)"
+    assert real[claims.QUAD4_OPTIMA]["verdict"] == document.AGREES  # the four planted optima
+    assert table[claims.QUAD4_OPTIMA]["physics"]["ussr2008"]["verdict"] == document.NOT_COMPARABLE
+    for key in (claims.SAME_GAITS, claims.HAND_DESIGNED, claims.SCALING, claims.PHYSICAL):
+        assert table[key]["why_not"] and all(
+            p["verdict"] == document.NOT_MEASURED for p in table[key]["physics"].values())
+    md = (out / "report.md").read_text()
+    claims_md = md[md.index("### The paper's claims") : md.index("### Every figure, beside ours")]
+    assert "| verdict (realistic) |" in claims_md and "| verdict (ussr2008) |" in claims_md
+    assert "not measured: it needs each robot's symmetry group" in claims_md
+    assert claims.verdict([document.AGREES, document.INCONCLUSIVE]) == document.INCONCLUSIVE
+    assert claims.verdict([document.AGREES, document.NOT_COMPARABLE,
+                           document.DIFFERS]) == document.DIFFERS  # fmt: skip
+    assert claims.verdict([document.AGREES] * 3) == document.AGREES and claims.verdict([]) == "-"

@@ -37,6 +37,18 @@ from mjx_atron.analysis.report.numbers import fmt_num, fmt_p, fmt_pct, mean_ci, 
 PAPER_NUMBERS = Path(__file__).with_name("paper_numbers.json")  # (beside this file)
 LEGGED = ("bipedal", "tripedal", "quadrupedal", "crawler", "walker")
 
+# the paper's claims, by the key each row of the comparison carries as "claim" (claims.py says
+# each one's words, source and how its rows make one verdict)
+QUAD4_FASTER = "quad4_faster"
+QUAD4_VELOCITY = "quad4_velocity"
+TABLE1 = "table1"
+BEATS_RANDOM = "beats_random"
+NONSNAKE_CONVERGED = "nonsnake_converged"
+NONSNAKE_TIME = "nonsnake_time"
+SNAKE_GAIT = "snake_gait"
+WHEELED_FASTER = "wheeled_faster"
+QUAD8_TIME = "quad8_time"
+
 
 def snake_gait_status(snake_best: float, others_best: list[float]) -> tuple[str, float, float]:
     """The paper's "the snake has no good gait", as a rule: its best controller is slower than
@@ -53,7 +65,7 @@ def load_paper_numbers(path: Path = PAPER_NUMBERS) -> dict:
     return json.loads(Path(path).read_text())["numbers"]
 
 
-def _row(result, physics, paper, ours, diff, test, status, note=""):
+def make_row(result, physics, paper, ours, diff, test, status, note=""):
     return {
         "result": result,
         "physics": physics,
@@ -94,7 +106,12 @@ def _status_one_sample(x, value) -> tuple[str, str, float]:
 class Comparison:
     """Builds the rows of the paper comparison from the analysed groups."""
 
-    def __init__(self, groups: list[Group], cells: list[dict], minutes: float, paper: dict):
+    def __init__(self, groups: list[Group], cells: list[dict], minutes: float, paper: dict,
+                 more=()):  # fmt: skip
+        """more: (claim, step) pairs run after this class's own for each preset, each
+        step(comparison, physics, by_robot) appending rows (claims.MEASURES).
+        """
+        self.more = tuple(more)
         self.groups = groups
         self.cells = cells
         self.minutes = minutes
@@ -164,11 +181,25 @@ class Comparison:
         return NOT_COMPARABLE if self.too_short else status
 
     def build(self) -> list[dict]:
+        """The rows, preset by preset, each with the "claim" it tests."""
         for physics in self.presets():
-            self.quad4(physics)
-            self.quad4_velocity(physics)
-            self.table1(physics)
-            self.seven_robots(physics)
+            by_robot = {g.robot: g for g in self.groups if g.physics == physics}
+            own = [
+                (QUAD4_FASTER, lambda p, _: self.quad4(p)),
+                (QUAD4_VELOCITY, lambda p, _: self.quad4_velocity(p)),
+                (TABLE1, lambda p, _: self.table1(p)),
+                (BEATS_RANDOM, self.learning_beats_random),
+                (NONSNAKE_CONVERGED, self.nonsnake_convergence),  # (and NONSNAKE_TIME: it says)
+                (SNAKE_GAIT, self.snake_gait),
+                (WHEELED_FASTER, self.wheeled_faster),
+                (QUAD8_TIME, self.quadrupedal_convergence),
+            ]
+            more = [(claim, lambda p, b, step=step: step(self, p, b)) for claim, step in self.more]
+            for claim, step in own + more:
+                n = len(self.rows)
+                step(physics, by_robot)
+                for r in self.rows[n:]:
+                    r.setdefault("claim", claim)
         return self.rows
 
     def quad4(self, physics):
@@ -192,7 +223,7 @@ class Comparison:
                     else (f"no {strategy} trials" if g.land is not None else "no landscape")
                 )
                 self.rows.append(
-                    _row(label, physics, f"{value}", "-", "-", "-", NOT_COMPARABLE, why)
+                    make_row(label, physics, f"{value}", "-", "-", "-", NOT_COMPARABLE, why)
                 )
                 continue
             rows = self.main_rows(g, strategy)
@@ -207,7 +238,7 @@ class Comparison:
                     note + "; " if note else ""
                 ) + "initial Q is not [0.1, 0, 0] as in the paper"
             self.rows.append(
-                _row(
+                make_row(
                     label,
                     physics,
                     f"{value} (n {pn[key]['n']})",
@@ -230,14 +261,14 @@ class Comparison:
                 else "needs 2+ converged trials of both strategies"
             )
             self.rows.append(
-                _row(label, physics, f"P = {p_paper}", "-", "-", "-", NOT_COMPARABLE, why)
+                make_row(label, physics, f"P = {p_paper}", "-", "-", "-", NOT_COMPARABLE, why)
             )
             return
         _, _, p = an.welch(a, b)
         faster = a.mean() < b.mean()
         status = AGREES if (p < 0.05 and faster) else DIFFERS if p < 0.05 else INCONCLUSIVE
         self.rows.append(
-            _row(
+            make_row(
                 label,
                 physics,
                 f"P = {p_paper} (accelerated faster)",
@@ -260,13 +291,13 @@ class Comparison:
                 v[s] = np.array([g.trials[r]["velocity"] for r in self.main_rows(g, s)])
         if g is None or min(x.size for x in v.values()) < 2:
             why = self.lacks_quad4(physics) if g is None else "needs 2+ trials of both strategies"
-            self.rows.append(_row(label, physics, "yes", "-", "-", "-", NOT_COMPARABLE, why))
+            self.rows.append(make_row(label, physics, "yes", "-", "-", "-", NOT_COMPARABLE, why))
             return
         a, b = v["accelerated"], v["normal"]
         p, status = _greater(a, b)
         w0, w1 = g.window
         self.rows.append(
-            _row(
+            make_row(
                 label,
                 physics,
                 "yes",
@@ -294,7 +325,7 @@ class Comparison:
                     f"{k}-step {fmt_pct(shares[str(k)])}" for k in (1, 2, 3, 4)
                 )
                 self.rows.append(
-                    _row(
+                    make_row(
                         f"Table 1, {strategy}: transitions per trial and 1-4-step shares",
                         physics,
                         paper_text,
@@ -320,7 +351,7 @@ class Comparison:
                 status, test, _ = _status_one_sample(x, ref["mean"])
             note = self.length_note
             self.rows.append(
-                _row(
+                make_row(
                     label,
                     physics,
                     f"{ref['mean']} ({ref['sd']})",
@@ -342,7 +373,7 @@ class Comparison:
         share = cnt / n if n else float("nan")
         label = f"Table 1, {strategy}: {k}-step share"
         if n == 0:
-            return _row(label, physics, fmt_pct(pv), "-", "-", "-", NOT_COMPARABLE,
+            return make_row(label, physics, fmt_pct(pv), "-", "-", "-", NOT_COMPARABLE,
                         "no transitions")  # fmt: skip
         p = float(stats.binomtest(cnt, n, pv).pvalue)
         lo, hi = wilson_ci(cnt, n)
@@ -350,7 +381,7 @@ class Comparison:
             test = f"paper saw none; {cnt} seen here"
         else:
             test = f"binomial test vs {pv:g}: P = {fmt_p(p)}"
-        return _row(
+        return make_row(
             label,
             physics,
             fmt_pct(pv),
@@ -360,15 +391,6 @@ class Comparison:
             self.limit(AGREES if p >= 0.05 else DIFFERS),
             note,
         )
-
-    def seven_robots(self, physics):
-        """The paper's claims about its seven robots under `physics` (Fig. 4, Sec. 3.3, 4.2)."""
-        by_robot = {g.robot: g for g in self.groups if g.physics == physics}
-        self.learning_beats_random(physics, by_robot)
-        self.nonsnake_convergence(physics, by_robot)
-        self.snake_gait(physics, by_robot)
-        self.wheeled_faster(physics, by_robot)
-        self.quadrupedal_convergence(physics, by_robot)
 
     def learned_velocity(self, g: Group) -> np.ndarray:
         """The window velocities of a group's learning trials, normal then accelerated."""
@@ -383,7 +405,7 @@ class Comparison:
         absent = [r for r in robots if r not in by_robot]
         if absent:
             self.rows.append(
-                _row(
+                make_row(
                     f"{', '.join(absent)}: learning beats random",
                     physics,
                     "yes",
@@ -405,7 +427,8 @@ class Comparison:
         label = f"{robot}: learning beats random (window velocity, one-sided Welch)"
         rnd = self.main_rows(g, "random")
         if not rnd:
-            return _row(label, physics, "yes", "-", "-", "-", NOT_COMPARABLE, "no random trials")
+            return make_row(label, physics, "yes", "-", "-", "-", NOT_COMPARABLE,
+                            "no random trials")  # fmt: skip
         vr = np.array([g.trials[r]["velocity"] for r in rnd])
         parts, statuses, diffs = [], [], []
         for s in LEARNING:
@@ -422,7 +445,8 @@ class Comparison:
             parts.append(f"{s} {vl.mean():.4f} vs random {vr.mean():.4f} m/s, P = {fmt_p(p)}")
             diffs.append(f"{s} {vl.mean() - vr.mean():+.4f}")
         if not statuses:
-            return _row(label, physics, "yes", "-", "-", "-", NOT_COMPARABLE, "no learning trials")
+            return make_row(label, physics, "yes", "-", "-", "-", NOT_COMPARABLE,
+                            "no learning trials")  # fmt: skip
         status = (
             DIFFERS
             if DIFFERS in statuses
@@ -432,7 +456,7 @@ class Comparison:
             if INCONCLUSIVE in statuses
             else AGREES
         )
-        return _row(
+        return make_row(
             label,
             physics,
             "yes (both strategies, Fig. 4)",
@@ -469,7 +493,8 @@ class Comparison:
         note = "; ".join(x for x in (why, self.length_note, doubt) if x)
         self.rows.append(self._nonsnake_converged_row(physics, len(converged), n_trials, at_end,
                                                       partial, why, note))  # fmt: skip
-        self.rows.append(self._nonsnake_mean_row(physics, converged, partial, why, note))
+        self.rows.append(self._nonsnake_mean_row(physics, converged, partial, why, note)
+                         | {"claim": NONSNAKE_TIME})  # fmt: skip
 
     def _nonsnake_converged_row(self, physics, k: int, n: int, at_end: int, partial: bool,
                                 why: str, note: str) -> dict:  # fmt: skip
@@ -479,7 +504,7 @@ class Comparison:
         ref = self.paper["nonsnake_converged"]
         label = "six non-snake robots: trials converged within 60 min"
         if n == 0:
-            return _row(
+            return make_row(
                 label,
                 physics,
                 f"{ref['value']}/{ref['of']} (96%)",
@@ -492,7 +517,7 @@ class Comparison:
         lo, hi = wilson_ci(k, n)
         p = float(stats.fisher_exact([[k, n - k], [ref["value"], ref["of"] - ref["value"]]])[1])
         status = NOT_COMPARABLE if partial else self.limit(AGREES if p >= 0.05 else DIFFERS)
-        return _row(
+        return make_row(
             label,
             physics,
             f"{ref['value']}/{ref['of']} ({fmt_pct(ref['value'] / ref['of'])})",
@@ -511,7 +536,7 @@ class Comparison:
         label = "six non-snake robots: mean convergence time under 15 min"
         c = np.asarray(converged, float)
         if c.size < 2:
-            return _row(
+            return make_row(
                 label,
                 physics,
                 f"< {ref} s",
@@ -524,7 +549,7 @@ class Comparison:
         m, s = mean_sd(c)
         lo, hi = mean_ci(c)
         st = AGREES if m < ref else DIFFERS if lo > ref else INCONCLUSIVE
-        return _row(
+        return make_row(
             label,
             physics,
             f"< {ref} s",
@@ -548,13 +573,13 @@ class Comparison:
                 else "no other robot"
             )
             self.rows.append(
-                _row(label, physics, "no good gait", "-", "-", "-", NOT_COMPARABLE, why)
+                make_row(label, physics, "no good gait", "-", "-", "-", NOT_COMPARABLE, why)
             )
             return
         sn = best.pop("snake-4")
         st, med, slowest = snake_gait_status(sn, list(best.values()))
         self.rows.append(
-            _row(
+            make_row(
                 label,
                 physics,
                 "no good gait",
@@ -580,14 +605,14 @@ class Comparison:
                 if g2 is None
                 else self.lacks(physics, LEGGED, "the legged robots")
             )
-            self.rows.append(_row(label, physics, "yes", "-", "-", "-", NOT_COMPARABLE, why))
+            self.rows.append(make_row(label, physics, "yes", "-", "-", "-", NOT_COMPARABLE, why))
             return
         vw = self.learned_velocity(g2)
         vl = {r: self.learned_velocity(by_robot[r]) for r in legged}
         vl = {r: v for r, v in vl.items() if v.size}
         if vw.size < 2 or not vl or min(v.size for v in vl.values()) < 2:
             self.rows.append(
-                _row(
+                make_row(
                     label,
                     physics,
                     "yes",
@@ -607,7 +632,7 @@ class Comparison:
             else ""
         )
         self.rows.append(
-            _row(
+            make_row(
                 label,
                 physics,
                 "yes",
@@ -632,13 +657,13 @@ class Comparison:
                 if g is None
                 else "no learning trials"
             )
-            self.rows.append(_row(label, physics, f"{ref}", "-", "-", "-", NOT_COMPARABLE, why))
+            self.rows.append(make_row(label, physics, f"{ref}", "-", "-", "-", NOT_COMPARABLE, why))
             return
         c = self.conv(g, rows)
         m, s = mean_sd(c)
         status, test, _ = _status_one_sample(c, ref)
         self.rows.append(
-            _row(
+            make_row(
                 label,
                 physics,
                 f"{ref} (strategy not stated)",

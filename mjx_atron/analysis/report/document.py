@@ -19,13 +19,16 @@ AGREES, DIFFERS, INCONCLUSIVE, NOT_COMPARABLE = (
     "not comparable",
 )
 DIFFERS_QUALITATIVE = "differs (qualitative)"  # a claim without a test (snake-4's gait)
-STATUSES = (AGREES, DIFFERS, DIFFERS_QUALITATIVE, INCONCLUSIVE, NOT_COMPARABLE)
+NOT_MEASURED = "not measured"  # a claim this package cannot test (the claims table says why)
+STATUSES = (AGREES, DIFFERS, DIFFERS_QUALITATIVE, INCONCLUSIVE, NOT_COMPARABLE, NOT_MEASURED)
+RARE = (DIFFERS_QUALITATIVE, NOT_MEASURED)  # shown at a glance only where seen
 STATUS_CLASS = {
     AGREES: "agrees",
     DIFFERS: "differs",
     DIFFERS_QUALITATIVE: "differs",
     INCONCLUSIVE: "inconclusive",
     NOT_COMPARABLE: "nc",
+    NOT_MEASURED: "nc",
 }
 STATUS_COLOR = {
     AGREES: "#c8ecd0",
@@ -33,12 +36,13 @@ STATUS_COLOR = {
     DIFFERS_QUALITATIVE: "#f6c6c9",
     INCONCLUSIVE: "#fbe7b0",
     NOT_COMPARABLE: "#e2e3e5",
+    NOT_MEASURED: "#e2e3e5",
 }
 
 
 def glance_counts(counts: dict) -> list[tuple[str, int]]:
-    """(status, count) for the at-a-glance line: every status, the rare qualitative one if seen."""
-    return [(k, counts.get(k, 0)) for k in STATUSES if k != DIFFERS_QUALITATIVE or k in counts]
+    """(status, count) for the at-a-glance line: every status, the rare ones where seen."""
+    return [(k, counts.get(k, 0)) for k in STATUSES if k not in RARE or k in counts]
 
 
 @dataclass
