@@ -1,32 +1,36 @@
-"""The sweep report on a synthetic sweep folder whose right answers are known (no physics runs).
-
-The folder has the layout sweep.py writes (sweep.json, cells.csv, groups/ROBOT__PHYSICS run
-folders written by results.RunWriter) plus cached landscapes, so write_report never simulates.
-Each trial's Q is built so that its preferred controller follows a planned path: it enters the
-optimal set at a known period, with blips that censoring must ignore and one fallback that it
-must not (the paper's convergence allows it and counts it; the stricter one waits for the return
-after it). The random trials' preferred controllers enter the optimal set too, while what they
-run (and are rewarded for) stays slow: they must get no convergence.
+"""The sweep report on the synthetic sweep folder of report_sweep, whose right answers are known
+(no physics runs): its files, sections, paper comparison, landscapes and caches.
 """
 
-import csv
 import json
 import re
 import shutil
-from dataclasses import dataclass
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 from cli_helpers import assert_usage_error, cli_inline
+from report_sweep import (
+    PERIOD_S,
+    QUAD_OPT,
+    WHEEL_OPT,
+    Record,
+    make_sweep,
+    planted_landscape,
+    quad_4active,
+    quad_paths,
+    wheel_paths,
+    write_group,
+    write_landscape,
+)
 from scipy import stats as scipy_stats
 
 from mjx_atron.analysis import report
-from mjx_atron.analysis.report import claims, comparison, document, groups
+from mjx_atron.analysis.report import claims, comparison, document
 from mjx_atron.analysis.report.numbers import fmt_p
 from mjx_atron.analysis.report.sections import setup as report_setup
-from mjx_atron.analysis.stats import code_to_letters, letters_to_code
-from mjx_atron.sim.morphology import get_robot, parse_morphology
+from mjx_atron.analysis.stats import code_to_letters
+from mjx_atron.sim.morphology import get_robot
 from mjx_atron.study import ground_truth, results
 from mjx_atron.study.group import module_rows
 from mjx_atron.study.landscape import (
@@ -35,341 +39,7 @@ from mjx_atron.study.landscape import (
     checkpoint_progress,
     sampled_codes,
 )
-from mjx_atron.study.refine import Refinement, refine
-from mjx_atron.study.refine import summary as refinement_summary
-from mjx_atron.study.refine import write_csv as write_refinement_csv
-from mjx_atron.study.results import RunWriter, create_run_folder, write_csv, write_json
-
-PERIOD_S = 7.0
-MINUTES = 60.0
-N_PERIODS = int(MINUTES * 60 / PERIOD_S)  # 514
-QUAD_OPT = ("LRLR", "RLRL", "RRLL", "LLRR")
-WHEEL_OPT = ("SLR", "SRL")
-QUAD_NORMAL_CONV = [240, 260, 280, 300]
-QUAD_ACCEL_CONV = [150, 160, 170, None]
-WHEEL_LATE = N_PERIODS - 5  # an entry too late to be held 10 periods: converged at the end only
-WHEEL_CONV = {"normal": [12, 20, 3, WHEEL_LATE], "accelerated": [5, 8, 40]}
-RANDOM_ENTERS = 100  # where the random trials' preferred controller enters the optimal set
-
-
-@dataclass
-class Record:
-    reward: np.ndarray
-    action: np.ndarray
-    q: np.ndarray
-    com: np.ndarray
-    diverged: np.ndarray
-
-
-@dataclass
-class Expected:
-    """A synthetic trial's right answers: convergence times (s) by the paper's rule and at the
-    end (None: not converged), transitions to convergence (None: not checked), fallbacks.
-    """
-
-    time_s: float | None
-    n_transitions: int | None
-    at_end_s: float | None
-    fallbacks: int | None
-    learner: bool = True
-
-
-def _time(period):
-    return None if period is None else (period + 1) * PERIOD_S
-
-
-def _landscape(k: int, optimal) -> dict:
-    """Velocity of every controller: the optimal set at 0.03-0.031 m/s, the rest below 0.015."""
-    out = {}
-    for code in range(3**k):
-        c = code_to_letters(code, k)
-        out[c] = (
-            0.03 + 0.001 * optimal.index(c) / len(optimal)
-            if c in optimal
-            else (0.002 + 0.012 * ((code * 7) % 11) / 11)
-        )
-    return out
-
-
-def _write_landscape(sweep_dir, robot, physics, velocity: dict, optimal) -> None:
-    csv_path, json_path = ground_truth.landscape_paths(sweep_dir, robot, physics)
-    csv_path.parent.mkdir(parents=True, exist_ok=True)
-    order = sorted(velocity, key=lambda c: -velocity[c])
-    with open(csv_path, "w") as f:
-        f.write("controller,mean_velocity,std_velocity,optimal\n")
-        for c in order:
-            f.write(f"{c},{velocity[c]:.6g},0.0005,{int(c in optimal)}\n")
-    json_path.write_text(
-        json.dumps(
-            {
-                "robot": robot,
-                "physics": physics,
-                "controllers_evaluated": len(velocity),
-                "controller_space": len(velocity),
-                "method": "enumerated",
-                "periods": 3,
-                "repeats": 2,
-                "tolerance": 0.1,
-                "optimal": list(optimal),
-                "wall_s": 1.0,
-            }
-        )
-    )
-
-
-# the two-wheeler's ussr2008 landscape has a second stage: its two optimal gaits tied, and the
-# screen's third best far below (controller, mean, sd over 10 runs)
-WHEEL_REFINED = [("SRL", 0.0302, 0.0010), ("SLR", 0.0301, 0.0012), ("RRS", 0.0129, 0.0008)]
-
-
-def _write_refinement(sweep_dir, robot, physics, rows, top_k) -> None:
-    """A cached landscape's second stage: its CSV and the JSON's summary of it."""
-    csv_path, json_path = ground_truth.landscape_paths(sweep_dir, robot, physics)
-    codes = np.array([letters_to_code(c) for c, _, _ in rows])
-    r = Refinement(codes, np.array([m for _, m, _ in rows]), np.array([d for *_, d in rows]), 10,
-                   0.1, top_k)  # fmt: skip
-    write_refinement_csv(r, len(rows[0][0]), ground_truth.refined_path(csv_path))
-    meta = json.loads(json_path.read_text())
-    meta["refined"] = refinement_summary(r, len(rows[0][0]))
-    json_path.write_text(json.dumps(ground_truth.json_ready(meta)))
-
-
-def _path(segments, n=N_PERIODS) -> list[str]:
-    """Controllers per period from [(first period, controller), ...]."""
-    out = []
-    for i, (start, c) in enumerate(segments):
-        end = segments[i + 1][0] if i + 1 < len(segments) else n
-        out += [c] * (end - start)
-    return out
-
-
-def _quad_paths():
-    """(strategy, path, expected convergence period or None, transitions to convergence, the
-    convergence period at the end or None, fallbacks after convergence).
-    """
-    trials = []
-    for i, cn in enumerate(QUAD_NORMAL_CONV):
-        seg = [(0, "SSSS"), (cn - 90, "LSSS"), (cn - 60, "LRSS"), (cn - 30, "LRLS"), (cn, "LRLR")]
-        path = _path(seg)
-        at_end, n_tr, fallbacks = cn, 4, 0
-        if i == 0:  # a 1-period blip before and a 2-period excursion after: both censored
-            path[cn - 75] = "RRRR"
-            path[cn + 50 : cn + 52] = ["LRLS"] * 2
-        if i == 1:  # a 3-period fallback is real: the paper's convergence keeps its first entry
-            path[cn + 40 : cn + 43] = ["LRLS"] * 3  # and counts it; at the end: after it
-            at_end, fallbacks = cn + 43, 1
-        if i == 2:  # one extra 1-step move before converging, within the optimal set after
-            path[cn - 10 : cn] = ["LRLL"] * 10
-            path[cn + 100 :] = ["RLRL"] * (N_PERIODS - cn - 100)
-            n_tr = 5
-        trials.append(("normal", path, cn, n_tr, at_end, fallbacks))
-    for cn in QUAD_ACCEL_CONV:
-        if cn is None:
-            trials.append(("accelerated", _path([(0, "SSSS"), (40, "LLLL")]), None, None, None, 0))
-            continue
-        seg = [(0, "SSSS"), (cn - 60, "RSSS"), (cn - 30, "RLSS"), (cn, "RLRL")]
-        trials.append(("accelerated", _path(seg), cn, 3, cn, 0))
-    return trials
-
-
-def _wheel_paths():
-    """(strategy, alpha, epsilon, preferred path, expected convergence period or None, the path
-    run or None where it is the preferred one).
-    """
-    trials = []
-    rng = np.random.default_rng(1)
-    init = ["RRR", "LLL", "SSS"]  # the initial phase: ignored by the report
-    for _ in range(3):
-        preferred = init + _path([(0, "SSS"), (RANDOM_ENTERS, WHEEL_OPT[0])])[3:]
-        run = init + _path([(0, "SSS"), (200, "RSS")])[3:]
-        trials.append(("random", 0.1, 1.0, preferred, None, run))
-    for strategy, convs in WHEEL_CONV.items():
-        for alpha in (0.1, 0.5):
-            for cn in convs:
-                start_c = ["RRS", "LSS", "SSR"][int(rng.integers(3))]
-                seg = [(0, start_c), (cn, WHEEL_OPT[int(rng.integers(2))])]
-                if cn <= 3:
-                    seg = [(0, WHEEL_OPT[0])]
-                trials.append((strategy, alpha, 0.2, init + _path(seg)[3:], cn, None))
-    return trials
-
-
-def _q_of(path, active, n_modules) -> np.ndarray:
-    q = np.zeros((len(path), n_modules, 3), np.float32)
-    for t, c in enumerate(path):
-        for m, letter in zip(active, c, strict=True):
-            q[t, m, "SRL".index(letter)] = 1.0
-    return q
-
-
-def _write_group(sweep_dir, morph, physics, trials, cells_of, velocity, env, rng):
-    """trials: (cell, preferred path, q_init[, path run]); writes groups/ROBOT__PHYSICS with
-    RunWriter: each trial runs (and is rewarded for) its preferred path unless it has one of its
-    own to run.
-    """
-    group = f"{morph.name}__{physics}"
-    folder = create_run_folder(sweep_dir / "groups" / group)
-    active = np.flatnonzero(morph.active)
-    n = len(trials)
-    q = np.stack([_q_of(t[1], active, morph.n_modules) for t in trials])
-    run = [t[3] if len(t) > 3 and t[3] is not None else t[1] for t in trials]
-    v = np.array([[velocity[c] for c in p] for p in run])
-    reward = ((v + rng.normal(0, 0.001, v.shape)) * PERIOD_S).astype(np.float32)
-    rec = Record(
-        reward=reward,
-        action=np.stack([_q_of(p, active, morph.n_modules) for p in run]).argmax(-1).astype(
-            np.int8),
-        q=q,
-        com=np.zeros((n, N_PERIODS, 3), np.float32),
-        diverged=np.zeros((n, N_PERIODS), bool),
-    )
-    specs = []
-    for i, (cell, _, q_init, *_) in enumerate(trials):
-        c = cells_of[cell]
-        specs.append(
-            {
-                "index": sum(1 for x in trials[:i] if x[0] == cell),
-                "robot": morph.name,
-                "strategy": c["strategy"],
-                "alpha": c["alpha"],
-                "epsilon": c["epsilon"],
-                "seed": 0,
-                "q_init": q_init,
-                "cell": cell,
-                "physics": physics,
-            }
-        )
-    meta = {
-        "config": {
-            "sweep": "synthetic",
-            "minutes": MINUTES,
-            "seed": 0,
-            "robot": morph.name,
-            "morphology": morph.to_dict(),
-            "physics": physics,
-            "timestep": 0.005,
-            "period_s": PERIOD_S,
-            "settle_s": 2.0,
-            "reward": "3d",
-            "n_periods": N_PERIODS,
-            "chunk_periods": 16,
-            "n_trials": n,
-        },
-        "environment": env,
-    }
-    writer = RunWriter(folder, meta, specs, module_rows(morph), (n, N_PERIODS, morph.n_modules))
-    writer.add(0, rec)
-    writer.finish(timing={"wall_s": 1.0, "compile_s": 0.5, "physics_steps": 1, "steps_per_s": 1.0})
-    return group
-
-
-def _quad_4active():
-    """The paper's 4-active quadrupedal (the y modules disabled), as make_sweep's groups run it."""
-    quad = get_robot("quadrupedal").to_dict()
-    quad.update(name="quadrupedal-4active", disabled=["y1", "y2", "y3", "y4"])
-    return parse_morphology(quad)
-
-
-def make_sweep(tmp_path):
-    """A sweep folder with known answers; returns (folder, expected convergence per trial)."""
-    sweep_dir = tmp_path / "sweep"
-    sweep_dir.mkdir()
-    env = {"mjx_atron": "0.1.0", "python": "3.12", "jax": "x", "mujoco": "y", "platform": "cpu",
-           "device": "cpu", "device_count": 1, "git_commit": "abc"}  # fmt: skip
-    rng = np.random.default_rng(0)
-    quad = _quad_4active()
-    wheel = get_robot("two-wheeler")
-    cells, expected, groups = [], {}, {}
-
-    def cell(robot, physics, strategy, alpha, epsilon, q_init, trials):
-        cells.append(
-            {"cell": len(cells), "robot": robot, "physics": physics, "strategy": strategy,
-             "alpha": alpha, "epsilon": epsilon, "q_init": q_init, "trials": trials,
-             "group": f"{robot}__{physics}"}
-        )  # fmt: skip
-        return len(cells) - 1
-
-    quad_v = _landscape(4, QUAD_OPT)
-    _write_landscape(sweep_dir, quad.name, "realistic", quad_v, QUAD_OPT)
-    qt = _quad_paths()
-    c_norm = cell(quad.name, "realistic", "normal", 0.1, 0.2, "0.1 0 0", 4)
-    c_acc = cell(quad.name, "realistic", "accelerated", 0.1, 0.2, "0.1 0 0", 4)
-    rows = [(c_norm if s == "normal" else c_acc, p, "0.1 0 0") for s, p, *_ in qt]
-    by = {c["cell"]: c for c in cells}
-    g = _write_group(sweep_dir, quad, "realistic", rows, by, quad_v, env, rng)
-    groups[g] = [c_norm, c_acc]
-    for i, (s, _, cn, ntr, at_end, fallbacks) in enumerate(qt):
-        cid = c_norm if s == "normal" else c_acc
-        index = sum(1 for x in rows[:i] if x[0] == cid)
-        expected[(g, cid, index)] = Expected(_time(cn), ntr, _time(at_end), fallbacks)
-
-    wheel_v = _landscape(3, WHEEL_OPT)
-    for physics in ("realistic", "ussr2008"):
-        _write_landscape(sweep_dir, wheel.name, physics, wheel_v, WHEEL_OPT)
-        if physics == "ussr2008":
-            _write_refinement(sweep_dir, wheel.name, physics, WHEEL_REFINED, top_k=3)
-        wt = _wheel_paths()
-        ids = {}
-        for s, a, e, *_ in wt:
-            if (s, a) not in ids:
-                ids[(s, a)] = cell(wheel.name, physics, s, a, e, "", 0)
-        for s, a, *_ in wt:
-            cells[ids[(s, a)]]["trials"] += 1
-        rows = [(ids[(s, a)], p, "", run) for s, a, _, p, _, run in wt]
-        by = {c["cell"]: c for c in cells}
-        g = _write_group(sweep_dir, wheel, physics, rows, by, wheel_v, env, rng)
-        groups[g] = sorted(set(ids.values()))
-        for i, (s, a, _, _, cn, _) in enumerate(wt):
-            cid = ids[(s, a)]
-            index = sum(1 for x in rows[:i] if x[0] == cid)
-            if s == "random":  # not a learner: no convergence by either rule
-                expected[(g, cid, index)] = Expected(None, None, None, None, learner=False)
-                continue
-            first = None if cn == WHEEL_LATE else cn  # (too late to be held HOLD_PERIODS)
-            expected[(g, cid, index)] = Expected(_time(first), None, _time(cn), 0)
-
-    write_csv(sweep_dir / "cells.csv", list(cells[0]), cells)
-    (sweep_dir / "sweep.toml").write_text('name = "synthetic"\ndescription = "test sweep"\n')
-    write_json(
-        sweep_dir / "sweep.json",
-        {
-            "format": "mjx-atron-sweep/1",
-            "name": "synthetic",
-            "status": "complete",
-            "minutes": MINUTES,
-            "n_periods": N_PERIODS,
-            "period_s": PERIOD_S,
-            "seed": 0,
-            "n_trials": sum(c["trials"] for c in cells),
-            "trial_hours": 1.0,
-            "groups": {
-                g: {"folder": f"groups/{g}", "status": "complete", "cells": cs, "wall_s": 1.0}
-                for g, cs in groups.items()
-            },
-            "environment": env,
-            "command": "synthetic",
-            "wall_s": 3.0,
-        },
-    )
-    return sweep_dir, expected
-
-
-@pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("report")
-    sweep_dir, expected = make_sweep(tmp)
-    logs = []
-
-    def no_physics(*a, **k):
-        raise AssertionError("the report must use the cached landscapes")
-
-    old = ground_truth.compute_ground_truth
-    ground_truth.compute_ground_truth = no_physics
-    try:
-        out = report.write_report(sweep_dir, log=logs.append)
-    finally:
-        ground_truth.compute_ground_truth = old
-    return sweep_dir, out, expected, logs
+from mjx_atron.study.results import RunWriter, create_run_folder, write_json
 
 
 def test_files_exist_and_the_cache_is_used(built):
@@ -393,7 +63,7 @@ def test_the_answer_tells_learning_against_random_and_where_the_learners_ended(b
     _, out, _, _ = built
     summary = json.loads((out / "summary.json").read_text())
     answer = summary["answer"]
-    n_learning = sum(1 for s, *_ in _wheel_paths() if s != "random")
+    n_learning = sum(1 for s, *_ in wheel_paths() if s != "random")
     for physics in ("realistic", "ussr2008"):
         mine = [line for line in answer if line.startswith(f"two-wheeler ({physics}): ")]
         assert len(mine) == 2, answer
@@ -402,97 +72,6 @@ def test_the_answer_tells_learning_against_random_and_where_the_learners_ended(b
         assert f"{n_learning} of {n_learning} learning trials ended in the optimal set" in mine[1]
     md = (out / "report.md").read_text().split("\n\n")
     assert md[1 : 1 + len(answer)] == [f"**{line}**" for line in answer]
-
-
-def test_convergence_times_are_the_constructed_ones(built):
-    """Both rules per trial (the paper's first entry, the stricter at the end), none for random
-    trials; per cell, both columns in summary.json and summary.csv.
-    """
-    _, out, expected, _ = built
-    summary = json.loads((out / "summary.json").read_text())
-    got = {(t["group"], t["cell"], t["index"]): t for t in summary["trials"]}
-    assert set(got) == set(expected)
-    for key, want in expected.items():
-        t = got[key]
-        assert t["convergence_time_s"] == want.time_s, (key, t["convergence_time_s"], want)
-        assert t["convergence_at_end_time_s"] == want.at_end_s, (key, t, want)
-        assert t["fallbacks"] == want.fallbacks, key
-        if want.learner:
-            assert t["converged"] == (want.time_s is not None), key
-            assert t["converged_at_end"] == (want.at_end_s is not None), key
-        else:
-            assert t["converged"] is None and t["converged_at_end"] is None, key
-            assert t["convergence_period"] is None and t["final_in_optimal"] is None, key
-        if want.n_transitions is not None:
-            assert t["n_transitions_to_convergence"] == want.n_transitions, key
-    # per cell: mean of the constructed convergence times of the converged trials
-    cells = {c["cell"]: c for c in summary["cells"]}
-    normal = [(c + 1) * PERIOD_S for c in QUAD_NORMAL_CONV]  # the paper's: the first entries
-    assert cells[0]["convergence_s_mean"] == pytest.approx(np.mean(normal))
-    assert cells[0]["converged_fraction"] == 1.0 and cells[0]["n_with_fallbacks"] == 1
-    normal[1] += 43 * PERIOD_S  # at the end: after the fallback
-    assert cells[0]["convergence_at_end_s_mean"] == pytest.approx(np.mean(normal))
-    assert cells[0]["converged_at_end_fraction"] == 1.0
-    assert cells[1]["converged_fraction"] == 0.75
-    assert cells[1]["convergence_s_mean"] == pytest.approx(np.mean([151, 161, 171]) * PERIOD_S)
-    first = [(c + 1) * PERIOD_S for c in QUAD_NORMAL_CONV]
-    lo, hi = cells[0]["convergence_s_ci_lo"], cells[0]["convergence_s_ci_hi"]
-    assert min(first) <= lo <= np.mean(first) <= hi <= max(first)
-    assert cells[0]["transitions_mean"] == pytest.approx(np.mean([4, 4, 5, 4]))
-    with open(out / "summary.csv", newline="") as f:
-        rows = list(csv.DictReader(f))
-    assert len(rows) == len(summary["cells"])
-    assert float(rows[0]["convergence_s_mean"]) == pytest.approx(np.mean(first))
-    assert float(rows[0]["convergence_at_end_s_mean"]) == pytest.approx(np.mean(normal))
-
-
-def test_random_trials_get_no_convergence_and_both_rules_are_columns(built):
-    """The random trials' preferred controllers enter the optimal set (as a random robot's Q
-    does): they are not learners, so no convergence, fallback or final-controller figure of
-    theirs is in summary.csv, summary.json or the report's tables; both rules are columns.
-    """
-    _, out, _, _ = built
-    with open(out / "summary.csv", newline="") as f:
-        reader = csv.DictReader(f)
-        rows = list(reader)
-    assert {"n_converged", "converged_fraction", "convergence_s_mean", "n_with_fallbacks",
-            "n_converged_at_end", "converged_at_end_fraction",
-            "convergence_at_end_s_mean"} <= set(reader.fieldnames)  # fmt: skip
-    random_rows = [r for r in rows if r["strategy"] == "random"]
-    assert len(random_rows) == 2  # (the two-wheeler under each preset)
-    for r in random_rows:
-        assert r["velocity_mean"] != ""
-        for k in groups.CONVERGENCE_COLUMNS:
-            assert r[k] == "", (k, r[k])
-    learner = next(r for r in rows if r["robot"] == "two-wheeler" and r["strategy"] == "normal")
-    # alpha 0.1: entries at 12, 20, 3 and the late one, in the set at the end for 5 periods
-    assert float(learner["converged_fraction"]) == 0.75
-    assert float(learner["converged_at_end_fraction"]) == 1.0
-    assert int(learner["n_converged"]) == 3 and int(learner["n_converged_at_end"]) == 4
-    md = (out / "report.md").read_text()
-    assert "**Convergence, two rules.**" in md
-    physics = md[md.index("## 10. Physics presets") :]
-    lines = [x for x in physics.splitlines() if x.startswith("| two-wheeler | ")]
-    rnd = next(x for x in lines if x.startswith("| two-wheeler | random |"))
-    assert rnd.split("|")[6:8] == [" - ", " - "]
-    assert "; at the end 4/4" in next(x for x in lines if x.startswith("| two-wheeler | normal |"))
-    landscape = next(x for x in md.splitlines() if x.startswith("| two-wheeler | realistic | enum"))
-    n_learning = sum(1 for s, *_ in _wheel_paths() if s != "random")
-    assert f"| {n_learning} of {n_learning} learning trials |" in landscape
-
-
-def test_table1_counts_censored_transitions(built):
-    _, out, _, _ = built
-    summary = json.loads((out / "summary.json").read_text())
-    quad = [t for t in summary["transitions"] if t["robot"] == "quadrupedal-4active"]
-    normal = next(t for t in quad if t["strategy"] == "normal")
-    # up to the paper's convergence (the first held entry): the fallback and its return after it
-    # are not counted
-    assert sorted(normal["per_trial"]) == [4, 4, 4, 5]
-    # all moves are 1-step: every planned change differs in one module
-    assert normal["size_counts"] == {"1": 17, "2": 0, "3": 0, "4": 0}
-    acc = next(t for t in quad if t["strategy"] == "accelerated")
-    assert acc["n_counted"] == 3 and acc["per_trial"] == [3, 3, 3]
 
 
 def test_sections_and_self_contained_html(built):
@@ -683,17 +262,17 @@ def test_a_run_folder_gets_the_report_of_its_one_cell(tmp_path):
     """`report RUN`: a run folder is reported as the one-cell sweep it is (its landscape beside
     it, in RUN/landscapes), with the constructed convergence times; through the command too.
     """
-    quad = _quad_4active()
-    velocity = _landscape(4, QUAD_OPT)
+    quad = quad_4active()
+    velocity = planted_landscape(4, QUAD_OPT)
     cell = {"cell": 0, "robot": quad.name, "physics": "realistic", "strategy": "accelerated",
             "alpha": 0.1, "epsilon": 0.2, "q_init": "0.1 0 0", "trials": 0}  # fmt: skip
-    accelerated = [(p, cn) for s, p, cn, *_ in _quad_paths() if s == "accelerated"]
+    accelerated = [(p, cn) for s, p, cn, *_ in quad_paths() if s == "accelerated"]
     env = {"mjx_atron": "0.1.0", "python": "3.12", "platform": "cpu", "device": "cpu"}
     rng = np.random.default_rng(0)
-    group = _write_group(tmp_path, quad, "realistic", [(0, p, "0.1 0 0") for p, _ in accelerated],
+    group = write_group(tmp_path, quad, "realistic", [(0, p, "0.1 0 0") for p, _ in accelerated],
                          {0: cell}, velocity, env, rng)  # fmt: skip
     run_dir = tmp_path / "groups" / group
-    _write_landscape(run_dir, quad.name, "realistic", velocity, QUAD_OPT)
+    write_landscape(run_dir, quad.name, "realistic", velocity, QUAD_OPT)
     out = report.write_report(run_dir, tmp_path / "r", log=lambda m: None)
     md = (out / "report.md").read_text()
     assert md.startswith(f"# Run report: {run_dir.name}") and f"| run | `{run_dir.name}` |" in md
@@ -897,7 +476,7 @@ def test_a_cached_sampled_landscape_lacking_a_trials_final_controller_is_recompu
     """
     sweep_dir, _ = make_sweep(tmp_path)
     wheel = {c: 0.01 for c in ("SLR", "SRL", "RSS", "RRR")}  # all but RRR: where trials end
-    _write_landscape(sweep_dir, "two-wheeler", "realistic", wheel, WHEEL_OPT)
+    write_landscape(sweep_dir, "two-wheeler", "realistic", wheel, WHEEL_OPT)
     csv_path, json_path = ground_truth.landscape_paths(sweep_dir, "two-wheeler", "realistic")
     meta = json.loads(json_path.read_text())
     meta.update(method="sampled uniformly, plus extras", controller_space=27)
@@ -934,7 +513,7 @@ def test_a_cached_landscape_of_another_morphology_is_recomputed(tmp_path):
     """
     sweep_dir, _ = make_sweep(tmp_path)
     for robot, morph in (("two-wheeler", get_robot("snake-4").to_dict()),
-                         ("quadrupedal-4active", _quad_4active().to_dict())):  # fmt: skip
+                         ("quadrupedal-4active", quad_4active().to_dict())):  # fmt: skip
         json_path = ground_truth.landscape_paths(sweep_dir, robot, "realistic")[1]
         meta = json.loads(json_path.read_text())
         json_path.write_text(json.dumps({**meta, "morphology": morph}))
@@ -1152,7 +731,7 @@ def test_only_the_convergence_rows_are_told_the_trials_dispute_the_landscape(
 def test_where_the_trials_ended_is_the_final_controllers_share_of_the_best(built):
     _, out, _, _ = built
     summary = json.loads((out / "summary.json").read_text())
-    velocity = _landscape(4, QUAD_OPT)
+    velocity = planted_landscape(4, QUAD_OPT)
     best = max(velocity.values())
     quad = [t for t in summary["trials"] if t["robot"] == "quadrupedal-4active"]
     assert len(quad) == 8
@@ -1175,88 +754,3 @@ def test_where_the_trials_ended_is_the_final_controllers_share_of_the_best(built
         if c["robot"] == "quadrupedal-4active" and c["strategy"] == "accelerated"
     )
     np.testing.assert_allclose(cell["final_share_median"], np.median(accel))
-
-
-def test_the_second_stage_is_shown_with_its_noise(built):
-    """A cached second stage sets the best (its mean, with its standard error) and the edge test;
-    the groups without one say how to get one.
-    """
-    _, out, _, _ = built
-    summary = json.loads((out / "summary.json").read_text())
-    refined = summary["landscapes"]["two-wheeler__ussr2008"]["refined"]
-    (best, m, sd), (second, m2, sd2) = WHEEL_REFINED[:2]
-    assert refined["best"] == best and refined["best_velocity"] == pytest.approx(m)
-    assert refined["best_standard_error"] == pytest.approx(sd / np.sqrt(10))
-    assert set(refined["tied_with_best"]) == {best, second}  # 0.0001 apart, SE 0.0003-0.0004
-    assert summary["landscapes"]["two-wheeler__ussr2008"]["best_velocity"] == pytest.approx(m)
-    assert summary["landscapes"]["two-wheeler__realistic"]["refined"] is None
-    # the cut at 90% of 0.0302 lies 3 SE below SLR's mean and 67 SE above RRS's: outside the noise
-    z = min((m2 - 0.9 * m) / (sd2 / np.sqrt(10)), (0.9 * m - 0.0129) / (0.0008 / np.sqrt(10)))
-    assert refined["edge_z"] == pytest.approx(z, rel=1e-4) and refined["edge_outside_noise"]
-    md = (out / "report.md").read_text()
-    assert "**Second stage (the de-noised sets).**" in md
-    row = next(x for x in md.splitlines() if x.startswith("| two-wheeler | ussr2008 | 3 (best 3"))
-    assert f"`{best}` {m:.4f} ± {sd / np.sqrt(10):.4f} m/s" in row
-    assert f"2: `{best}`, `{second}`" in row and f"{z:.1f} SE: outside the noise" in row
-
-
-def test_a_second_stage_asked_for_runs_only_what_the_cache_lacks(tmp_path, monkeypatch):
-    """with_second_stage: a cached second stage lacking a trial's final controller runs just it
-    and rewrites the cache; one that holds all asked runs nothing; more runs asked run all.
-    """
-    wheel = get_robot("two-wheeler")
-    _write_landscape(tmp_path, wheel.name, "realistic", _landscape(3, WHEEL_OPT), WHEEL_OPT)
-    _write_refinement(tmp_path, wheel.name, "realistic", WHEEL_REFINED[:2], top_k=2)
-    paths = ground_truth.landscape_paths(tmp_path, wheel.name, "realistic")
-    land, _ = ground_truth.read_landscape_cache(*paths, 3)
-    ran = []
-
-    def evaluate(codes, repeats):  # 0.0300 m/s for every controller run now
-        ran.append(sorted(code_to_letters(codes, 3).tolist()))
-        return np.full((len(codes), repeats), 0.03) + 1e-4 * np.arange(repeats)
-
-    def refine_landscape(morph, physics, periods, codes, mean, top_k, repeats, include,
-                         tolerance, config, known=None, log=None):  # fmt: skip
-        return refine(evaluate, codes, mean, top_k, repeats, include, tolerance, known), 1.0
-
-    monkeypatch.setattr(ground_truth.ls, "refine_landscape", refine_landscape)
-    note = ground_truth.with_second_stage(land, wheel, {}, ["RSS", "SLR"], 2, 10, lambda m: None)
-    assert ran == [["RSS"]] and "second stage (3 controllers x 10 runs)" in note, note
-    assert "RSS" in land.optimal_letters  # (0.0300 + its noise is within 10% of the best)
-    again, meta = ground_truth.read_landscape_cache(*paths, 3)
-    assert sorted(code_to_letters(again.refinement.codes, 3).tolist()) == ["RSS", "SLR", "SRL"]
-    assert meta["refined"]["controllers"] == 3 and "RSS" in meta["optimal"]
-    assert ground_truth.with_second_stage(again, wheel, {}, ["RSS"], 2, 10, print) == ""
-    assert ground_truth.with_second_stage(again, wheel, {}, ["RSS"], 2, 20, print)
-    assert ran[-1] == ["RSS", "SLR", "SRL"]  # 20 runs each asked: all of them anew
-    assert ground_truth.with_second_stage(again, wheel, {}, [], 0, 10, print) == ""  # not asked
-
-
-def test_the_claims_table_has_one_row_per_claim_with_a_verdict_per_preset(built):
-    """Every claim of the paper, in order, with a verdict under each preset; its checks are the
-    comparison's rows of its key; the claims this package cannot test say why.
-    """
-    _, out, _, _ = built
-    summary = json.loads((out / "summary.json").read_text())
-    table = {c["claim"]: c for c in summary["claims"]}
-    assert [c["claim"] for c in summary["claims"]] == [c.key for c in claims.CLAIMS]
-    assert all(set(c["physics"]) == {"realistic", "ussr2008"} for c in table.values())
-    assert {r["claim"] for r in summary["paper_comparison"]} <= set(table)
-    real = {k: c["physics"]["realistic"] for k, c in table.items()}
-    # 7 of the 8 quadrupedal trials converge (Fisher exact against 20/20: P = 8/28)
-    assert real[claims.QUAD4_CONVERGED]["ours"].startswith("7/8 ")
-    assert real[claims.QUAD4_CONVERGED]["verdict"] == document.AGREES
-    assert real[claims.QUAD4_FALLBACKS]["ours"] == "1 of 7 (1 fallback in all)"
-    assert real[claims.QUAD4_OPTIMA]["verdict"] == document.AGREES  # the four planted optima
-    assert table[claims.QUAD4_OPTIMA]["physics"]["ussr2008"]["verdict"] == document.NOT_COMPARABLE
-    for key in (claims.SAME_GAITS, claims.HAND_DESIGNED, claims.SCALING, claims.PHYSICAL):
-        assert table[key]["why_not"] and all(
-            p["verdict"] == document.NOT_MEASURED for p in table[key]["physics"].values())
-    md = (out / "report.md").read_text()
-    claims_md = md[md.index("### The paper's claims") : md.index("### Every figure, beside ours")]
-    assert "| verdict (realistic) |" in claims_md and "| verdict (ussr2008) |" in claims_md
-    assert "not measured: it needs each robot's symmetry group" in claims_md
-    assert claims.verdict([document.AGREES, document.INCONCLUSIVE]) == document.INCONCLUSIVE
-    assert claims.verdict([document.AGREES, document.NOT_COMPARABLE,
-                           document.DIFFERS]) == document.DIFFERS  # fmt: skip
-    assert claims.verdict([document.AGREES] * 3) == document.AGREES and claims.verdict([]) == "-"
