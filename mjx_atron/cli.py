@@ -29,6 +29,7 @@ from mjx_atron.core import strategies
 from mjx_atron.core.defaults import PERIOD_S, REWARD, REWARD_MODES
 from mjx_atron.core.strategies import DEFAULT_STRATEGY, PARAMETERS, STRATEGIES
 from mjx_atron.sim.engines import ENGINES
+from mjx_atron.sim.morphology import MAX_MODULES
 from mjx_atron.sim.presets import DEFAULT_PRESET, PRESETS
 
 EXIT_USAGE = 2
@@ -124,6 +125,20 @@ def _q_init(text: str) -> tuple[float, float, float]:
     return values
 
 
+def _module_range(text: str) -> tuple[int, int]:
+    """`A-B` (or `N`): the fewest and most modules of a random robot."""
+    parts = text.split("-")
+    try:
+        lo, hi = (int(parts[0]), int(parts[-1])) if len(parts) <= 2 else (0, -1)
+    except ValueError:
+        lo, hi = 0, -1
+    if not 1 <= lo <= hi <= MAX_MODULES:
+        raise argparse.ArgumentTypeError(
+            f"modules must be A-B with 1 <= A <= B <= {MAX_MODULES} (or one number), not {text!r}"
+        )
+    return lo, hi
+
+
 def build_parser() -> Parser:
     p = Parser(prog="mjx-atron", description=__doc__)
     p.add_argument("--version", action="version", version=f"mjx-atron {__version__}")
@@ -180,6 +195,40 @@ def build_parser() -> Parser:
     run.add_argument("--quiet", action="store_true", help="no progress bar")
 
     sub.add_parser("robots", help="list the shipped robots")
+
+    morphs = sub.add_parser("morphologies", help="make morphology files")
+    what = morphs.add_subparsers(dest="action", required=True, parser_class=Parser)
+    rnd = what.add_parser(
+        "random", help="random lattice robots, each valid and distinct up to rotations and "
+        "reflections, named by their structure digest (self-collision on)",
+    )  # fmt: skip
+    rnd.add_argument(
+        "--count", type=_positive("count", int, 100_000), required=True,
+        help="robots to write (new ones: a robot already in --out is skipped)",
+    )  # fmt: skip
+    rnd.add_argument(
+        "--modules", type=_module_range, required=True,
+        help="A-B: each robot's module count, drawn uniformly from A to B",
+    )  # fmt: skip
+    rnd.add_argument(
+        "--seed", type=_seed, default=0,
+        help="random seed (the same seed into an empty folder: the same files)",
+    )  # fmt: skip
+    rnd.add_argument(
+        "--out", type=Path, required=True,
+        help="folder for the files (made if missing; files in it are kept)",
+    )  # fmt: skip
+    rnd.add_argument(
+        "--disabled-share", type=_float_in("disabled-share", 0.0, 1.0, False), default=0.0,
+        help="share of each robot's modules disabled, held at home (round(share * modules), "
+        "leaving at least one active)",
+    )  # fmt: skip
+    rnd.add_argument(
+        "--floor-modules", type=_positive("floor-modules", int, MAX_MODULES), default=1,
+        help="modules that must touch the floor once the robot, spawned as assembled, has come "
+        "to rest (C MuJoCo, 2 s, joints held at home)",
+    )  # fmt: skip
+    rnd.add_argument("--quiet", action="store_true", help="no progress bar")
 
     show = sub.add_parser("show", help="draw a robot as assembled, or export its model")
     show_src = show.add_mutually_exclusive_group(required=True)
@@ -270,6 +319,40 @@ def cmd_robots(args) -> int:
         m = get_robot(name)
         print(f"{name:<16} {m.n_modules:>7} {int(m.active.sum()):>6}  {m.description}")
     print("millipede-N (N = 1..12) is generated on demand: 5 N modules.")
+    return 0
+
+
+def cmd_morphologies(args) -> int:
+    """`morphologies random`: draw the robots, then write them; nothing is written on error."""
+    lo, hi = args.modules
+    if args.floor_modules > hi:
+        raise UsageError(f"morphologies random: --floor-modules {args.floor_modules} is more "
+                         f"than the most modules ({hi})")  # fmt: skip
+    out = args.out
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"{out} is a file, not a folder")
+    can_write_into(out if out.exists() else out.parent, UsageError, made_if_missing=True)
+    from mjx_atron.sim.random_morphology import GenerationError, RandomRobots
+    from mjx_atron.study.progress import Bar
+
+    taken = {p.stem for p in out.glob("*.json")} if out.is_dir() else set()
+    robots = RandomRobots(args.count, (lo, hi), args.seed, args.disabled_share, args.floor_modules)
+    bar = Bar(args.count, not args.quiet, "drawing robots", unit="robot")
+    try:
+        found = robots.generate(taken, progress=lambda: bar.update(1, ""))
+    except GenerationError as e:
+        raise UsageError(f"morphologies random: {e}") from None
+    finally:
+        bar.close()
+    out.mkdir(parents=True, exist_ok=True)
+    for morph in found:
+        with open(out / f"{morph.name}.json", "x", encoding="utf-8") as f:  # never overwrites
+            f.write(morph.to_json())
+    skipped = f", {robots.duplicates} duplicates skipped" if robots.duplicates else ""
+    floor = (f", {robots.off_floor} with fewer than {args.floor_modules} modules on the floor"
+             if robots.off_floor else "")  # fmt: skip
+    print(f"wrote {len(found)} robots of {lo}-{hi} modules to {out} ({robots.draws} draws"
+          f"{skipped}{floor})")  # fmt: skip
     return 0
 
 
@@ -441,6 +524,7 @@ def cmd_render(args) -> int:
 COMMANDS = {
     "run": cmd_run,
     "robots": cmd_robots,
+    "morphologies": cmd_morphologies,
     "show": cmd_show,
     "record": cmd_record,
     "render": cmd_render,

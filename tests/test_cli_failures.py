@@ -34,6 +34,8 @@ COMMANDS = {
     "show-mjcf": lambda out: ["show", "two-wheeler", "--mjcf", out],
     "record": lambda out: ["record", "--robot", "two-wheeler", "--controller", "SLR", "--out", out],
     "render": lambda out: ["render", "--robot", "two-wheeler", "--controller", "SLR", "--out", out],
+    "morphologies": lambda out: ["morphologies", "random", "--count", "1", "--modules", "3",
+                                 "--quiet", "--out", out],  # fmt: skip
 }
 SUFFIX = {"bench": ".json", "show": ".png", "show-mjcf": ".xml", "record": ".mcap",
           "render": ".gif"}  # fmt: skip

@@ -45,7 +45,7 @@ AXES: dict[str, tuple[int, int, int]] = {
 }
 NORTH, SOUTH = 0, 1
 
-_TOP_KEYS = ("name", "description", "modules", "connections", "disabled")
+_TOP_KEYS = ("name", "description", "modules", "connections", "disabled", "self_collision")
 _REQUIRED_TOP = ("name", "modules", "connections")
 _MODULE_KEYS = ("name", "lattice", "axis")
 _NAME_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.\-]{0,63}")
@@ -178,12 +178,15 @@ class Morphology:
     modules: tuple[Module, ...]
     connections: tuple[tuple[int, int], ...]  # sorted pairs (i < j), sorted
     description: str = ""
+    self_collision: bool = False  # hemispheres that can reach each other collide (model.py)
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
             raise MorphologyError("'name' must be a non-empty string")
         if not isinstance(self.description, str):
             raise MorphologyError("'description' must be a string")
+        if not isinstance(self.self_collision, bool):
+            raise MorphologyError("'self_collision' must be true or false")
         if not _is_seq(self.modules) or not all(isinstance(m, Module) for m in self.modules):
             raise MorphologyError("modules must be a sequence of Module")
         object.__setattr__(self, "modules", tuple(self.modules))
@@ -371,8 +374,10 @@ class Morphology:
         return self._tree  # type: ignore[attr-defined]
 
     def to_dict(self) -> dict:
-        """Return a JSON-ready dict that round-trips through ``parse_morphology``."""
-        return {
+        """Return a JSON-ready dict that round-trips through ``parse_morphology``; the key
+        ``self_collision`` only where it is on (a robot without it is written as before).
+        """
+        d = {
             "name": self.name,
             "description": self.description,
             "modules": [
@@ -383,6 +388,9 @@ class Morphology:
             ],
             "disabled": [m.name for m in self.modules if m.disabled],
         }
+        if self.self_collision:
+            d["self_collision"] = True
+        return d
 
     def with_disabled(self, names) -> Morphology:
         """The robot with the named modules held at home, renamed NAME-Kactive (K active)."""
@@ -411,8 +419,9 @@ class Morphology:
             f'  "description": {json.dumps(d["description"])},\n'
             f'  "modules": [\n{mods}\n  ],\n'
             f'  "connections": [\n{conns}\n  ],\n'
-            f'  "disabled": {json.dumps(d["disabled"])}\n'
-            "}\n"
+            f'  "disabled": {json.dumps(d["disabled"])}'
+            + (',\n  "self_collision": true' if self.self_collision else "")
+            + "\n}\n"
         )
 
 
@@ -442,6 +451,11 @@ def _parse(data: object) -> Morphology:
     description = data.get("description", "")
     if not isinstance(description, str):
         raise MorphologyError(f"'description' must be a string, got {_short(description)}")
+    self_collision = data.get("self_collision", False)
+    if not isinstance(self_collision, bool):
+        raise MorphologyError(
+            f"'self_collision' must be true or false, got {_short(self_collision)}"
+        )
     raw_modules = data["modules"]
     if not _is_seq(raw_modules) or not raw_modules:
         raise MorphologyError(f"'modules' must be a non-empty list, got {_short(raw_modules)}")
@@ -533,7 +547,7 @@ def _parse(data: object) -> Morphology:
             f"'connections' must be \"auto\" or a list of [name, name] pairs, got"
             f" {_short(raw_conns)}"
         )
-    return Morphology(name, tuple(modules), tuple(conns), description)
+    return Morphology(name, tuple(modules), tuple(conns), description, self_collision)
 
 
 def parse_morphology(data: object, source: str = "<morphology>") -> Morphology:

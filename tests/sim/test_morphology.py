@@ -181,6 +181,19 @@ def test_to_dict_round_trip(name):
     assert parse_morphology(json.loads(m.to_json())) == m
 
 
+def test_self_collision_field():
+    m = get_robot("snake-4")
+    assert not m.self_collision and "self_collision" not in m.to_dict()  # written as before
+    assert "self_collision" not in m.to_json()
+    on = parse_morphology({**m.to_dict(), "self_collision": True})
+    assert on.self_collision and on.to_dict()["self_collision"] is True
+    assert parse_morphology(json.loads(on.to_json())) == on
+    assert on.with_disabled(["snake0"]).self_collision
+    assert parse_morphology({**m.to_dict(), "self_collision": False}) == m
+    with pytest.raises(MorphologyError, match="'self_collision' must be true or false"):
+        parse_morphology({**m.to_dict(), "self_collision": 1})
+
+
 def test_connections_sorted():
     m = get_robot("walker")
     assert list(m.connections) == sorted(m.connections)
