@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from functools import cached_property
+from functools import cache, cached_property
 from xml.sax.saxutils import quoteattr
 
 import mujoco
@@ -12,6 +12,7 @@ import numpy as np
 
 from mjx_atron.sim.morphology import Morphology
 from mjx_atron.sim.presets import DEFAULT_PRESET, PRESETS, PhysicsPreset
+from mjx_atron.sim.self_collision import contact_pairs
 
 # The module (shared/reference/atron-and-ussr.md).
 HEMISPHERE_MASS = 0.4  # kg
@@ -121,25 +122,74 @@ def spawn_height(morph: Morphology, collision: str = "dome") -> float:
     return SPAWN_CLEARANCE - lowest
 
 
+def hemisphere_profile(morph: Morphology, i: int, side: int, collision: str = "dome"):
+    """Points (t, r) whose convex hull with their feet (t, 0) holds hemisphere (i, side)'s dome
+    through module i's axis: t along the axis vector from the module's centre, r from the axis
+    (self_collision.contact_pairs).
+    """
+    verts = dome_vertices(hemisphere_scale(morph, i, side), collision)
+    outward = 1.0 if side == SOUTH else -1.0
+    return np.stack([outward * verts[:, 2], np.hypot(verts[:, 0], verts[:, 1])], 1)
+
+
+@cache
+def _self_contacts(morph: Morphology, collision: str) -> tuple[tuple[int, int], ...]:
+    hemispheres = range(2 * morph.n_modules)
+    profiles = [hemisphere_profile(morph, h // 2, h % 2, collision) for h in hemispheres]
+    return tuple(contact_pairs(morph, profiles))
+
+
+def self_contact_pairs(morph: Morphology, collision: str = "dome") -> tuple[tuple[int, int], ...]:
+    """The hemisphere pairs (h = 2 i + side) that collide in the model of a robot with
+    self_collision on: those that can reach each other as the joints turn (self_collision.py);
+    none where it is off. Computed once per robot and collision shape in a process.
+    """
+    if not morph.self_collision:
+        return ()
+    if collision not in DOME_RINGS:
+        raise ValueError(
+            f"self-collision needs a dome shape ({', '.join(DOME_RINGS)}), not {collision!r}: the "
+            "sphere stand-in bulges past its base, into its neighbours as assembled"
+        )
+    return _self_contacts(morph, collision)
+
+
+def contact_xml(morph: Morphology, collision: str = "dome", prefix: str = "") -> list[str]:
+    """The <pair> lines of a robot's self-collisions (none where self_collision is off), with the
+    hemispheres' own contact settings (condim 3, the floor's friction).
+    """
+    tags = ("north", "south")
+    name = lambda h: f"{prefix}{morph.modules[h // 2].name}/{tags[h % 2]}"  # noqa: E731
+    return [
+        f'    <pair geom1="{name(g)}" geom2="{name(h)}" condim="3" '
+        f'friction="{FRICTION} {FRICTION} 0.005 0.0001 0.0001"/>'
+        for g, h in self_contact_pairs(morph, collision)
+    ]
+
+
 def build_mjcf(morph: Morphology, preset: PhysicsPreset, collision: str = "dome") -> str:
-    """The MJCF text of a robot on a flat floor."""
+    """The MJCF text of a robot on a flat floor (with its self-collisions, where asked for)."""
     bodies, actuators = robot_xml(morph, collision)
-    return mjcf_document(morph.name, preset, collision, bodies, actuators)
+    return mjcf_document(morph.name, preset, collision, bodies, actuators,
+                         contacts=contact_xml(morph, collision))  # fmt: skip
 
 
 def build_packed_mjcf(morphs: list[Morphology], preset: PhysicsPreset, collision: str = "dome"):
     """The MJCF text of several robots in one world (see packed.py), robot r's names prefixed
-    with PACK_PREFIX.format(r). Hemispheres collide only with the floor, so the robots never
-    touch one another; each stands where it would stand alone. The mass matrix is dense: MJX
-    would pick its sparse path at nv >= 60, which is slower on a GPU at these sizes.
+    with PACK_PREFIX.format(r). Hemispheres collide with the floor and, in a robot with
+    self_collision on, with its own hemispheres that can reach them, never with another
+    robot's: each stands where it would stand alone. The mass matrix is dense: MJX would pick
+    its sparse path at nv >= 60, which is slower on a GPU at these sizes.
     """
-    bodies, actuators = [], []
+    bodies, actuators, contacts = [], [], []
     for r, morph in enumerate(morphs):
         b, a = robot_xml(morph, collision, PACK_PREFIX.format(r))
         bodies += b
         actuators += a
+        contacts += contact_xml(morph, collision, PACK_PREFIX.format(r))
     name = "+".join(m.name for m in morphs)
-    return mjcf_document(name, preset, collision, bodies, actuators, jacobian="dense")
+    return mjcf_document(name, preset, collision, bodies, actuators, jacobian="dense",
+                         contacts=contacts)  # fmt: skip
 
 
 PACK_PREFIX = "r{}/"
@@ -214,8 +264,12 @@ def robot_xml(morph: Morphology, collision: str = "dome", prefix: str = ""):
     return body_xml(0, "    "), actuators
 
 
-def mjcf_document(name, preset, collision, body_lines, actuators, jacobian="auto") -> str:
-    """The MJCF text around the robots' bodies and actuators: options, assets, floor."""
+def mjcf_document(name, preset, collision, body_lines, actuators, jacobian="auto",
+                  contacts=()) -> str:  # fmt: skip
+    """The MJCF text around the robots' bodies and actuators: options, assets, floor, and the
+    explicit contact pairs (self-collisions) where there are any.
+    """
+    pairs = f"\n  <contact>\n{chr(10).join(contacts)}\n  </contact>" if contacts else ""
     mesh_shape = collision if collision in DOME_RINGS else "dome"
     verts = " ".join(f"{v:.9g}" for v in dome_vertices(shape=mesh_shape).reshape(-1))
     jac = "" if jacobian == "auto" else f' jacobian="{jacobian}"'
@@ -257,7 +311,7 @@ def mjcf_document(name, preset, collision, body_lines, actuators, jacobian="auto
   </worldbody>
   <actuator>
 {chr(10).join(actuators)}
-  </actuator>
+  </actuator>{pairs}
 </mujoco>
 """
 

@@ -28,10 +28,12 @@ import jax.numpy as jnp
 from mjx_atron.sim.engines import ENGINES
 from mjx_atron.sim.mjx import mjx
 
-# MuJoCo Warp's plane-mesh collider writes at most this many contacts for one hemisphere and the
-# floor (its primitive collider), and a pyramidal friction cone of condim 3 takes 2 (3 - 1)
-# constraint rows a contact. Every hemisphere may touch the floor (a robot can tip over), so
-# these budgets cannot overflow with the floor-only contacts of today's models.
+# MuJoCo Warp writes at most this many contacts for one pair of geoms here: a hemisphere and the
+# floor (its plane-mesh collider) or, with self-collision, two hemispheres (its convex collider's
+# multi-contact, MJ_MAXCONPAIR capped at 4 by its witness arrays); a pyramidal friction cone of
+# condim 3 takes 2 (3 - 1) constraint rows a contact. Every hemisphere may touch the floor (a
+# robot can tip over) and every self-collision pair may touch at once, so these budgets cannot
+# overflow.
 CONTACTS_PER_PAIR = 4
 ROWS_PER_CONTACT = 4
 WARP_CACHE = Path.home() / ".cache" / "mjx-atron" / "warp"
@@ -56,16 +58,16 @@ class Budget:
         return {"contacts_per_world": self.contacts, "rows_per_world": self.rows}
 
 
-def floor_pairs(robot) -> int:
-    """Geom pairs that can touch: every hemisphere with the floor (hemispheres never collide
-    with one another in these models, model.py).
+def collision_pairs(robot) -> int:
+    """Geom pairs that can touch: every hemisphere with the floor, and the model's explicit
+    pairs (the self-collisions of robots that have them, model.py; none otherwise).
     """
-    return len(robot.hemisphere_geoms)
+    return len(robot.hemisphere_geoms) + int(robot.mj_model.npair)
 
 
 def budget_for(robot, contacts: int = 0, rows: int = 0) -> Budget:
     """The warp budgets of a robot (or packed world): from the model unless given (> 0)."""
-    contacts = contacts or CONTACTS_PER_PAIR * floor_pairs(robot)
+    contacts = contacts or CONTACTS_PER_PAIR * collision_pairs(robot)
     return Budget(contacts, rows or ROWS_PER_CONTACT * contacts)
 
 
