@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import os
 import sys
@@ -190,6 +191,9 @@ def build_parser() -> Parser:
         help="periods per compiled chunk (progress and checkpoint granularity)",
     )
     run.add_argument("--out", type=Path, required=True, help="new folder for the results")
+    run.add_argument("--self-collision", action="store_true",
+                     help="hemispheres that can reach each other collide (as a morphology's "
+                     '"self_collision": true; docs/model.md)')  # fmt: skip
     add_output_options(run, _positive)
     add_engine_options(run, _positive)
     run.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -237,6 +241,8 @@ def build_parser() -> Parser:
     show.add_argument("--out", type=Path, help="PNG file to write")
     show.add_argument("--mjcf", type=Path, help="MJCF XML file to write")
     show.add_argument("--physics", choices=list(PRESETS), default=DEFAULT_PRESET)
+    show.add_argument("--self-collision", action="store_true",
+                      help="with the self-collision pairs (--mjcf shows them)")  # fmt: skip
     show.add_argument("--size", default="960x720", help="picture size WxH (default 960x720)")
 
     record = sub.add_parser("record", help="write an MCAP recording of a robot for Foxglove")
@@ -297,10 +303,12 @@ def _add_clip_arguments(p, fps: int) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
-def _morphology(args):
+def _morphology(args, self_collision: bool = False):
+    """The robot a command names (--robot or --morphology), self-collision on if asked."""
     from mjx_atron.sim.morphology import get_robot, load_morphology
 
-    return load_morphology(args.morphology) if args.morphology else get_robot(args.robot)
+    morph = load_morphology(args.morphology) if args.morphology else get_robot(args.robot)
+    return dataclasses.replace(morph, self_collision=True) if self_collision else morph
 
 
 def _new_file(path: Path) -> Path:
@@ -372,7 +380,7 @@ def cmd_show(args) -> int:
         raise UsageError(f"show: --out must end in .png, not {out.name}")
     from mjx_atron.sim.model import build_robot
 
-    robot = build_robot(_morphology(args), args.physics)
+    robot = build_robot(_morphology(args, args.self_collision), args.physics)
     if mjcf:
         mjcf.write_text(robot.mjcf)
         print(f"wrote {mjcf}")
@@ -388,7 +396,7 @@ def cmd_run(args) -> int:
     from mjx_atron.study.run import execute_run
     from mjx_atron.study.spec import RunRequest
 
-    morph = _morphology(args)
+    morph = _morphology(args, args.self_collision)
     join_cluster(args, UsageError)
     prepare_output(args, UsageError)
     request = RunRequest(

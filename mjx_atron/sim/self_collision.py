@@ -2,13 +2,13 @@
 
 Two hemispheres can only touch if they lie in different rigid bodies and are not the two halves
 of one module (those turn against each other on the module's joint, face to face). For the rest
-the question is geometric. The joints turn without limit, so hemisphere h, seen from the body
-of hemisphere g, can be anywhere in a set built one joint at a time along the tree path between
-the two bodies. A turn about a joint keeps each point's axial coordinate t and its distance r
-from the axis, so what a set sweeps about a joint is described exactly by its image in the
-(t, r) half-plane (its meridian image): the swept set is that image turned about the axis.
-Each step of the path takes the image about one joint, turns it, and takes the image of the
-result about the next joint, all in the plane:
+the question is geometric. The joints turn without limit, so hemisphere h, seen from the body of
+hemisphere g, can be anywhere in a set built one joint at a time along the tree path between the
+two bodies. A turn about a joint keeps each point's axial coordinate t and its distance r from
+the axis, so what a set sweeps about a joint is described exactly by its image in the (t, r)
+half-plane (its meridian image): the swept set is that image turned about the axis. Each step of
+the path takes the image about one joint, turns it, and takes the image of the result about the
+next joint, all in the plane:
 
 - a hemisphere starts as its section about its own module's axis (its dome is, up to its
   polygon, a solid of revolution about that axis), covered by discs on a fine grid,
@@ -18,13 +18,14 @@ result about the next joint, all in the plane:
   by the cell's half diagonal,
 
 so every place the hemisphere can be is inside the discs (the meridian map is 1-Lipschitz).
-About each joint of the path the places h can be (seen from the body on h's side) must meet
-the places g can be (seen from the body on g's side): each is a necessary condition, and a pair
-is kept only if it passes all of them, the joints nearest the middle first (the two sides'
-sets are smallest there). The result is a superset of the pairs that can touch: a pair left
-out cannot touch; a pair kept may, or may only come within the margins (a few millimetres
-across a joint or two, more where long chains sweep large sets). Congruent turns (the same
-discs, the same relative placement of the two joints) are computed once.
+About each joint of the path the places h can be (seen from the body on h's side) must meet the
+places g can be (seen from the body on g's side): each is a necessary condition, and a pair is
+kept only if it passes those about the TESTS joints nearest the middle of the path (the two
+sides' sets are smallest there; further out the tests cost more and turn away almost none). The
+result is a superset of the pairs that can touch: a pair left out cannot touch; a pair kept may,
+or may only come within the margins (a few millimetres across a joint or two, more where long
+chains sweep large sets). Congruent turns (the same discs, the same relative placement of the
+two joints) are computed once.
 """
 
 from __future__ import annotations
@@ -44,6 +45,10 @@ MAX_CELLS = 120  # a meridian image is merged onto at most this many cells a sid
 MAX_TURNS = 360  # angles a set is turned to, at most (its discs grow instead)
 ROUNDING = 1e-6  # m, more than float32 rounding of a point within metres of a joint
 BANDS = 4  # a set is turned in bands of distance from the axis, each to its own angles
+# joints of a path tested, those nearest its middle: further out each side's set has grown
+# by the joints before it and a test there costs more for less (in 12 random robots of 9-12
+# modules, every pair turned away was turned away by one of the two nearest the middle)
+TESTS = 2
 
 
 class _Image:
@@ -224,12 +229,13 @@ class _Reach:
         """Whether hemispheres g and h (of different bodies and modules) may touch: about each
         joint of the tree path between their bodies, the places h can be, seen from the body on
         h's side, must meet the places g can be, seen from the body on g's side (each is
-        necessary; the joints nearest the middle, the sharpest tests, first).
+        necessary; the TESTS joints nearest the middle, the sharpest tests, are made).
         """
         path = self.path(self.body[g], self.body[h])
         links = list(zip(path[:-1], path[1:], strict=True))  # (g's side, h's side)
         middle = (len(links) - 1) / 2
-        for side_g, side_h in sorted(links, key=lambda link: abs(links.index(link) - middle)):
+        nearest = sorted(links, key=lambda link: abs(links.index(link) - middle))
+        for side_g, side_h in nearest[:TESTS]:
             k = self.joint[side_g, side_h]
             if not _meets(self.image(h, side_h, k), self.image(g, side_g, k)):
                 return False
