@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import json
 
 import mujoco
 import numpy as np
 import pytest
+from cli_helpers import cli_inline
 
 from mjx_atron.core.packed import PackedRobot
+from mjx_atron.core.trial import TrialConfig
 from mjx_atron.sim import physics
 from mjx_atron.sim.model import (
     NORTH,
@@ -21,6 +24,7 @@ from mjx_atron.sim.model import (
 )
 from mjx_atron.sim.morphology import get_robot, parse_morphology, robot_names
 from mjx_atron.sim.morphology_digest import structure_digest
+from mjx_atron.sim.native import native_rollout
 from mjx_atron.sim.presets import PRESETS
 from mjx_atron.sim.random_morphology import RandomRobots, grow
 from mjx_atron.sim.self_collision import contact_pairs
@@ -192,3 +196,37 @@ def test_pairs_in_packed_worlds_and_budgets():
     # warp: room for 4 contacts for each hemisphere with the floor and for each pair
     assert physics.budget_for(robot).contacts == 4 * (10 + 4)
     assert physics.budget_for(world).contacts == 4 * (10 + 6 + 4)
+
+
+def test_self_collision_keeps_modules_from_passing_through_each_other():
+    # a random robot of 7 modules that folds onto itself under whole turns (7 s periods)
+    morph = RandomRobots(1, (7, 7), seed=7).generate()[0]
+    actions = np.random.default_rng(0).integers(1, 3, (3, morph.n_modules))  # Right/LeftRotate
+    model = build_robot(morph).mj_model
+    pairs = list(zip(model.pair_geom1, model.pair_geom2, strict=True))
+    assert len(pairs) >= 4
+    deepest = {}
+    for on in (True, False):
+        robot = build_robot(dataclasses.replace(morph, self_collision=on))
+        qpos, _ = native_rollout(robot, TrialConfig(period_s=7.0), actions)
+        assert np.isfinite(qpos).all()
+        data = mujoco.MjData(model)
+        gaps = []
+        for q in qpos[::5]:
+            data.qpos[:] = q
+            mujoco.mj_kinematics(model, data)
+            gaps += [mujoco.mj_geomDistance(model, data, int(a), int(b), 0.1, None)
+                     for a, b in pairs]  # fmt: skip
+        deepest[on] = min(gaps)
+    assert deepest[True] > -0.01  # soft contact: a few millimetres at most
+    assert deepest[False] < -0.03  # without it, the domes pass through each other
+
+
+def test_cli_self_collision_flag(tmp_path):
+    plain = {**FIVE, "self_collision": False}
+    (tmp_path / "five.json").write_text(json.dumps(plain))
+    for flags, pairs in (([], 0), (["--self-collision"], 4)):
+        out = tmp_path / f"five{len(flags)}.xml"
+        r = cli_inline("show", "--morphology", tmp_path / "five.json", "--mjcf", out, *flags)
+        assert r.returncode == 0, r.stderr
+        assert out.read_text().count("<pair ") == pairs
