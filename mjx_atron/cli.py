@@ -229,8 +229,8 @@ def build_parser() -> Parser:
     )  # fmt: skip
     rnd.add_argument(
         "--floor-modules", type=_positive("floor-modules", int, MAX_MODULES), default=1,
-        help="modules that must touch the floor once the robot, spawned as assembled, has come "
-        "to rest (C MuJoCo, 2 s, joints held at home)",
+        help="modules that must touch the floor after the 2 s settle (spawned as assembled, "
+        "joints held at home; C MuJoCo)",
     )  # fmt: skip
     rnd.add_argument("--quiet", action="store_true", help="no progress bar")
 

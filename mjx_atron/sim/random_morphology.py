@@ -24,12 +24,14 @@ __all__ = [
     "REST_S",
     "GenerationError",
     "RandomRobots",
-    "floor_modules_at_rest",
+    "floor_modules_settled",
     "grow",
     "random_name",
 ]
 
-REST_S = 2.0  # s the robot is left, joints held at home, before its modules on the floor count
+# s the robot is left, joints held at home, before its modules on the floor count: the settle
+# before learning starts (core.defaults.SETTLE_S, a layer above)
+REST_S = 2.0
 FLOOR_CONTACT = 1e-3  # m: a hemisphere this close to the floor (or into it) is on it
 PLACEMENT_TRIES = 100  # tries a module, per module of the robot, before a draw starts again
 NAME_PREFIX = "random-"
@@ -100,7 +102,7 @@ def grow(rng: np.random.Generator, n_modules: int, disabled_share: float) -> Mor
     return _robot(modules, [f"m{i}" for i in picked])
 
 
-def floor_modules_at_rest(morph: Morphology) -> int:
+def floor_modules_settled(morph: Morphology) -> int:
     """How many modules touch the floor once the robot, spawned as assembled, has been left for
     REST_S with every joint held at home (C MuJoCo, the default physics; self-collision plays
     no part: a robot held at home is rigid). 0 where the physics went non-finite.
@@ -140,7 +142,7 @@ class RandomRobots:
     modules: tuple[int, int]  # fewest and most modules, each robot's size drawn uniformly
     seed: int
     disabled_share: float = 0.0
-    floor_modules: int = 1  # at least this many modules on the floor at rest
+    floor_modules: int = 1  # at least this many modules on the floor after REST_S
     max_draws: int = 0  # draws before giving up (0: 1000 + 100 * count)
     draws: int = 0
     duplicates: int = 0
@@ -190,7 +192,7 @@ class RandomRobots:
             if name in seen or name in taken:
                 self.duplicates += 1
                 continue
-            on_floor = floor_modules_at_rest(morph)
+            on_floor = floor_modules_settled(morph)
             if on_floor < self.floor_modules:
                 self.off_floor += 1
                 continue
@@ -199,7 +201,7 @@ class RandomRobots:
             found.append(dataclasses.replace(
                 morph, name=name,
                 description=f"Random lattice robot of {n} modules ({active} active, {on_floor} "
-                f"on the floor at rest): mjx-atron morphologies random, seed {self.seed}, "
+                f"on the floor after the settle): mjx-atron morphologies random, seed {self.seed}, "
                 f"draw {self.draws}.",
             ))  # fmt: skip
             if progress is not None:

@@ -13,7 +13,7 @@ from mjx_atron.sim.morphology_digest import structure_digest
 from mjx_atron.sim.random_morphology import (
     GenerationError,
     RandomRobots,
-    floor_modules_at_rest,
+    floor_modules_settled,
     grow,
     random_name,
 )
@@ -33,7 +33,7 @@ def test_every_drawn_robot_is_valid_and_distinct():
         # every pair of lattice neighbours is connected, as "auto" would
         auto = parse_morphology({**morph.to_dict(), "connections": "auto"})
         assert auto.connections == morph.connections
-        assert floor_modules_at_rest(morph) >= 1
+        assert floor_modules_settled(morph) >= 1
 
 
 def test_the_same_seed_draws_the_same_robots():
@@ -61,12 +61,12 @@ def test_disabled_share():
             assert int((~morph.active).sum()) == expected
 
 
-def test_floor_modules_at_rest():
-    assert floor_modules_at_rest(get_robot("snake-4")) == 4  # it lies flat
-    assert floor_modules_at_rest(get_robot("quadrupedal")) == 4  # on its four legs, ring above
+def test_floor_modules_settled():
+    assert floor_modules_settled(get_robot("snake-4")) == 4  # it lies flat
+    assert floor_modules_settled(get_robot("quadrupedal")) == 4  # on its four legs, ring above
     gen = RandomRobots(3, (5, 8), seed=3, floor_modules=4)
     robots = gen.generate()
-    assert all(floor_modules_at_rest(m) >= 4 for m in robots)
+    assert all(floor_modules_settled(m) >= 4 for m in robots)
     assert gen.off_floor > 0  # the rule turned robots away
 
 
