@@ -9,7 +9,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjx_atron.core import strategies
+from mjx_atron.core.faults import FaultSchedule
 from mjx_atron.core.pytree import dataclass
+from mjx_atron.core.reward_path import RewardPath
 from mjx_atron.sim.actions import HOME_STOP, N_ACTIONS
 
 INIT_PERIODS = N_ACTIONS  # the initial phase: every action once, in random order
@@ -25,15 +27,21 @@ class LearnerParams:
     q_init: jax.Array  # (M, 3) explicit initial Q, used where use_q_init
     use_q_init: jax.Array  # () bool: start from q_init and skip the initial phase
     active: jax.Array  # (M,) bool; disabled modules always HomeStop and never learn
+    # Absent (None) in the paper's trials; where present, the program has them for every trial.
+    faults: FaultSchedule | None = None  # the trial's module faults (faults.py)
+    path: RewardPath | None = None  # the physical robots' reward path (reward_path.py)
 
 
 @dataclass
 class LearnerState:
     q: jax.Array  # (M, 3) action values
     action: jax.Array  # (M,) int32, the action of the last period
-    reward: jax.Array  # () the last reward received (-inf before the first)
+    reward: jax.Array  # () the last reward received (-inf before the first); (M,) each module's
     period: jax.Array  # () int32, periods completed
     init_order: jax.Array  # (M, 3) int32, each module's random order for the initial phase
+    # Per-module clocks (None: every module started at period 0 and hears every reward, as in
+    # the paper): the period each module's learner (re)started, pushed on by each lost reward.
+    born: jax.Array | None = None  # (M,) int32
 
 
 @dataclass
@@ -54,22 +62,36 @@ def draw(key: jax.Array, n_modules: int) -> Draws:
     )
 
 
-def init(key: jax.Array, params: LearnerParams) -> LearnerState:
+def initial_q(params: LearnerParams) -> jax.Array:
+    """(M, 3) the Q a module starts from: q_init where use_q_init, else 0 (then "untried")."""
+    return jnp.where(params.use_q_init, params.q_init, 0.0).astype(jnp.float32)
+
+
+def init(key: jax.Array, params: LearnerParams, per_module: bool = False) -> LearnerState:
+    """The learner before the first period; per_module: with a clock and a last reward for each
+    module (what faults and carry-over need), else the paper's one clock and one reward.
+    """
     n_modules = params.active.shape[0]
     keys = jax.random.split(key, n_modules)
     order = jax.vmap(lambda k: jax.random.permutation(k, N_ACTIONS))(keys).astype(jnp.int32)
-    q = jnp.where(params.use_q_init, params.q_init, 0.0).astype(jnp.float32)
+    shape = (n_modules,) if per_module else ()
     return LearnerState(
-        q=q,
+        q=initial_q(params),
         action=jnp.zeros(n_modules, jnp.int32),
-        reward=jnp.array(-jnp.inf, jnp.float32),
+        reward=jnp.full(shape, -jnp.inf, jnp.float32),
         period=jnp.array(0, jnp.int32),
         init_order=order,
+        born=jnp.zeros(n_modules, jnp.int32) if per_module else None,
     )
 
 
+def age(state: LearnerState) -> jax.Array:
+    """Periods learned since each module's learner started: () with one clock, else (M,)."""
+    return state.period if state.born is None else state.period - state.born
+
+
 def in_initial_phase(state: LearnerState, params: LearnerParams) -> jax.Array:
-    return jnp.logical_and(jnp.logical_not(params.use_q_init), state.period < INIT_PERIODS)
+    return jnp.logical_and(jnp.logical_not(params.use_q_init), age(state) < INIT_PERIODS)
 
 
 def greedy(q: jax.Array, tie: jax.Array) -> jax.Array:
@@ -80,9 +102,9 @@ def greedy(q: jax.Array, tie: jax.Array) -> jax.Array:
 
 def select(state: LearnerState, params: LearnerParams, draws: Draws) -> jax.Array:
     """The actions of the next period, (M,) int32."""
-    init_action = jnp.take_along_axis(
-        state.init_order, jnp.minimum(state.period, INIT_PERIODS - 1)[None, None], axis=1
-    )[:, 0]
+    step = jnp.minimum(age(state), INIT_PERIODS - 1)
+    step = step[None, None] if state.born is None else step[:, None]
+    init_action = jnp.take_along_axis(state.init_order, step, axis=1)[:, 0]
     explore = draws.explore < params.epsilon
     chosen = jnp.where(explore, draws.random_action, greedy(state.q, draws.tie))
     repeat = jnp.logical_and(params.accelerate, state.reward > state.q.max(axis=-1))
@@ -92,20 +114,69 @@ def select(state: LearnerState, params: LearnerParams, draws: Draws) -> jax.Arra
 
 
 def update(
-    state: LearnerState, params: LearnerParams, action: jax.Array, reward: jax.Array
+    state: LearnerState, params: LearnerParams, action: jax.Array, reward: jax.Array,
+    lost: jax.Array | None = None,
 ) -> LearnerState:
-    """Learn from the reward of the period just executed with `action`."""
+    """Learn from the reward of the period just executed with `action`. lost ((M,) bool, with
+    per-module clocks only): modules the reward did not reach, whose learner stays as it was.
+    """
     taken = jax.nn.one_hot(action, N_ACTIONS, dtype=bool)
     # Q += ALPHA (R - Q), written as a lerp so that ALPHA = 1 gives exactly Q = R.
     ema = (1.0 - params.alpha) * state.q + params.alpha * reward
-    new_value = jnp.where(in_initial_phase(state, params), reward, ema)
+    initial = in_initial_phase(state, params)
+    new_value = jnp.where(initial if state.born is None else initial[:, None], reward, ema)
     learn = jnp.logical_and(taken, params.active[:, None])
-    q = jnp.where(learn, new_value, state.q)
+    if lost is None:
+        q = jnp.where(learn, new_value, state.q)
+        return state.replace(
+            q=q.astype(jnp.float32),
+            action=action,
+            reward=jnp.broadcast_to(jnp.asarray(reward, jnp.float32), state.reward.shape),
+            period=state.period + 1,
+        )
+    q = jnp.where(learn & ~lost[:, None], new_value, state.q)
     return state.replace(
         q=q.astype(jnp.float32),
-        action=action,
-        reward=jnp.asarray(reward, jnp.float32),
+        action=jnp.where(lost, state.action, action),
+        reward=jnp.where(lost, state.reward, jnp.asarray(reward, jnp.float32)),
         period=state.period + 1,
+        born=state.born + lost.astype(jnp.int32),  # a lost period is not one of its own
+    )
+
+
+def forget(state: LearnerState, params: LearnerParams, reset: jax.Array) -> LearnerState:
+    """The learner with the modules of `reset` ((M,) bool) started afresh at this period: Q at
+    its initial value, the initial phase again (unless use_q_init), no last action or reward.
+    Needs per-module clocks.
+    """
+    return state.replace(
+        q=jnp.where(reset[:, None], initial_q(params), state.q),
+        action=jnp.where(reset, HOME_STOP, state.action),
+        reward=jnp.where(reset, -jnp.inf, state.reward),
+        born=jnp.where(reset, state.period, state.born),
+    )
+
+
+def carry_over(trained: LearnerState, names_a, fresh: LearnerState, names_b) -> LearnerState:
+    """The learner of morphology B (module names names_b) continuing from a trained learner of
+    morphology A (names_a), module by module by name: a module B shares with A keeps its Q,
+    last action and reward, initial-phase order and age; one new in B is as in `fresh` (B's
+    learner before its first period: Q initial, the initial phase ahead); A's others are
+    dropped. The result has per-module clocks, at fresh's period. One trial (no batch axis).
+    """
+    src = np.array([list(names_a).index(n) if n in names_a else -1 for n in names_b])
+    kept = jnp.asarray(src >= 0)
+    at = jnp.asarray(np.maximum(src, 0))
+    n_b = len(names_b)
+    pick = lambda a, b: jnp.where(kept.reshape((n_b,) + (1,) * (b.ndim - 1)), a[at], b)  # noqa: E731
+    reward_a = jnp.broadcast_to(trained.reward, (len(names_a),))
+    return fresh.replace(
+        q=pick(trained.q, fresh.q),
+        action=pick(trained.action, fresh.action),
+        reward=pick(reward_a, jnp.broadcast_to(fresh.reward, (n_b,))),
+        init_order=pick(trained.init_order, fresh.init_order),
+        born=jnp.where(kept, fresh.period - jnp.broadcast_to(age(trained), (len(names_a),))[at],
+                       fresh.period if fresh.born is None else fresh.born),
     )
 
 
@@ -125,10 +196,11 @@ def stack_params(params: list[LearnerParams]) -> LearnerParams:
 
 
 def strategy_params(
-    strategy: str, alpha: float, epsilon: float, n_modules: int, active=None, q_init=None
+    strategy: str, alpha: float, epsilon: float, n_modules: int, active=None, q_init=None,
+    faults: FaultSchedule | None = None, path: RewardPath | None = None,
 ) -> LearnerParams:
     """Learner parameters of one trial (host arrays), as its strategy has them (strategies.py:
-    `random` means EPSILON = 1 and no heuristic).
+    `random` means EPSILON = 1 and no heuristic), with its faults and reward path if any.
     """
     rule = strategies.strategy(strategy)
     active = np.ones(n_modules, bool) if active is None else np.asarray(active, bool)
@@ -142,4 +214,6 @@ def strategy_params(
         q_init=q0,
         use_q_init=np.bool_(q_init is not None),
         active=active,
+        faults=faults,
+        path=path,
     )

@@ -162,6 +162,8 @@ class PackedTrial:
 
     def init(self, keys: jax.Array, params: tuple) -> PackedState:
         """The world as assembled, settled with every module holding home (as Trial.init)."""
+        if any(p.faults is not None or p.path is not None for p in params):
+            raise ValueError("a packed world runs no faults or reward path; run those alone")
         d = self.physics.settled()
         coms = self.coms(d)
         members = []

@@ -17,8 +17,12 @@ class ReferenceModule:
         self.init_order = list(init_order)
         self.active = bool(active)
         self.explicit_q = q_init is not None
-        q0 = q_init if q_init is not None else [0.0] * N_ACTIONS
-        self.q = [float(np.float32(v)) for v in q0]
+        self.q0 = q_init if q_init is not None else [0.0] * N_ACTIONS
+        self.forget()
+
+    def forget(self):
+        """Start afresh, as a new module: initial Q, the initial phase ahead (a `reset` fault)."""
+        self.q = [float(np.float32(v)) for v in self.q0]
         self.period = 0
         self.last_action = 0
         self.last_reward = None
@@ -39,7 +43,9 @@ class ReferenceModule:
         ties = [a for a in range(N_ACTIONS) if self.q[a] == best]
         return max(ties, key=lambda a: tie_u[a])
 
-    def learn(self, action, reward):
+    def learn(self, action, reward, lost=False):
+        if lost:  # the reward never reached the module (a `reward-lost` fault): nothing changes
+            return
         if self.active:
             if self.in_initial_phase():
                 self.q[action] = float(np.float32(reward))
@@ -53,23 +59,30 @@ class ReferenceModule:
         self.last_reward = float(np.float32(reward))
 
 
-def run_reference(rewards_for, n_periods, modules, draws):
+def run_reference(rewards_for, n_periods, modules, draws, reset=None, lost=None):
     """Run modules for n_periods; rewards_for(period, actions) gives each period's global reward.
 
-    draws = (explore (T, M), random_action (T, M), tie (T, M, 3)). Returns actions (T, M),
-    q (T, M, 3) after each update, rewards (T,).
+    draws = (explore (T, M), random_action (T, M), tie (T, M, 3)); reset, lost: optional (T, M)
+    bool, the modules that forget before choosing in period t, and those that period t's reward
+    does not reach. Returns actions (T, M), q (T, M, 3) after each update, rewards (T,).
     """
     explore, random_action, tie = draws
-    actions = np.zeros((n_periods, len(modules)), np.int64)
+    shape = (n_periods, len(modules))
+    reset = np.zeros(shape, bool) if reset is None else np.asarray(reset, bool)
+    lost = np.zeros(shape, bool) if lost is None else np.asarray(lost, bool)
+    actions = np.zeros(shape, np.int64)
     qs = np.zeros((n_periods, len(modules), N_ACTIONS))
     rewards = np.zeros(n_periods)
     for t in range(n_periods):
+        for m, r in zip(modules, reset[t], strict=True):
+            if r:
+                m.forget()
         act = [
             m.choose(explore[t, i], random_action[t, i], tie[t, i]) for i, m in enumerate(modules)
         ]
         r = float(rewards_for(t, act))
-        for m, a in zip(modules, act, strict=True):
-            m.learn(a, r)
+        for m, a, gone in zip(modules, act, lost[t], strict=True):
+            m.learn(a, r, gone)
         actions[t] = act
         qs[t] = [m.q for m in modules]
         rewards[t] = r

@@ -8,7 +8,7 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
-from mjx_atron.core import learner
+from mjx_atron.core import faults, learner, reward_path
 from mjx_atron.core.defaults import PERIOD_S, REWARD, REWARD_MODES, SETTLE_S
 from mjx_atron.core.pytree import dataclass
 from mjx_atron.sim import actions
@@ -37,12 +37,27 @@ class TrialConfig:
 
 
 @dataclass
+class Motor:
+    """What each module's motor carries over a tracker period's boundary when its own periods
+    start late (a reward path, reward_path.py): the action it executes and that period's clock.
+    """
+
+    action: jax.Array  # (M,) int32
+    base: jax.Array  # (M,) the home angle its period started from (actions.period_base)
+    gave_up: jax.Array  # (M,) bool (actions.motor_command)
+
+
+@dataclass
 class TrialState:
     data: mjx.Data
     learner: learner.LearnerState
     key: jax.Array  # the trial's learner stream; period t draws from fold_in(key, t)
     com: jax.Array  # (3,) centre of mass at the start of the current period
     diverged_at: jax.Array  # () int32: the period whose physics went bad, -1 while sane
+    motor: Motor | None = None  # with a reward path only
+
+
+NOISE_STREAM = 3  # the tracker's noise in period t: fold_in(fold_in(key, t), NOISE_STREAM)
 
 
 @dataclass
@@ -122,16 +137,33 @@ class Trial:
         vel = jnp.einsum("hvk,v->hk", jacp, d.qvel)
         return -self.robot.damping_coefficient * jnp.einsum("hvk,hk->v", jacp, vel)
 
-    def physics_step(self, d: mjx.Data, action, elapsed, base, gave_up):
+    def physics_step(self, d: mjx.Data, action, elapsed, base, gave_up, broken=None):
+        """One physics step of the motors' rules; broken: the motor faults now in force,
+        (hold, target, limp) of faults.motor_faults, or None.
+        """
         q = d.qpos[self._qpos]
         cmd, gave_up = actions.motor_command(
             jnp, action, q, elapsed, self.config.period_s, base, gave_up
         )
+        mx = self.mx
+        if broken is not None:
+            hold, target, limp = broken
+            cmd = jnp.where(hold, actions.go_to(jnp, q + actions.wrap(jnp, target - q), q), cmd)
+            mx = self.limp_model(limp)
         ctrl = actions.servo_ctrl(jnp, cmd, d.qvel[self._dof])
         d = d.replace(ctrl=ctrl)
         if self._damp:
             d = d.replace(qfrc_applied=self.linear_damping(d))
-        return mjx.step(self.mx, d), gave_up
+        return mjx.step(mx, d), gave_up
+
+    def limp_model(self, limp: jax.Array):
+        """The model with the servos of the `limp` modules ((M,) bool) switched off: no force
+        and no velocity derivative for the implicit integrator, so the joint turns freely
+        (a servo commanded to the joint's speed would still damp it, implicitly).
+        """
+        off = limp[:, None]
+        return self.mx.replace(actuator_gainprm=jnp.where(off, 0.0, self.mx.actuator_gainprm),
+                               actuator_biasprm=jnp.where(off, 0.0, self.mx.actuator_biasprm))
 
     def run_physics(self, d: mjx.Data, action, n_steps: int, trace_every: int = 0,
                     usage: bool = False):  # fmt: skip
@@ -157,6 +189,38 @@ class Trial:
             return d
         return d, qpos[trace_every - 1 :: trace_every]
 
+    def run_planned(self, d: mjx.Data, action, params, period, motor, trace_every: int = 0):
+        """One period's physics for trials with faults or a reward path: the motor faults act
+        on every step, and each module's period starts its reward delay late (until then it
+        executes `motor`'s action on `motor`'s clock). Returns (d, peak budget use, the Motor
+        at the period's end, qpos trace or None: see run_physics).
+        """
+        m, n = self.n_modules, self.period_steps
+        late = params.path is not None
+        delay = params.path.delay if late else jnp.zeros(m, jnp.int32)
+        if motor is None:  # (no delay: every module's period starts now)
+            motor = Motor(action, jnp.zeros(m, jnp.float32), jnp.zeros(m, bool))
+        first = period * n
+
+        def body(carry, i):
+            d, base, gave_up, peak = carry
+            started, elapsed = reward_path.period_clock(i, delay, n)
+            begins = i == delay
+            base = jnp.where(begins, actions.period_base(jnp, d.qpos[self._qpos]), base)
+            gave_up = jnp.where(begins, False, gave_up)
+            act = jnp.where(started, action, motor.action)
+            broken = None
+            if params.faults is not None:
+                broken = faults.motor_faults(params.faults, first + i, m)
+            d, gave_up = self.physics_step(d, act, elapsed * self.dt, base, gave_up, broken)
+            peak = jnp.maximum(peak, self.engine.usage(d))
+            return (d, base, gave_up, peak), (d.qpos if trace_every else None)
+
+        carry = (d, motor.base, motor.gave_up, jnp.zeros(2, jnp.int32))
+        (d, base, gave_up, peak), qpos = jax.lax.scan(body, carry, jnp.arange(n))
+        trace = qpos[trace_every - 1 :: trace_every] if trace_every else None
+        return d, peak, Motor(action, base, gave_up), trace
+
     def com(self, d: mjx.Data) -> jax.Array:
         return d.subtree_com[0]
 
@@ -175,12 +239,18 @@ class Trial:
         k_learn, k_order = jax.random.split(key)
         out = self.settled(trace_every)
         d = out[0] if trace_every else out
+        motor = None
+        if params.path is not None:  # at rest: every module holding home since the settle
+            m = self.n_modules
+            base = actions.period_base(jnp, d.qpos[self._qpos])
+            motor = Motor(jnp.full(m, actions.HOME_STOP, jnp.int32), base, jnp.zeros(m, bool))
         state = TrialState(
             data=d,
-            learner=learner.init(k_order, params),
+            learner=learner.init(k_order, params, per_module=params.faults is not None),
             key=k_learn,
             com=self.com(d),
             diverged_at=jnp.array(-1, jnp.int32),
+            motor=motor,
         )
         return (state, out[1]) if trace_every else state
 
@@ -206,25 +276,46 @@ class Trial:
         or (state, record, qpos trace) when trace_every > 0 (see run_physics).
         """
         ls = state.learner
-        draws = learner.draw(jax.random.fold_in(state.key, ls.period), self.n_modules)
+        period_key = jax.random.fold_in(state.key, ls.period)
+        draws = learner.draw(period_key, self.n_modules)
+        planned = params.faults is not None or params.path is not None
+        lost, motor = None, state.motor
+        if params.faults is not None:
+            delay = params.path.delay if params.path is not None else 0
+            starts = ls.period * self.period_steps + delay + jnp.zeros(self.n_modules, jnp.int32)
+            reset, lost = faults.learner_faults(params.faults, starts, self.period_steps,
+                                                self.n_modules)  # fmt: skip
+            ls = learner.forget(ls, params, reset)
         action = learner.select(ls, params, draws)
-        if trace_every:
+        if planned:
+            d, used, motor, trace = self.run_planned(state.data, action, params, ls.period,
+                                                     motor, trace_every)  # fmt: skip
+            motor = motor if params.path is not None else None  # (only a late period carries)
+            out = (d, trace)
+        elif trace_every:
             out = self.run_physics(state.data, action, self.period_steps, trace_every)
             d, used = out[0], jnp.zeros(2, jnp.int32)
         else:
             d, used = self.run_physics(state.data, action, self.period_steps, usage=True)
         com = self.com(d)
         reward = self.distance(state.com, com)
-        new_ls = learner.update(ls, params, action, reward)
+        heard = reward  # what the modules learn from: the tracker's reading of it
+        if params.path is not None:
+            noise = jax.random.normal(jax.random.fold_in(period_key, NOISE_STREAM))
+            heard = reward + params.path.noise_sd * noise
+        new_ls = learner.update(ls, params, action, heard, lost)
         # A trial whose physics went bad is frozen where it was before the bad period: no more
         # learning, NaN rewards, and the period recorded; the other trials of a batch go on.
         frozen, diverged_at = freeze(state.diverged_at, self.sane(d), ls.period)
         keep = lambda old, new: jnp.where(frozen, old, new)  # noqa: E731
         d = self.engine.keep(frozen, state.data, d)
-        new_ls = jax.tree.map(keep, ls, new_ls).replace(period=ls.period + 1)
+        old = state.learner
+        new_ls = jax.tree.map(keep, old, new_ls).replace(period=old.period + 1)
         com = keep(state.com, com)
+        motor = None if motor is None else jax.tree.map(keep, state.motor, motor)
         reward = jnp.where(frozen, jnp.nan, reward)
         record = PeriodRecord(reward=reward, action=action, q=new_ls.q, com=com, diverged=frozen,
                               usage=used)  # fmt: skip
-        state = state.replace(data=d, learner=new_ls, com=com, diverged_at=diverged_at)
+        state = state.replace(data=d, learner=new_ls, com=com, diverged_at=diverged_at,
+                              motor=motor)  # fmt: skip
         return (state, record, out[1]) if trace_every else (state, record)
