@@ -236,15 +236,19 @@ class Trial:
         """The robot as assembled, settled for settle_s with every module holding home.
         With trace_every > 0 returns (state, qpos trace of the settling, see run_physics).
         """
-        k_learn, k_order = jax.random.split(key)
         out = self.settled(trace_every)
-        d = out[0] if trace_every else out
+        state = self.start(out[0] if trace_every else out, key, params)
+        return (state, out[1]) if trace_every else state
+
+    def start(self, d: mjx.Data, key: jax.Array, params: learner.LearnerParams) -> TrialState:
+        """The trial about to learn from the settled robot `d` (what init adds to the physics)."""
+        k_learn, k_order = jax.random.split(key)
         motor = None
         if params.path is not None:  # at rest: every module holding home since the settle
             m = self.n_modules
             base = actions.period_base(jnp, d.qpos[self._qpos])
             motor = Motor(jnp.full(m, actions.HOME_STOP, jnp.int32), base, jnp.zeros(m, bool))
-        state = TrialState(
+        return TrialState(
             data=d,
             learner=learner.init(k_order, params, per_module=params.faults is not None),
             key=k_learn,
@@ -252,7 +256,6 @@ class Trial:
             diverged_at=jnp.array(-1, jnp.int32),
             motor=motor,
         )
-        return (state, out[1]) if trace_every else state
 
     def settled(self, trace_every: int = 0):
         """The model as assembled after settle_s with every module holding home: its data, or
