@@ -25,7 +25,7 @@ from mjx_atron.cli_study import (
     prepare_output,
     resolve_engine,
 )
-from mjx_atron.core import strategies
+from mjx_atron.core import faults, strategies
 from mjx_atron.core.defaults import PERIOD_S, REWARD, REWARD_MODES
 from mjx_atron.core.strategies import DEFAULT_STRATEGY, PARAMETERS, STRATEGIES
 from mjx_atron.sim.engines import ENGINES
@@ -124,6 +124,44 @@ def _q_init(text: str) -> tuple[float, float, float]:
     return values
 
 
+def _fault(text: str) -> faults.Fault:
+    try:
+        return faults.parse_fault(text)
+    except faults.FaultError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
+def _at_least_zero(name: str, maximum: float):
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, not {text!r}") from None
+        if not (0 <= v <= maximum and math.isfinite(v)):
+            raise argparse.ArgumentTypeError(f"{name} must be in [0, {maximum:g}], not {text}")
+        return v
+
+    return parse
+
+
+def _add_fault_options(run) -> None:
+    """`run`'s faults and the physical robots' reward path (faults.py, reward_path.py)."""
+    run.add_argument(
+        "--fault", type=_fault, action="append", default=[], metavar=faults.SYNTAX,
+        help="a module fault, repeatable: KIND held (at home), limp (no torque), stuck (at "
+        "ANGLE degrees from home), reset (Q forgotten at START; no DURATION) or reward-lost; "
+        "START and DURATION in seconds from the first period, e.g. wheel1:held:60:30",
+    )  # fmt: skip
+    run.add_argument("--reward-delay", type=_at_least_zero("reward-delay", 60), default=0.0,
+                     metavar="SECONDS",
+                     help="the reward passes module to module, this long a hop (the ATRON "
+                     "robots: 0.1); 0: every module hears it at once")  # fmt: skip
+    run.add_argument("--reward-noise", type=_at_least_zero("reward-noise", 100), default=0.0,
+                     metavar="METRES", help="sd of the tracker's error in a period's reward")
+    run.add_argument("--reward-from", metavar="MODULE",
+                     help="the module the tracker's reward reaches first (default: the first)")
+
+
 def build_parser() -> Parser:
     p = Parser(prog="mjx-atron", description=__doc__)
     p.add_argument("--version", action="version", version=f"mjx-atron {__version__}")
@@ -174,6 +212,7 @@ def build_parser() -> Parser:
         default=16,
         help="periods per compiled chunk (progress and checkpoint granularity)",
     )
+    _add_fault_options(run)
     run.add_argument("--out", type=Path, required=True, help="new folder for the results")
     add_output_options(run, _positive)
     add_engine_options(run, _positive)
@@ -327,6 +366,10 @@ def cmd_run(args) -> int:
         engine=resolve_engine(args.engine),
         contacts=args.max_contacts,
         rows=args.max_rows,
+        faults=tuple(args.fault),
+        reward_delay=args.reward_delay,
+        reward_noise=args.reward_noise,
+        reward_from=args.reward_from,
     )
     execute_run(request, progress=not args.quiet)
     return 0

@@ -351,7 +351,7 @@ def cmd_sweep(args, usage_error) -> int:
         for c in sweep.cells:
             print(
                 f"cell {c.index:>3}: {c.robot} {c.physics} {c.strategy} alpha {c.alpha:g} "
-                f"epsilon {c.epsilon:g} x{c.trials}"
+                f"epsilon {c.epsilon:g}{c.extras_text().replace('/', ', ')} x{c.trials}"
             )
         print(
             f"{len(sweep.cells)} cells, {sweep.n_trials} trials, {sweep.trial_hours():.1f} "

@@ -1,4 +1,4 @@
-"""Module faults as trial parameters: a schedule of (module, kind, window) in fixed-size slots.
+"""Module faults as trial parameters: what a fault is, as written and checked against a robot.
 
 A fault is written MODULE:KIND:START:DURATION[:ANGLE] (seconds of learning time, t = 0 when the
 first period begins, after the settle; ANGLE in degrees), with KIND one of
@@ -16,20 +16,14 @@ The motor faults act on every physics step inside [START, START + DURATION); the
 act at the module's period boundaries (when its reward arrives, see reward_path.py). Where motor
 windows overlap on one module, limp wins, then the later-listed held or stuck.
 
-A trial's schedule is F slots of arrays (empty slots: module -1), so trials with different
-faults, or none, run in one compiled program; F is the longest schedule of the batch.
+In a trial the schedule is F slots of arrays (fault_schedule.py). This module has no jax, so
+the command line reads faults before jax loads.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass as host_dataclass
-
-import jax
-import jax.numpy as jnp
-import numpy as np
-
-from mjx_atron.core.pytree import dataclass
+from dataclasses import dataclass
 
 FAULT_KINDS = ("held", "limp", "stuck", "reset", "reward-lost")
 MOTOR_KINDS = ("held", "limp", "stuck")
@@ -41,7 +35,7 @@ class FaultError(ValueError):
     """A fault that cannot be read or does not fit its robot; the message is one line."""
 
 
-@host_dataclass(frozen=True)
+@dataclass(frozen=True)
 class Fault:
     """One fault as written: a module by name, a kind, a window in seconds, an angle (stuck)."""
 
@@ -114,67 +108,3 @@ def check_faults(faults, names, source: str = "faults") -> tuple[Fault, ...]:
                              f"{fault.module!r} (the robot has {', '.join(names)})")  # fmt: skip
         out.append(fault)
     return tuple(out)
-
-
-@dataclass
-class FaultSchedule:
-    """A trial's faults as F slots (an empty slot has module -1), in physics steps."""
-
-    module: jax.Array  # (F,) int32 module index, -1 for an empty slot
-    kind: jax.Array  # (F,) int32, an index into FAULT_KINDS
-    start: jax.Array  # (F,) int32 first physics step of the window (0: learning's first step)
-    end: jax.Array  # (F,) int32 first step after the window (= start for a reset)
-    angle: jax.Array  # (F,) float32 radians from home (stuck; 0 for held)
-
-
-def schedule(faults, names, timestep: float, slots: int) -> FaultSchedule:
-    """The host arrays of one trial's faults (Faults of modules in `names`) in `slots` slots."""
-    if len(faults) > slots:
-        raise ValueError(f"{len(faults)} faults do not fit {slots} slots")
-    module = np.full(slots, -1, np.int32)
-    kind = np.zeros(slots, np.int32)
-    start = np.zeros(slots, np.int32)
-    end = np.zeros(slots, np.int32)
-    angle = np.zeros(slots, np.float32)
-    for k, f in enumerate(faults):
-        module[k] = list(names).index(f.module)
-        kind[k] = FAULT_KINDS.index(f.kind)
-        start[k] = int(round(f.start_s / timestep))
-        end[k] = int(round((f.start_s + f.duration_s) / timestep))
-        angle[k] = math.radians(f.angle_deg)
-    return FaultSchedule(module, kind, start, end, angle)
-
-
-def _slots_on(faults: FaultSchedule, on: jax.Array, n_modules: int) -> jax.Array:
-    """(F, M) bool: slot f is on (on: (F,) or (F, M)) and names module m."""
-    names = faults.module[:, None] == jnp.arange(n_modules)[None, :]
-    return names & (on if on.ndim == 2 else on[:, None])
-
-
-def motor_faults(faults: FaultSchedule, step: jax.Array, n_modules: int):
-    """What the motor faults do at physics step `step` (learning time, int32): (hold (M,) bool,
-    target (M,) radians from home to hold at, limp (M,) bool).
-    """
-    inside = (step >= faults.start) & (step < faults.end)
-    hits = lambda kind: _slots_on(faults, inside & (faults.kind == kind), n_modules)  # noqa: E731
-    limp = hits(LIMP).any(axis=0)
-    holding = hits(HELD) | hits(STUCK)  # (F, M)
-    # the last slot holding a module gives its target (held: 0, stuck: its angle)
-    last = jnp.argmax(jnp.where(holding, jnp.arange(holding.shape[0])[:, None], -1), axis=0)
-    target = jnp.where(faults.kind[last] == STUCK, faults.angle[last], 0.0)
-    return holding.any(axis=0) & ~limp, target, limp
-
-
-def learner_faults(faults: FaultSchedule, period_start: jax.Array, period_steps: int,
-                   n_modules: int):  # fmt: skip
-    """What the learner faults do in a period whose start, in each module's time, is step
-    period_start ((M,) int32: the period's first step, later by each module's reward delay):
-    (reset (M,) bool: the learner forgets before it chooses; lost (M,) bool: the reward that
-    ends the period, arriving at period_start + period_steps, does not reach it).
-    """
-    start, arrival = period_start[None, :], (period_start + period_steps)[None, :]
-    s, e = faults.start[:, None], faults.end[:, None]
-    due = (s > start - period_steps) & (s <= start)  # the first period start at or after START
-    reset = _slots_on(faults, due & (faults.kind == RESET)[:, None], n_modules).any(axis=0)
-    inside = (arrival >= s) & (arrival < e) & (faults.kind == REWARD_LOST)[:, None]
-    return reset, _slots_on(faults, inside, n_modules).any(axis=0)

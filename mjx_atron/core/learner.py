@@ -9,7 +9,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjx_atron.core import strategies
-from mjx_atron.core.faults import FaultSchedule
+from mjx_atron.core.fault_schedule import FaultSchedule
 from mjx_atron.core.pytree import dataclass
 from mjx_atron.core.reward_path import RewardPath
 from mjx_atron.sim.actions import HOME_STOP, N_ACTIONS

@@ -54,23 +54,28 @@ def hop_counts(n_modules: int, connections, source: int) -> np.ndarray:
     return hops
 
 
-def reward_path(morph, receiver: str, hop_s: float, noise_sd: float, timestep: float,
-                period_s: float) -> RewardPath:  # fmt: skip
-    """The host arrays of a robot's reward path: the tracker's reward reaches module `receiver`
-    (a name) and each further connection adds hop_s seconds; RewardPathError if the farthest
-    module would hear it a period late or more.
+def check_reward_path(morph, receiver: str, hop_s: float, period_s: float) -> None:
+    """RewardPathError (one line) unless module `receiver` (a name) of the robot can take the
+    tracker's reward and its farthest module hears it, hop_s seconds a hop, within a period.
     """
     if receiver not in morph.names:
         raise RewardPathError(f"reward path: no module named {receiver!r} to receive the "
                               f"reward (the robot has {', '.join(morph.names)})")  # fmt: skip
     hops = hop_counts(morph.n_modules, morph.connections, morph.index(receiver))
-    delay = np.round(hops * hop_s / timestep).astype(np.int32)
-    if delay.max() * timestep >= period_s:
+    if hops.max() * hop_s >= period_s:
         far = morph.names[int(np.argmax(hops))]
         raise RewardPathError(f"reward path: module {far!r} is {hops.max()} hops from "
                               f"{receiver!r} and would hear the reward {hops.max() * hop_s:g} s "
                               f"late, not less than a {period_s:g} s period")  # fmt: skip
-    return RewardPath(delay, np.float32(noise_sd))
+
+
+def reward_path(morph, receiver: str, hop_s: float, noise_sd: float, timestep: float
+                ) -> RewardPath:  # fmt: skip
+    """The host arrays of a robot's reward path: the tracker's reward reaches module `receiver`
+    (a name) and each further connection adds hop_s seconds (check_reward_path: within a period).
+    """
+    hops = hop_counts(morph.n_modules, morph.connections, morph.index(receiver))
+    return RewardPath(np.round(hops * hop_s / timestep).astype(np.int32), np.float32(noise_sd))
 
 
 def period_clock(step: jax.Array, delay: jax.Array, period_steps: int):

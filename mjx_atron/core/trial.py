@@ -8,7 +8,7 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
-from mjx_atron.core import faults, learner, reward_path
+from mjx_atron.core import fault_schedule, learner, reward_path
 from mjx_atron.core.defaults import PERIOD_S, REWARD, REWARD_MODES, SETTLE_S
 from mjx_atron.core.pytree import dataclass
 from mjx_atron.sim import actions
@@ -139,7 +139,7 @@ class Trial:
 
     def physics_step(self, d: mjx.Data, action, elapsed, base, gave_up, broken=None):
         """One physics step of the motors' rules; broken: the motor faults now in force,
-        (hold, target, limp) of faults.motor_faults, or None.
+        (hold, target, limp) of fault_schedule.motor_faults, or None.
         """
         q = d.qpos[self._qpos]
         cmd, gave_up = actions.motor_command(
@@ -211,7 +211,7 @@ class Trial:
             act = jnp.where(started, action, motor.action)
             broken = None
             if params.faults is not None:
-                broken = faults.motor_faults(params.faults, first + i, m)
+                broken = fault_schedule.motor_faults(params.faults, first + i, m)
             d, gave_up = self.physics_step(d, act, elapsed * self.dt, base, gave_up, broken)
             peak = jnp.maximum(peak, self.engine.usage(d))
             return (d, base, gave_up, peak), (d.qpos if trace_every else None)
@@ -286,7 +286,7 @@ class Trial:
         if params.faults is not None:
             delay = params.path.delay if params.path is not None else 0
             starts = ls.period * self.period_steps + delay + jnp.zeros(self.n_modules, jnp.int32)
-            reset, lost = faults.learner_faults(params.faults, starts, self.period_steps,
+            reset, lost = fault_schedule.learner_faults(params.faults, starts, self.period_steps,
                                                 self.n_modules)  # fmt: skip
             ls = learner.forget(ls, params, reset)
         action = learner.select(ls, params, draws)

@@ -33,6 +33,7 @@ from mjx_atron.study.results import (
     create_run_folder,
     load_run,
     run_complete,
+    table_fields,
     write_csv,
     write_json,
     write_npy,
@@ -120,7 +121,8 @@ def _join(out: Path, specs, lanes: int, n_proc: int) -> None:
     for name in ARRAYS:
         arrays[name] = np.concatenate([getattr(parts[p], name) for p in parts])[order]
         write_npy(out / f"{name}.npy", arrays[name])
-    write_csv(out / "trials.csv", TRIAL_FIELDS, [s.as_dict() for s in specs])
+    rows = [s.as_dict() for s in specs]
+    write_csv(out / "trials.csv", table_fields(rows, TRIAL_FIELDS), rows)
     shutil.copyfile(_part(out, min(parts)) / "modules.csv", out / "modules.csv")
     timings = [parts[p].meta["timing"] for p in parts]
     wall = max(t["wall_s"] for t in timings)

@@ -60,6 +60,16 @@ TRIAL_FIELDS = [
     "cell",
     "physics",
 ]
+# columns only trials with faults or the physical robots' reward path have (spec.extra_columns)
+EXTRA_FIELDS = ["faults", "reward_from", "reward_delay", "reward_noise"]
+
+
+def table_fields(rows: list[dict], fields: list[str]) -> list[str]:
+    """`fields`, then the EXTRA_FIELDS that any row has, then any other keys of the rows."""
+    keys = [k for r in rows for k in r]
+    extra = [k for k in EXTRA_FIELDS if k in keys and k not in fields]
+    rest = [k for k in dict.fromkeys(keys) if k not in fields and k not in extra]
+    return fields + extra + rest
 
 
 class RunFolderError(ValueError):
@@ -279,7 +289,7 @@ class RunWriter:
                 self.manifest["untimed_trial_periods"] = self.trial_periods_done()
         else:
             self.manifest = {"blocks": {}}
-            write_csv(self.path / "trials.csv", TRIAL_FIELDS, trials)
+            write_csv(self.path / "trials.csv", table_fields(trials, TRIAL_FIELDS), trials)
             write_csv(
                 self.path / "modules.csv",
                 ["index", "name", "x", "y", "z", "axis", "disabled"],
@@ -474,6 +484,10 @@ def _trial_row(row: dict) -> dict:
     out["q_init"] = [float(v) for v in row["q_init"].split()] if row.get("q_init") else None
     if "cell" in row:
         out["cell"] = int(row["cell"])
+    out["faults"] = tuple(row.get("faults", "").split())
+    for key in ("reward_delay", "reward_noise"):
+        out[key] = float(row.get(key) or 0.0)
+    out["reward_from"] = row.get("reward_from") or ""
     return out
 
 

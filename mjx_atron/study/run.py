@@ -11,7 +11,7 @@ from mjx_atron.batch import cluster
 from mjx_atron.study.driver import group_job, run_group
 from mjx_atron.study.progress import Bar, describe_velocity, window_text
 from mjx_atron.study.results import command_line, load_run
-from mjx_atron.study.spec import RunRequest
+from mjx_atron.study.spec import RunRequest, extra_config
 
 
 def execute_run(request: RunRequest, progress: bool = True):
@@ -28,6 +28,7 @@ def execute_run(request: RunRequest, progress: bool = True):
             "epsilon": request.epsilon,
             "seed": request.seed,
             "q_init": list(request.q_init) if request.q_init else None,
+            **extra_config(cell),
             "command": command_line(),
         }
     }

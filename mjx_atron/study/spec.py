@@ -25,10 +25,16 @@ A sweep file:
     trials = 10                    # trials per cell
     q_init = [0.1, 0.0, 0.0]       # optional explicit initial Q
     disabled = ["y1", "y2"]        # optional: modules held at home; the robot becomes NAME-Kactive
+    faults = [[], ["y2:held:3500:1750"]]  # optional: fault schedules (a cell each, faults.py)
+    reward_delay = [0.0, 0.1]      # optional: s a hop the reward takes (reward_path.py; 0: none)
+    reward_noise = [0.0]           # optional: sd of the tracker's error, metres a period
+    reward_from = "y1"             # optional: the module the tracker's reward reaches first
 
 Each (robot, physics) pair runs as one batched program holding all its cells and trials. A
-cell is one (robot, physics, strategy, ALPHA, EPSILON, initial Q); its trials are numbered
-0..trials-1 and draw their random streams from (seed, robot, cell, index) alone.
+cell is one (robot, physics, strategy, ALPHA, EPSILON, initial Q, faults, reward delay and
+noise); its trials are numbered 0..trials-1 and draw their random streams from (seed, robot,
+cell, index) alone, where the faults and the reward path are not part of the cell's identity:
+trial i of a cell with faults is trial i of the same cell without, until its first fault.
 """
 
 from __future__ import annotations
@@ -42,8 +48,10 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 
-from mjx_atron.core import learner, strategies
+from mjx_atron.core import fault_schedule, faults, learner, strategies
 from mjx_atron.core.defaults import PERIOD_S, REWARD, REWARD_MODES, SETTLE_S
+from mjx_atron.core.faults import Fault, FaultError
+from mjx_atron.core.reward_path import RewardPathError, check_reward_path, reward_path
 from mjx_atron.core.strategies import DEFAULT_STRATEGY, PARAMETERS, STRATEGIES
 from mjx_atron.sim.engines import ENGINES
 from mjx_atron.sim.morphology import Morphology, MorphologyError, get_robot, load_morphology
@@ -65,7 +73,8 @@ TOP_KEYS = {
 }
 
 
-GRID_KEYS = {"robots", "physics", "strategies", "alpha", "epsilon", "trials", "q_init", "disabled"}
+GRID_KEYS = {"robots", "physics", "strategies", "alpha", "epsilon", "trials", "q_init", "disabled",
+             "faults", "reward_delay", "reward_noise", "reward_from"}  # fmt: skip
 
 
 MAX_TRIALS = 10_000_000
@@ -85,10 +94,23 @@ class Cell:
     epsilon: float
     q_init: tuple[float, float, float] | None
     trials: int
+    faults: tuple[str, ...] = ()  # the fault schedule, as MODULE:KIND:START:DURATION[:ANGLE]
+    reward_delay: float = 0.0  # s a hop the reward takes from module reward_from (0: none)
+    reward_noise: float = 0.0  # sd of the tracker's error, metres a period
+    reward_from: str = ""  # the module the tracker's reward reaches ("" without a path)
 
     @property
     def group(self) -> str:
         return f"{self.robot}__{self.physics}"
+
+    @property
+    def reward_path(self) -> bool:
+        """Whether the cell's reward goes the physical robots' way (late or noisy)."""
+        return self.reward_delay > 0 or self.reward_noise > 0
+
+    def extras_text(self) -> str:
+        """Its faults and reward path as the tail of its name ("" for the paper's cells)."""
+        return _extras_text((self.faults, self.reward_delay, self.reward_noise, self.reward_from))
 
 
 @dataclass(frozen=True)
@@ -175,6 +197,65 @@ def _morphology(source, base: Path, name, disabled):
         _fail(source, str(e))
 
 
+def _schedules(source, where, value) -> list[tuple[Fault, ...]]:
+    """The fault schedules of a grid's `faults` (default: one, without faults)."""
+    if value is None:
+        return [()]
+    example = '[[], ["y2:held:3500:1750"]]'
+    if not isinstance(value, list) or not value or not all(isinstance(v, list) for v in value):
+        _fail(source, f"{where}: faults must be a list of schedules, each a list of "
+                      f"{faults.SYNTAX} strings, e.g. {example}; not {value!r}")  # fmt: skip
+    out = []
+    for schedule in value:
+        try:
+            out.append(tuple(faults.parse_fault(f) for f in schedule))
+        except FaultError as e:
+            _fail(source, f"{where}: {e}")
+    return out
+
+
+def _path_setting(source, where, value, unit, default=0.0, hi=None):
+    values = _list(source, f"{where}: {unit[0]}", value, [default])
+    return [float(_number(source, f"{where}: {unit[0]}", v, 0, hi)) for v in values]
+
+
+def _cell_extras(source, where, morph, schedules, delays, noises, receiver, minutes, period_s):
+    """(faults, delay, noise, receiver) of every cell the grid makes of one robot (checked)."""
+    names, at = morph.names, f"{where}: " if where else ""
+    if receiver is not None and not isinstance(receiver, str):
+        _fail(source, f"{at}reward_from must be a module name, not {receiver!r}")
+    out = []
+    for schedule in schedules:
+        try:
+            faults.check_faults(schedule, names, f"{at}{morph.name}")
+        except FaultError as e:
+            _fail(source, str(e))
+        for f in schedule:
+            if f.start_s >= minutes * 60.0:
+                _fail(source, f"{at}fault {f.text()!r} starts after the trial's "
+                              f"{minutes:g} minutes")  # fmt: skip
+        for delay in delays:
+            for noise in noises:
+                path = delay > 0 or noise > 0
+                frm = (receiver or names[0]) if path else ""
+                if path:
+                    try:
+                        check_reward_path(morph, frm, delay, period_s)
+                    except RewardPathError as e:
+                        _fail(source, f"{at}{morph.name}: {e}")
+                out.append((tuple(f.text() for f in schedule), delay, noise, frm))
+    return out
+
+
+def _extras_text(extras) -> str:
+    """A cell's faults and reward path as its name's tail ("" for the paper's cells)."""
+    schedule, delay, noise, receiver = extras
+    text = f"/faults {' '.join(schedule)}" if schedule else ""
+    if delay or noise:
+        text += f"/reward from {receiver}, {delay:g} s a hop, noise {noise:g} m"
+    return text
+
+
 def parse_sweep(data: object, source: str = "<sweep>", base: Path = Path(".")) -> Sweep:
     """Validate a parsed sweep file; every problem is a one-line SweepError."""
     if not isinstance(data, dict):
@@ -252,37 +333,31 @@ def parse_sweep(data: object, source: str = "<sweep>", base: Path = Path(".")) -
             if not isinstance(q_init, list) or len(q_init) != 3:
                 _fail(source, f"{where}: q_init must be three numbers, not {q_init!r}")
             q_init = tuple(float(_number(source, f"{where}: q_init", v)) for v in q_init)
+        schedules = _schedules(source, where, grid.get("faults"))
+        delays = _path_setting(source, where, grid.get("reward_delay"), ("reward_delay",), hi=60)
+        noises = _path_setting(source, where, grid.get("reward_noise"), ("reward_noise",), hi=100)
         for r in robots:
             morph = _morphology(source, base, r, grid.get("disabled"))
             if morph.name in morphs and morphs[morph.name].to_dict() != morph.to_dict():
                 _fail(source, f"{where}: two different robots are both named {morph.name!r}")
             morphs[morph.name] = morph
+            extras = _cell_extras(source, where, morph, schedules, delays, noises,
+                                  grid.get("reward_from"), minutes, period_s)  # fmt: skip
             for p in physics:
                 for s in names:
                     for a in alphas:
                         # (a random cell runs with EPSILON = 1 whatever was asked: one cell)
                         random = STRATEGIES[s].random
                         for e in [strategies.epsilon_in_effect(s, 1.0)] if random else epsilons:
-                            key = (morph.name, p, s, float(a), float(e), q_init)
-                            if key in seen:
-                                _fail(
-                                    source,
-                                    f"{where}: cell {morph.name}/{p}/{s}/alpha {a}/"
-                                    f"epsilon {e} appears twice",
-                                )
-                            seen.add(key)
-                            cells.append(
-                                Cell(
-                                    len(cells),
-                                    morph.name,
-                                    p,
-                                    s,
-                                    float(a),
-                                    float(e),
-                                    q_init,
-                                    int(trials),
-                                )
-                            )
+                            for x in extras:
+                                key = (morph.name, p, s, float(a), float(e), q_init, *x)
+                                if key in seen:
+                                    cell = f"{morph.name}/{p}/{s}/alpha {a}/epsilon {e}"
+                                    _fail(source, f"{where}: cell {cell}{_extras_text(x)} "
+                                                  "appears twice")  # fmt: skip
+                                seen.add(key)
+                                cells.append(Cell(len(cells), morph.name, p, s, float(a),
+                                                  float(e), q_init, int(trials), *x))  # fmt: skip
     return Sweep(
         name.strip(),
         description,
@@ -299,13 +374,15 @@ def parse_sweep(data: object, source: str = "<sweep>", base: Path = Path(".")) -
     )
 
 
-LIST_KEYS = {"robots", "physics", "strategies", "alpha", "epsilon", "q_init", "disabled"}
+LIST_KEYS = {"robots", "physics", "strategies", "alpha", "epsilon", "q_init", "disabled",
+             "faults", "reward_delay", "reward_noise"}  # fmt: skip
 
 
 def apply_overrides(data: dict, overrides, source: str) -> dict:
     """The sweep file's table with `--set KEY=VALUE` overrides applied: a top-level key, or a
     [[grid]] key (then in every grid). VALUE is TOML (`0.5`, `[0.1, 0.2]`, `"x"`), or bare words
-    (`two-wheeler`, `a,b`: strings; a list key takes comma-separated items). The result goes
+    (`two-wheeler`, `a,b`: strings; a list key takes comma-separated items; bare faults are one
+    schedule: `faults=y2:held:60:30,x1:limp:90:10`). The result goes
     through parse_sweep like any file, so it gives the same errors.
     """
     data = json.loads(json.dumps(data))  # (a copy)
@@ -323,6 +400,8 @@ def apply_overrides(data: dict, overrides, source: str) -> dict:
             value = [v.strip() for v in text.split(",")] if key in LIST_KEYS else text
         if key in LIST_KEYS and not isinstance(value, list):
             value = [value]
+        if key == "faults" and all(isinstance(v, str) for v in value):
+            value = [value]  # (bare faults: one schedule of them all)
         if key in GRID_KEYS:
             grids = data.get("grid")
             if not isinstance(grids, list) or not grids:
@@ -363,26 +442,51 @@ def cell_rows(sweep: Sweep) -> list[dict]:
             "q_init": "" if c.q_init is None else " ".join(f"{v:g}" for v in c.q_init),
             "trials": c.trials,
             "group": c.group,
+            **extra_columns(c),
         }
         for c in sweep.cells
     ]
+
+
+def extra_config(c) -> dict:
+    """run.json's record of a cell's faults and reward path (none without): the faults as
+    written, and the path's receiving module, delay a hop (s) and noise (m).
+    """
+    out = {"faults": list(c.faults)} if c.faults else {}
+    if c.reward_path:
+        out["reward_path"] = {"from": c.reward_from, "delay_s_a_hop": c.reward_delay,
+                              "noise_sd_m": c.reward_noise}  # fmt: skip
+    return out
+
+
+def extra_columns(c) -> dict:
+    """The faults and reward path of a cell or trial spec as table columns (none without)."""
+    out = {"faults": " ".join(c.faults)} if c.faults else {}
+    if c.reward_path:
+        out |= {"reward_from": c.reward_from, "reward_delay": c.reward_delay,
+                "reward_noise": c.reward_noise}  # fmt: skip
+    return out
 
 
 def group_specs(sweep: Sweep, cells) -> list:
     """The TrialSpec of every trial of one group's cells, in the group's trial order."""
     return [
         TrialSpec(i, c.robot, c.strategy, c.alpha, c.epsilon, sweep.seed, c.q_init, c.index,
-                  c.physics)
+                  c.physics, c.faults, c.reward_delay, c.reward_noise, c.reward_from)
         for c in cells
         for i in range(c.trials)
     ]  # fmt: skip
 
 
 def pack_groups(sweep: Sweep, size: int) -> dict[str, list[list[str]]]:
-    """The packs of each physics preset: its groups, most trials first, `size` at a time."""
+    """The packs of each physics preset: its groups, most trials first, `size` at a time. A
+    group with faults or a reward path is not packed (packed.py runs neither): it runs alone.
+    """
     groups = sweep.groups()
     by_physics: dict[str, list[str]] = {}
     for g, cs in groups.items():
+        if any(c.faults or c.reward_path for c in cs):
+            continue
         by_physics.setdefault(cs[0].physics, []).append(g)
     out = {}
     for physics, names in by_physics.items():
@@ -415,6 +519,10 @@ class RunRequest:
     engine: str = "jax"  # one of ENGINES (the CLI resolves its default: physics.resolve)
     contacts: int = 0  # warp's contact budget a world (0: from the model)
     rows: int = 0  # warp's constraint-row budget a world (0: from the model)
+    faults: tuple[Fault, ...] = ()  # the trials' fault schedule (faults.py)
+    reward_delay: float = 0.0  # s a hop the reward takes (reward_path.py; 0: none)
+    reward_noise: float = 0.0  # sd of the tracker's error, metres a period
+    reward_from: str | None = None  # the module the tracker's reward reaches (None: the first)
 
     def as_sweep(self) -> Sweep:
         """The one-cell sweep of this request (SweepError for a setting out of range)."""
@@ -428,8 +536,13 @@ class RunRequest:
             except ValueError as e:
                 _fail(source, str(e))
         epsilon = strategies.epsilon_in_effect(self.strategy, self.epsilon)
+        if self.reward_from is not None and not (self.reward_delay or self.reward_noise):
+            _fail(source, "--reward-from goes with --reward-delay or --reward-noise")
+        (extras,) = _cell_extras(source, "", self.morph, [self.faults], [self.reward_delay],
+                                 [self.reward_noise], self.reward_from, self.minutes,
+                                 self.period_s)  # fmt: skip
         cell = Cell(0, self.morph.name, self.physics, self.strategy, float(self.alpha), epsilon,
-                    self.q_init, int(self.trials))  # fmt: skip
+                    self.q_init, int(self.trials), *extras)  # fmt: skip
         return Sweep(self.morph.name, "", self.minutes, self.seed, self.period_s, self.settle_s,
                      self.reward, self.chunk_periods, (cell,), {self.morph.name: self.morph},
                      self.engine, self.contacts, self.rows)  # fmt: skip
@@ -448,6 +561,14 @@ class TrialSpec:
     q_init: tuple[float, float, float] | None = None
     cell: int = 0
     physics: str = DEFAULT_PRESET
+    faults: tuple[str, ...] = ()  # as Cell's
+    reward_delay: float = 0.0
+    reward_noise: float = 0.0
+    reward_from: str = ""
+
+    @property
+    def reward_path(self) -> bool:
+        return self.reward_delay > 0 or self.reward_noise > 0
 
     @property
     def cell_label(self) -> str:
@@ -469,6 +590,7 @@ class TrialSpec:
             "q_init": "" if self.q_init is None else " ".join(f"{v:g}" for v in self.q_init),
             "cell": self.cell,
             "physics": self.physics,
+            **extra_columns(self),
         }
 
 
@@ -477,12 +599,27 @@ def trial_keys(specs: list[TrialSpec]) -> jax.Array:
 
 
 def spec_params(specs: list[TrialSpec], morph) -> learner.LearnerParams:
-    """The stacked learner parameters of the trials (their strategies, ALPHA, EPSILON, Q)."""
-    return learner.stack_params([
-        learner.strategy_params(s.strategy, s.alpha, s.epsilon, morph.n_modules, morph.active,
-                                s.q_init)
-        for s in specs
-    ])  # fmt: skip
+    """The stacked learner parameters of the trials (their strategies, ALPHA, EPSILON, Q, and
+    where any trial has them, every trial's faults in as many slots as the longest schedule
+    and every trial's reward path: one program for all).
+    """
+    slots = max(len(s.faults) for s in specs)
+    late = any(s.reward_path for s in specs)
+    names, first = morph.names, morph.names[0]
+    out = []
+    for s in specs:
+        timestep = PRESETS[s.physics].timestep
+        sched = None
+        if slots:
+            sched = fault_schedule.schedule(faults.check_faults(s.faults, names), names, timestep,
+                                            slots)  # fmt: skip
+        path = None
+        if late:
+            path = reward_path(morph, s.reward_from or first, s.reward_delay, s.reward_noise,
+                               timestep)  # fmt: skip
+        out.append(learner.strategy_params(s.strategy, s.alpha, s.epsilon, morph.n_modules,
+                                           morph.active, s.q_init, sched, path))  # fmt: skip
+    return learner.stack_params(out)
 
 
 def pack_order(trial_counts: list[int]) -> list[int]:

@@ -20,6 +20,7 @@ from mjx_atron.study.results import (
     folder_holds_only,
     resume_record,
     run_complete,
+    table_fields,
     trial_periods_written,
     write_csv,
     write_errors,
@@ -67,7 +68,7 @@ def _start_folder(out: Path, source_text: str, sweep: Sweep) -> None:
     rows = cell_rows(sweep)
     writes = {
         out / "sweep.toml": lambda f: f.write_text(source_text),
-        out / "cells.csv": lambda f: write_csv(f, list(rows[0]), rows),
+        out / "cells.csv": lambda f: write_csv(f, table_fields(rows, list(rows[0])), rows),
     }
     for file, write in writes.items():
         try:

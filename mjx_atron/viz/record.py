@@ -215,6 +215,10 @@ def run_clip(
         if n < 1:
             raise ClipError(f"--minutes {minutes:g} is shorter than one {period_s:g} s period")
         n = min(n, n_done)
+    row = run.trials[trial]
+    if not exact and (row.get("faults") or row.get("reward_delay")):
+        raise ClipError(f"trial {trial} of {run_dir} ran with faults or a late reward, which "
+                        "its recorded actions do not show; replay it with --exact")  # fmt: skip
     actions = np.asarray(run.action[trial, :n], np.int32)
     if actions.shape[1] != run_morph.n_modules or actions.min() < 0 or actions.max() > 2:
         raise ClipError(f"{run_dir}: action.npy does not fit {run_morph.name}")

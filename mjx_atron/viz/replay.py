@@ -42,6 +42,10 @@ def trial_spec(row: dict) -> TrialSpec:
         tuple(q) if q else None,
         int(row.get("cell", 0)),
         row.get("physics", DEFAULT_PRESET),
+        tuple(row.get("faults") or ()),
+        float(row.get("reward_delay") or 0.0),
+        float(row.get("reward_noise") or 0.0),
+        row.get("reward_from") or "",
     )
 
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from mjx_atron.batch.runner import BatchRunner
-from mjx_atron.core import faults
+from mjx_atron.core import fault_schedule, faults
 from mjx_atron.core.learner import stack_params, strategy_params, trial_key
 from mjx_atron.core.reward_path import reward_path
 from mjx_atron.core.trial import Trial, TrialConfig
@@ -34,16 +34,16 @@ def test_held_lost_and_late_modules_in_one_program(run_program):
     _, paper = chunk(state0, plain)
 
     names, dt = morph.names, trial.dt
-    on_time = reward_path(morph, "axle", 0.0, 0.0, dt, 1.0)
+    on_time = reward_path(morph, "axle", 0.0, 0.0, dt)
     lanes = [([], on_time, {})] * 4 + [
         (["wheel1:held:0:0.8"], on_time, GREEDY_RIGHT),  # 4
         ([], on_time, GREEDY_RIGHT),  # 5: the control of 4, 6 and 7
         (["wheel1:reward-lost:0:3.5"], on_time, GREEDY_RIGHT),  # 6: the rewards of 1, 2, 3 s
-        ([], reward_path(morph, "axle", 0.1, 0.0, dt, 1.0), GREEDY_RIGHT),  # 7: 0.1 s a hop
+        ([], reward_path(morph, "axle", 0.1, 0.0, dt), GREEDY_RIGHT),  # 7: 0.1 s a hop
     ]
     params = stack_params([
         strategy_params("normal" if q else "accelerated", 0.1, 0.0 if q else 0.2, 3,
-                        faults=faults.schedule(faults.check_faults(f, names), names, dt, 1),
+                        faults=fault_schedule.schedule(faults.check_faults(f, names), names, dt, 1),
                         path=path, **q)
         for f, path, q in lanes
     ])  # fmt: skip

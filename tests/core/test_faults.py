@@ -9,7 +9,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjx_atron.core import faults, learner
+from mjx_atron.core import fault_schedule, learner
 from mjx_atron.core.faults import Fault, FaultError, check_faults, parse_fault
 from mjx_atron.core.learner import strategy_params
 from mjx_atron.core.reference import ReferenceModule, run_reference
@@ -17,8 +17,8 @@ from mjx_atron.core.reference import ReferenceModule, run_reference
 select = jax.jit(learner.select)
 update = jax.jit(learner.update)
 forget = jax.jit(learner.forget)
-motor_faults = jax.jit(faults.motor_faults, static_argnums=2)
-learner_faults = jax.jit(faults.learner_faults, static_argnums=(2, 3))
+motor_faults = jax.jit(fault_schedule.motor_faults, static_argnums=2)
+learner_faults = jax.jit(fault_schedule.learner_faults, static_argnums=(2, 3))
 
 
 def test_fault_text_round_trips_and_bad_text_is_one_line():
@@ -41,7 +41,7 @@ def test_fault_text_round_trips_and_bad_text_is_one_line():
 
 
 def schedule(texts, names=("m0", "m1", "m2"), slots=4):
-    return faults.schedule(check_faults(texts, names), names, 0.005, slots)
+    return fault_schedule.schedule(check_faults(texts, names), names, 0.005, slots)
 
 
 def test_motor_faults_hold_stick_and_go_limp_inside_their_windows_only():
