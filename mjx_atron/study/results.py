@@ -484,10 +484,11 @@ def _trial_row(row: dict) -> dict:
     out["q_init"] = [float(v) for v in row["q_init"].split()] if row.get("q_init") else None
     if "cell" in row:
         out["cell"] = int(row["cell"])
-    out["faults"] = tuple(row.get("faults", "").split())
+    if "faults" in row:  # (the columns of runs with faults or a reward path: EXTRA_FIELDS)
+        out["faults"] = tuple(row["faults"].split())
     for key in ("reward_delay", "reward_noise"):
-        out[key] = float(row.get(key) or 0.0)
-    out["reward_from"] = row.get("reward_from") or ""
+        if key in row:
+            out[key] = float(row[key] or 0.0)
     return out
 
 
