@@ -286,8 +286,8 @@ class Trial:
         if params.faults is not None:
             delay = params.path.delay if params.path is not None else 0
             starts = ls.period * self.period_steps + delay + jnp.zeros(self.n_modules, jnp.int32)
-            reset, lost = fault_schedule.learner_faults(params.faults, starts, self.period_steps,
-                                                self.n_modules)  # fmt: skip
+            reset, lost = fault_schedule.learner_faults(params.faults, starts,
+                                                        self.period_steps, self.n_modules)
             ls = learner.forget(ls, params, reset)
         action = learner.select(ls, params, draws)
         if planned:
