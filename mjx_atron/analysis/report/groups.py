@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from mjx_atron.analysis import stats as an
-from mjx_atron.analysis.report.numbers import mean_ci, mean_sd
+from mjx_atron.analysis.report.numbers import mean_ci, mean_sd, median_ci, wilson_ci
 from mjx_atron.core.learner import INIT_PERIODS
 from mjx_atron.sim.morphology import MorphologyError, parse_morphology
 from mjx_atron.sim.presets import DEFAULT_PRESET
@@ -246,8 +246,9 @@ def transition_table(g: Group, rows: list[int]) -> dict | None:
 
 
 def cell_summary(g: Group | None, cell: dict) -> dict:
-    """One cell's row of summary.csv: velocity, convergence (both rules) and transitions of its
-    trials; the convergence and final-controller columns are NaN for a random cell (CSV_COLUMNS).
+    """One cell's row of summary.csv: velocity (also as a share of the landscape's best),
+    convergence (both rules) and transitions of its trials, with 95% CIs (CSV_FIELDS); the
+    convergence and final-controller columns are NaN for a random cell.
     """
     base = {
         "cell": cell["cell"],
@@ -266,12 +267,18 @@ def cell_summary(g: Group | None, cell: dict) -> dict:
     trials = [g.trials[r] for r in rows]
     v = np.array([t["velocity"] for t in trials], float)
     vm, vs = mean_sd(v)
+    vlo, vhi = mean_ci(v)
+    best = g.land.best[1] if g.land is not None else float("nan")
+    per_best = 1.0 / best if best > 0 else float("nan")  # (no landscape, or a best <= 0: NaN)
     out = base | {
         "n_trials": len(rows),
         "velocity_mean": vm,
         "velocity_sd": vs,
-        "velocity_ci_lo": mean_ci(v)[0],
-        "velocity_ci_hi": mean_ci(v)[1],
+        "velocity_ci_lo": vlo,
+        "velocity_ci_hi": vhi,
+        "velocity_share": vm * per_best,
+        "velocity_share_ci_lo": vlo * per_best,
+        "velocity_share_ci_hi": vhi * per_best,
         "window_min": list(g.window),
     }
     if g.land is None or not rows or cell["strategy"] not in LEARNING:
@@ -281,13 +288,21 @@ def cell_summary(g: Group | None, cell: dict) -> dict:
     tr = transition_table(g, rows)
     cm, cs = mean_sd(first)
     em, es = mean_sd(end)
+    clo, chi = mean_ci(first)
+    share_lo, share_hi = wilson_ci(first.size, len(rows))
+    med_lo, med_hi = median_ci(first)
     return out | {
         "n_converged": int(first.size),
         "converged_fraction": first.size / len(rows),
+        "converged_ci_lo": share_lo,
+        "converged_ci_hi": share_hi,
         "convergence_s_mean": cm,
         "convergence_s_sd": cs,
-        "convergence_s_ci_lo": mean_ci(first)[0],
-        "convergence_s_ci_hi": mean_ci(first)[1],
+        "convergence_s_ci_lo": clo,
+        "convergence_s_ci_hi": chi,
+        "convergence_s_median": float(np.median(first)) if first.size else float("nan"),
+        "convergence_s_median_ci_lo": med_lo,
+        "convergence_s_median_ci_hi": med_hi,
         "n_with_fallbacks": sum(1 for t in trials if t["converged"] and t["fallbacks"]),
         "n_converged_at_end": int(end.size),
         "converged_at_end_fraction": end.size / len(rows),
@@ -305,10 +320,15 @@ def cell_summary(g: Group | None, cell: dict) -> dict:
 CONVERGENCE_COLUMNS = [
     "n_converged",  # learning trials with a first entry into the optimal set held HOLD_PERIODS
     "converged_fraction",
+    "converged_ci_lo",  # Wilson 95% interval of converged_fraction
+    "converged_ci_hi",
     "convergence_s_mean",  # of those trials: (the first entry's period + 1) * period_s
     "convergence_s_sd",
-    "convergence_s_ci_lo",
+    "convergence_s_ci_lo",  # bootstrap 95% CI of the mean (numbers.mean_ci)
     "convergence_s_ci_hi",
+    "convergence_s_median",  # of the converged trials
+    "convergence_s_median_ci_lo",  # bootstrap 95% CI of the median (numbers.median_ci)
+    "convergence_s_median_ci_hi",
     "n_with_fallbacks",  # converged trials that left the set (for more than MAX_BLIP) after
     "n_converged_at_end",  # the stricter rule: in the optimal set from then to the end
     "converged_at_end_fraction",
@@ -333,6 +353,9 @@ CSV_FIELDS = [
     "velocity_sd",
     "velocity_ci_lo",
     "velocity_ci_hi",
+    "velocity_share",  # velocity_mean / the landscape's best velocity (NaN without a landscape)
+    "velocity_share_ci_lo",  # the velocity's bootstrap CI likewise
+    "velocity_share_ci_hi",
     *CONVERGENCE_COLUMNS,
 ]
 

@@ -40,6 +40,15 @@ def mean_sd(x) -> tuple[float, float]:
 
 def mean_ci(x) -> tuple[float, float]:
     """Percentile bootstrap 95% CI of the mean; degenerate data give (x, x), n < 2 NaN."""
+    return _bootstrap_ci(x, np.mean)
+
+
+def median_ci(x) -> tuple[float, float]:
+    """Percentile bootstrap 95% CI of the median; degenerate data give (x, x), n < 2 NaN."""
+    return _bootstrap_ci(x, np.median)
+
+
+def _bootstrap_ci(x, stat) -> tuple[float, float]:
     x = np.asarray(x, float)
     x = x[np.isfinite(x)]
     if x.size < 2:
@@ -48,7 +57,7 @@ def mean_ci(x) -> tuple[float, float]:
         return float(x[0]), float(x[0])
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return an.bootstrap_ci(x, n=5000)
+        return an.bootstrap_ci(x, stat=stat, n=5000)
 
 
 def wilson_ci(k: int, n: int) -> tuple[float, float]:
