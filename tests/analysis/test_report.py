@@ -54,6 +54,12 @@ def test_files_exist_and_the_cache_is_used(built):
     assert {"s6-velocity-realistic.png", "s6-velocity-ussr2008.png"} <= set(pngs)
     assert all((out / p).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)
     assert not any("computing" in m for m in logs)
+    # section 8's answers in summary.json: one robot's grid per preset is too little for a region
+    found = json.loads((out / "summary.json").read_text())["alpha_epsilon"]
+    assert [a["physics"] for a in found["answers"]] == ["realistic", "ussr2008"]
+    assert all("1 robot with a landscape" in a["strategies"]["normal"]["missing"]
+               for a in found["answers"])  # fmt: skip
+    assert {m["figure"] for m in found["maps"]} == {p for p in pngs if p.startswith("s8-")}
 
 
 def test_the_answer_tells_learning_against_random_and_where_the_learners_ended(built):

@@ -2,8 +2,8 @@
 
 Each ``fig_*`` draws one figure and returns its file name: the 9x9 velocity map with learned
 paths (the paper's Fig. 2b), the ranked landscape, reward traces (Fig. 2c/d), mean velocity over
-time (Fig. 3), velocity per robot and strategy (Fig. 4), the ALPHA x EPSILON maps and the
-velocities of held controllers against the landscape.
+time (Fig. 3), velocity per robot and strategy (Fig. 4) and the velocities of held controllers
+against the landscape (the ALPHA x EPSILON maps are heatmaps.py's).
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from mjx_atron.analysis.report.groups import (
     robot_order,
     strategy_order,
 )
-from mjx_atron.analysis.report.numbers import fmt_pct, mean_sd
+from mjx_atron.analysis.report.numbers import mean_sd
 from mjx_atron.study.ground_truth import safe_name
 
 DPI = 100
@@ -398,51 +398,6 @@ def fig_bars(rows: list[dict], physics: str, window_text: str, out_dir: Path) ->
     ax.legend()
     fig.tight_layout()
     return _save(fig, out_dir, f"s6-velocity-{safe_name(physics)}.png")
-
-
-def fig_heatmaps(g: Group, strategy: str, cells: list[dict], out_dir: Path) -> str:
-    """Final velocity and convergence time of one strategy's cells over ALPHA x EPSILON."""
-    alphas = sorted({c["alpha"] for c in cells})
-    epsilons = sorted({c["epsilon"] for c in cells})
-    vel = np.full((len(alphas), len(epsilons)), np.nan)
-    conv = np.full_like(vel, np.nan)
-    frac = np.full_like(vel, np.nan)
-    for c in cells:
-        i, j = alphas.index(c["alpha"]), epsilons.index(c["epsilon"])
-        vel[i, j] = c["velocity_mean"]
-        conv[i, j] = c["convergence_s_mean"] / 60 if c["convergence_s_mean"] is not None else np.nan
-        frac[i, j] = c["converged_fraction"]
-    fig, axes = _figure(11.0, 0.5 * len(alphas) + 3.4, ncols=2)
-    for ax, data, label, cmap in (
-        (axes[0, 0], vel, "final velocity (m/s)", "viridis"),
-        (axes[0, 1], conv, f"mean convergence time (min), first entry held {HOLD_PERIODS}",
-         "magma_r"),  # fmt: skip
-    ):
-        im = ax.imshow(data, cmap=cmap, origin="lower", aspect="auto")
-        fig.colorbar(im, ax=ax, label=label)
-        ax.set_xticks(range(len(epsilons)), [f"{e:g}" for e in epsilons])
-        ax.set_yticks(range(len(alphas)), [f"{a:g}" for a in alphas])
-        ax.set_xlabel("EPSILON")
-        ax.set_ylabel("ALPHA")
-        for i in range(len(alphas)):
-            for j in range(len(epsilons)):
-                txt = "-" if not np.isfinite(data[i, j]) else f"{data[i, j]:.3g}"
-                if data is conv:
-                    txt += f"\n{fmt_pct(frac[i, j])} conv."
-                ax.text(
-                    j,
-                    i,
-                    txt,
-                    ha="center",
-                    va="center",
-                    fontsize=8,
-                    color="white",
-                    path_effects=_outline(),
-                )
-        ax.set_title(label, fontsize=10)
-    fig.suptitle(f"{g.robot} ({g.physics}), {strategy}: ALPHA x EPSILON")
-    fig.tight_layout()
-    return _save(fig, out_dir, f"s8-alpha-epsilon-{safe_name(g.name)}-{strategy}.png")
 
 
 def fig_held(g: Group, controllers: list[str], out_dir: Path) -> str:

@@ -192,7 +192,7 @@ def _landscape_summary(g: Group) -> dict | None:
 def _summary(sweep_dir: Path, man: dict, groups: list[Group], cell_rows: list[dict],
              found: dict, missing: list[str], figures: list[str]) -> dict:  # fmt: skip
     """summary.json: the sweep, the definitions, landscapes, cells, trials and what the sections
-    found (Table 1, Fig. 4, the paper's claims and the comparison).
+    found (Table 1, Fig. 4, the paper's claims and the comparison, the ALPHA x EPSILON answers).
     """
     return {
         "format": FORMAT,
@@ -236,6 +236,7 @@ def _summary(sweep_dir: Path, man: dict, groups: list[Group], cell_rows: list[di
         "fig4": found["fig4"],
         "claims": found["claims"],
         "paper_comparison": found["paper_comparison"],
+        "alpha_epsilon": found["alpha_epsilon"],
         "missing": missing,
         "figures": figures,
     }
