@@ -62,6 +62,21 @@ def test_bad_overrides_are_the_files_own_one_line_errors(sweep_file, item, words
         assert w in str(e.value)
 
 
+@pytest.mark.parametrize(
+    "item,word",
+    [("trial=2", "unknown key 'trial'"), ("epsilon=2", "epsilon must be in [0, 1], not 2"),
+     ("trials", "give KEY=VALUE")],
+)
+def test_the_command_line_refuses_an_unknown_key_or_bad_value_in_one_line(sweep_file, tmp_path,
+                                                                          item, word):  # fmt: skip
+    """`sweep --set` with an unknown field or a bad value: exit 2, one line, nothing written."""
+    out = tmp_path / "x"
+    for flags in ([], ["--dry-run"]):
+        assert_usage_error(cli_inline("sweep", sweep_file, "--out", out, "--set", item, *flags),
+                           word)  # fmt: skip
+    assert not out.exists()
+
+
 def test_the_command_line_records_overrides_and_a_resume_must_repeat_them(sweep_file, tmp_path):
     r = cli_inline("sweep", sweep_file, "--out", tmp_path / "x", "--set", "trials=0")
     assert_usage_error(r, "trials must be >= 1")
