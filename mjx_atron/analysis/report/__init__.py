@@ -18,7 +18,8 @@ come from ``paper_numbers.json`` beside this file, each with its source (``compa
     document.py    the document's blocks, rendered as Markdown and HTML; the statuses
     numbers.py     how the tables write numbers; means and confidence intervals
     groups.py      the sweep's groups: ground truth, trials analysed, cells, landscape check
-    figures.py     the PNG figures
+    figures.py     the PNG figures (heatmaps.py: section 8's ALPHA x EPSILON maps)
+    settings_region.py  the settings that serve every robot: section 8's written answers
     comparison.py  the rows comparing the sweep with the paper
     context.py     what every section is given
     sections/      one file per section, and SECTIONS
