@@ -157,6 +157,7 @@ def test_too_small_a_sweep_says_what_it_lacks(section):
              for r, own in zip(ROBOTS[:2], [(0.1, 0.2), (1.0, 0.2)], strict=True)]
     a = physics_answer(PHYSICS, apart, {})["strategies"]["normal"]
     assert "0 settings that all of them ran" in a["missing"]
+    assert a["not_shared"] == [[0.1, 0.2], [1.0, 0.2]]
 
 
 def test_summary_csv_has_each_cells_cis(section, tmp_path):

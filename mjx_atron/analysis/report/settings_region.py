@@ -100,8 +100,9 @@ def strategy_answer(robots: list[RobotCells]) -> dict:
     alphas = sorted({s[0] for s in settings})
     epsilons = sorted({s[1] for s in settings})
     names = [r.robot for r in robots]
+    ran = set().union(*(r.cells for r in robots))
     out = {"robots": names, "settings": [list(s) for s in settings], "alphas": alphas,
-           "epsilons": epsilons}  # fmt: skip
+           "epsilons": epsilons, "not_shared": [list(s) for s in sorted(ran - shared)]}  # fmt: skip
     if len(robots) < MIN_ROBOTS or len(settings) < MIN_SETTINGS:
         who = f" ({', '.join(names)})" if names else ""
         return out | {
@@ -264,6 +265,10 @@ def answer_text(ans: dict) -> list[str]:
             lines.append(f"**{s} ({p}): too little for an answer**: {a['missing']}.")
             continue
         n, total = len(a["robots"]), len(a["settings"])
+        if a["not_shared"]:
+            lines.append(f"Not compared ({s}, {p}): {_settings_text(a['not_shared'])}, which some "
+                         "robot did not run or has no velocity share for (no finite window "
+                         "velocity).")
         if a["region"]:
             lines.append(
                 f"**{s} ({p}): a morphology-independent region of {len(a['region'])} of "

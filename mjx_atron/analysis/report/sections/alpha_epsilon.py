@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from mjx_atron.analysis.report.context import ReportContext
 from mjx_atron.analysis.report.document import Section
 from mjx_atron.analysis.report.groups import HOLD_PERIODS, LEARNING, Group
@@ -74,6 +76,10 @@ def _answers(ctx: ReportContext, grids) -> list[dict]:
                 continue
             if g.land is None:
                 left_out[g.robot] = f"no landscape ({g.land_note or 'none'})"
+                continue
+            if not any(math.isfinite(c.get("velocity_share", math.nan)) for c in mine):
+                left_out[g.robot] = (f"no velocity share under {s} (its landscape's best is "
+                                     f"{g.land.best[1]:.4g} m/s, or no window velocity)")
                 continue
             robots.append(RobotCells(g.robot, physics, s,
                                      {(c["alpha"], c["epsilon"]): c for c in mine}))  # fmt: skip
