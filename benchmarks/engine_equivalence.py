@@ -114,21 +114,24 @@ def compare(args) -> None:
     labels = list(tables)
     controllers = sorted(set.intersection(*(set(t) for t in tables.values())))
     print(f"{len(controllers)} controllers; noise: standard error of a mean over {args.repeats} "
-          "runs (sd / sqrt(runs))\n")  # fmt: skip
-    print("| engines | mean abs z | share abs z < 2 | max abs z | corr | best | optimal sets "
-          "(shared / union) |")  # fmt: skip
-    print("| --- | --- | --- | --- | --- | --- | --- |")
+          f"runs (sd / sqrt(runs)), at least {args.se_floor:g} m/s\n")  # fmt: skip
+    print("| engines | mean abs z | share abs z < 2 | max abs z | max abs difference (m/s) | corr "
+          "| best | optimal sets (shared / union) |")  # fmt: skip
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
     for a, b in itertools.combinations(labels, 2):
         ta, tb = tables[a], tables[b]
         ma = np.array([ta[c][0] for c in controllers])
         mb = np.array([tb[c][0] for c in controllers])
         se = np.sqrt(np.array([ta[c][1] ** 2 + tb[c][1] ** 2 for c in controllers]) / args.repeats)
-        z = (ma - mb) / np.maximum(se, 1e-12)
+        # a robot that never moves (all HomeStop) has a standard error of ~1e-7 m/s: the floor
+        # keeps float rounding from reading as a difference of hundreds of standard errors
+        z = (ma - mb) / np.maximum(se, args.se_floor)
         oa = {c for c in controllers if ta[c][2]}
         ob = {c for c in controllers if tb[c][2]}
         best = (controllers[int(ma.argmax())], controllers[int(mb.argmax())])
         print(f"| {a} vs {b} | {np.abs(z).mean():.2f} | {np.mean(np.abs(z) < 2):.0%} | "
-              f"{np.abs(z).max():.1f} | {np.corrcoef(ma, mb)[0, 1]:.3f} | "
+              f"{np.abs(z).max():.1f} | {np.abs(ma - mb).max():.4f} | "
+              f"{np.corrcoef(ma, mb)[0, 1]:.3f} | "
               f"{best[0]} / {best[1]} | {len(oa & ob)} / {len(oa | ob)} |")  # fmt: skip
     for label in labels:
         t = tables[label]
@@ -154,6 +157,8 @@ def main(argv=None) -> int:
     c = sub.add_parser("compare")
     c.add_argument("files", nargs="+", help="LABEL=landscape.csv")
     c.add_argument("--repeats", type=int, default=8)
+    c.add_argument("--se-floor", type=float, default=1e-4,
+                   help="the smallest standard error a difference is measured in (m/s)")
     args = p.parse_args(argv)
     native(args) if args.cmd == "native" else compare(args)
     return 0
