@@ -13,6 +13,7 @@ from mjx_atron.sim.engines import ENGINES
 from mjx_atron.sim.presets import DEFAULT_PRESET, PRESETS
 
 PACK_SIZE = 4  # robots per packed world by default (benchmarks/README.md has the measurements)
+DRY_RUN_CELLS = 60  # a dry run lists the cells of a sweep of at most this many (--cells: all)
 
 
 def add_study_commands(sub, positive, float_in) -> None:
@@ -26,6 +27,10 @@ def add_study_commands(sub, positive, float_in) -> None:
     sweep.add_argument(
         "--dry-run", action="store_true", help="check the file and print the cells; run nothing"
     )
+    sweep.add_argument(
+        "--cells", action="store_true",
+        help=f"with --dry-run: list every cell, also of a sweep of more than {DRY_RUN_CELLS}",
+    )  # fmt: skip
     sweep.add_argument(
         "--set", action="append", default=[], metavar="KEY=VALUE",
         help="override a key of the file (a [[grid]] key: in every grid), e.g. --set trials=5 "
@@ -353,19 +358,27 @@ def can_write_into(folder: Path, usage_error, made_if_missing: bool = False) -> 
 
 
 def cmd_sweep(args, usage_error) -> int:
-    from mjx_atron.study.spec import load_sweep
+    from mjx_atron.study.morphology_files import robots_summary
+    from mjx_atron.study.spec import load_sweep, program_count
     from mjx_atron.study.sweep import execute_sweep, resume_preview
 
     sweep = load_sweep(args.file, args.set)
+    if args.cells and not args.dry_run:
+        raise usage_error("--cells goes with --dry-run")
     if args.dry_run:
-        for c in sweep.cells:
+        listed = args.cells or len(sweep.cells) <= DRY_RUN_CELLS
+        for c in sweep.cells if listed else ():
             print(
                 f"cell {c.index:>3}: {c.robot} {c.physics} {c.strategy} alpha {c.alpha:g} "
                 f"epsilon {c.epsilon:g}{c.extras_text().replace('/', ', ')} x{c.trials}"
             )
+        if len(sweep.morphologies) > 1:
+            print(robots_summary(sweep.morphologies.values()))
+        programs = program_count(sweep, args.pack)
         print(
             f"{len(sweep.cells)} cells, {sweep.n_trials} trials, {sweep.trial_hours():.1f} "
-            f"trial-hours in {len(sweep.groups())} batched programs"
+            f"trial-hours in {programs} batched programs"
+            + ("" if listed else " (--cells lists the cells)")
         )
         if args.out.exists():
             print("\n".join(resume_preview(args.out, sweep, args.file.read_text())))

@@ -22,6 +22,8 @@ A sweep file:
     [[grid]]                       # one or more grids; each is a full product
     robots = ["two-wheeler"]       # shipped names, millipede-N, or morphology files (relative to
                                    # the sweep file)
+    morphologies = "random/*.json" # optional (robots then too): globs or files, relative to the
+                                   # sweep file; each file a robot named by its file stem
     physics = ["realistic"]        # default ["realistic"]
     strategies = ["random", "normal", "accelerated"]
     alpha = [0.1]                  # default [0.1]
@@ -60,6 +62,7 @@ from mjx_atron.core.strategies import DEFAULT_STRATEGY, PARAMETERS, STRATEGIES
 from mjx_atron.sim.engines import ENGINES
 from mjx_atron.sim.morphology import Morphology, MorphologyError, get_robot, load_morphology
 from mjx_atron.sim.presets import DEFAULT_PRESET, PRESETS
+from mjx_atron.study.morphology_files import load_morphology_files
 
 TOP_KEYS = {
     "name",
@@ -80,8 +83,9 @@ TOP_KEYS = {
 REFINE_REPEATS = 10  # runs of each controller in a landscape's second stage, by default
 
 
-GRID_KEYS = {"robots", "physics", "strategies", "alpha", "epsilon", "trials", "q_init", "disabled",
-             "faults", "reward_delay", "reward_noise", "reward_from"}  # fmt: skip
+GRID_KEYS = {"robots", "morphologies", "physics", "strategies", "alpha", "epsilon", "trials",
+             "q_init", "disabled", "faults", "reward_delay", "reward_noise",
+             "reward_from"}  # fmt: skip
 
 
 MAX_TRIALS = 10_000_000
@@ -187,10 +191,13 @@ def _list(source, where, value, default=None):
 
 
 def _morphology(source, base: Path, name, disabled):
-    if not isinstance(name, str) or not name:
+    """The robot of a name in `robots` (or one already loaded), with `disabled` held."""
+    if not isinstance(name, str | Morphology) or not name:
         _fail(source, f"robot names must be strings, not {name!r}")
     try:
-        if name.endswith(".json"):
+        if isinstance(name, Morphology):
+            morph = name
+        elif name.endswith(".json"):
             morph = load_morphology(base / name)
         else:
             morph = get_robot(name)
@@ -313,7 +320,13 @@ def parse_sweep(data: object, source: str = "<sweep>", base: Path = Path(".")) -
                 source,
                 f"{where}: unknown key {unknown[0]!r} (known: {', '.join(sorted(GRID_KEYS))})",
             )
-        robots = _list(source, f"{where}: robots", grid.get("robots"))
+        robots = _list(source, f"{where}: robots", grid.get("robots"),
+                       [] if "morphologies" in grid else None)  # fmt: skip
+        if "morphologies" in grid:
+            try:
+                robots = [*robots, *load_morphology_files(base, grid["morphologies"])]
+            except MorphologyError as e:
+                _fail(source, f"{where}: {e}")
         physics = _list(source, f"{where}: physics", grid.get("physics"), [DEFAULT_PRESET])
         names = _list(source, f"{where}: strategies", grid.get("strategies"))
         alphas = _list(source, f"{where}: alpha", grid.get("alpha"), [PARAMETERS["alpha"].default])
@@ -393,8 +406,8 @@ def refine_settings(data: dict, source: str) -> tuple[int, int]:
     return int(top), int(repeats)
 
 
-LIST_KEYS = {"robots", "physics", "strategies", "alpha", "epsilon", "q_init", "disabled",
-             "faults", "reward_delay", "reward_noise"}  # fmt: skip
+LIST_KEYS = {"robots", "morphologies", "physics", "strategies", "alpha", "epsilon", "q_init",
+             "disabled", "faults", "reward_delay", "reward_noise"}  # fmt: skip
 
 
 def apply_overrides(data: dict, overrides, source: str) -> dict:
@@ -498,7 +511,8 @@ def group_specs(sweep: Sweep, cells) -> list:
 
 
 def pack_groups(sweep: Sweep, size: int) -> dict[str, list[list[str]]]:
-    """The packs of each physics preset: its groups, most trials first, `size` at a time. A
+    """The packs of each physics preset: its groups, most trials first and among as many
+    trials fewest modules first (so that robots of one size share packs), `size` at a time. A
     group with faults or a reward path is not packed (packed.py runs neither): it runs alone.
     """
     groups = sweep.groups()
@@ -510,9 +524,22 @@ def pack_groups(sweep: Sweep, size: int) -> dict[str, list[list[str]]]:
     out = {}
     for physics, names in by_physics.items():
         counts = [sum(c.trials for c in groups[g]) for g in names]
-        ordered = [names[i] for i in pack_order(counts)]
+        sizes = [sweep.morphologies[groups[g][0].robot].n_modules for g in names]
+        order = sorted(range(len(names)), key=lambda i: (-counts[i], sizes[i]))  # (stable)
+        ordered = [names[i] for i in order]
         out[physics] = [ordered[i : i + size] for i in range(0, len(ordered), size)]
     return out
+
+
+def program_count(sweep: Sweep, pack: int = 0) -> int:
+    """The batched programs the sweep runs: a group each, or with `pack` its packs and the
+    groups not packed.
+    """
+    if not pack:
+        return len(sweep.groups())
+    packs = pack_groups(sweep, pack)
+    packed = sum(len(m) for ms in packs.values() for m in ms)
+    return sum(len(ms) for ms in packs.values()) + len(sweep.groups()) - packed
 
 
 @dataclass(frozen=True)
