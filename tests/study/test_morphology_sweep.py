@@ -4,13 +4,16 @@ file a robot named by its stem, checked at parse time, summarised by a dry run, 
 
 import shutil
 from collections import Counter
+from pathlib import Path
 
 import pytest
 from cli_helpers import assert_usage_error, cli_inline
 
 from mjx_atron.sim.morphology import load_morphology
-from mjx_atron.study.spec import load_sweep, pack_groups, program_count
+from mjx_atron.study.spec import SweepError, load_sweep, pack_groups, program_count
 
+ROOT = Path(__file__).resolve().parents[2]
+SHIPPED = ROOT / "sweeps" / "random-morphologies.toml"
 FILE = """
 name = "many"
 minutes = 1
@@ -110,3 +113,22 @@ def test_a_bad_or_missing_file_is_a_one_line_error(robots, morphologies, words):
     r = cli_inline("sweep", robots / "bad.toml", "--out", out, "--quiet")
     assert_usage_error(r, *words)
     assert not out.exists()
+
+
+def test_the_shipped_study_runs_its_robots_three_ways_ten_trials_an_hour(robots):
+    """sweeps/random-morphologies.toml on a folder of robots (here 4 of the 1,000 its header's
+    command makes): random, normal, accelerated, 10 trials each, 60 minutes, so 514 periods of 7 s
+    each (its header's trial-hours for 1,000); without the folder, a one-line error.
+    """
+    files = sorted((robots / "robots").glob("*.json"))
+    sweep = load_sweep(SHIPPED, [f"morphologies={robots}/robots/*.json"])
+    assert sweep.minutes == 60 and sorted(sweep.morphologies) == [f.stem for f in files]
+    assert {(c.strategy, c.trials) for c in sweep.cells} == {("random", 10), ("normal", 10),
+                                                            ("accelerated", 10)}  # fmt: skip
+    hours = 30 * 514 * 7 / 3600  # (60 minutes: 514 whole 7 s periods)
+    assert sweep.n_periods == 514 and sweep.trial_hours() == pytest.approx(hours * len(files))
+    text = SHIPPED.read_text()
+    assert "--count 1000 --modules 4-12 --seed 1 --out morphologies/random" in text
+    assert f"{1000 * hours:,.0f} trial-hours" in text
+    with pytest.raises(SweepError, match="matches no file"):
+        load_sweep(SHIPPED, [f"morphologies={robots}/none/*.json"])

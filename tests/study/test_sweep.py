@@ -222,7 +222,12 @@ def test_the_recorded_command_reads_as_a_user_would_type_it():
 def test_the_sweep_keeps_its_name_and_the_shipped_sweeps_theirs():
     """The name of the file (its folder's and its bar's), whatever grid keys come after it."""
     assert parse_sweep(with_(name="mine", grid_epsilon=[0.1, 0.2]), "t.toml").name == "mine"
-    shipped = sorted((Path(__file__).resolve().parents[2] / "sweeps").glob("*.toml"))
+    root = Path(__file__).resolve().parents[2]
+    shipped = sorted((root / "sweeps").glob("*.toml"))
     assert len(shipped) >= 3
     for path in shipped:
-        assert load_sweep(path).name == tomllib.loads(path.read_text())["name"], path
+        data = tomllib.loads(path.read_text())
+        # (a folder of robots made by a command: the shipped robots' files stand in for them)
+        files = [f"morphologies={root}/morphologies/*.json"] if any(
+            "morphologies" in g for g in data["grid"]) else []  # fmt: skip
+        assert load_sweep(path, files).name == data["name"], path
