@@ -58,6 +58,10 @@ def test_each_matched_file_is_a_robot_named_by_its_stem(robots):
     sweep = load_sweep(sweep_file(robots, "list.toml", listed))
     assert sorted(sweep.morphologies) == sorted([f.stem for f in files] + ["mine"])
     assert sweep.morphologies["mine"].modules == sweep.morphologies[files[0].stem].modules
+    # one stem, two different robots: refused
+    shutil.copy(files[1], other / files[0].name)
+    with pytest.raises(SweepError, match=f"two different robots are both named '{files[0].stem}'"):
+        load_sweep(sweep_file(robots, "twice.toml", '["robots/*.json", "other/*.json"]'))
 
 
 def test_a_dry_run_counts_the_cells_and_summarises_the_robots(robots):
@@ -78,6 +82,8 @@ def test_a_dry_run_counts_the_cells_and_summarises_the_robots(robots):
     assert f"{n_cells} cells, {10 * n_cells} trials" in r.stdout and "--cells" in r.stdout
     r = cli_inline("sweep", big, "--out", robots / "x", "--dry-run", "--cells")
     assert [ln.startswith("cell ") for ln in r.stdout.splitlines()].count(True) == n_cells
+    assert_usage_error(cli_inline("sweep", big, "--out", robots / "x", "--cells"),
+                       "--cells goes with --dry-run")  # fmt: skip
     assert not (robots / "x").exists()
 
 
