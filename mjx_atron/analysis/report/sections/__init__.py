@@ -12,6 +12,7 @@ from mjx_atron.analysis.report.context import ReportContext
 from mjx_atron.analysis.report.document import Section
 from mjx_atron.analysis.report.sections import (
     alpha_epsilon,
+    faults,
     landscapes,
     maps,
     mean_velocity,
@@ -34,11 +35,12 @@ SECTIONS: tuple[Callable[[ReportContext], Section], ...] = (
     alpha_epsilon.alpha_epsilon_section,
     paper.paper_section,
     physics.physics_section,
+    faults.faults_section,  # (only in sweeps with faults: not in SECTION_TITLES)
 )
 SECTION_TITLES = tuple(
     m.TITLE
     for m in (setup, landscapes, maps, traces, mean_velocity, velocity, transitions,
               alpha_epsilon, paper, physics)
-)  # fmt: skip
+)  # fmt: skip  # the sections every report has
 
 __all__ = ["SECTIONS", "SECTION_TITLES"]
