@@ -20,6 +20,8 @@ come from ``paper_numbers.json`` beside this file, each with its source (``compa
     groups.py      the sweep's groups: ground truth, trials analysed, cells, landscape check
     figures.py     the PNG figures (heatmaps.py: section 8's ALPHA x EPSILON maps)
     settings_region.py  the settings that serve every robot: section 8's written answers
+    fault_recovery.py   faults against their paired fault-free trials: section 11's numbers
+    reward_levels.py    reward delay / noise levels, the noise the best gaits blur at: section 12
     comparison.py  the rows comparing the sweep with the paper
     context.py     what every section is given
     sections/      one file per section, and SECTIONS
