@@ -192,7 +192,8 @@ def _landscape_summary(g: Group) -> dict | None:
 def _summary(sweep_dir: Path, man: dict, groups: list[Group], cell_rows: list[dict],
              found: dict, missing: list[str], figures: list[str]) -> dict:  # fmt: skip
     """summary.json: the sweep, the definitions, landscapes, cells, trials and what the sections
-    found (Table 1, Fig. 4, the paper's claims and the comparison, the ALPHA x EPSILON answers).
+    found (Table 1, Fig. 4, the paper's claims and the comparison, the ALPHA x EPSILON answers,
+    the faults and reward path where the sweep has them).
     """
     return {
         "format": FORMAT,
@@ -237,6 +238,7 @@ def _summary(sweep_dir: Path, man: dict, groups: list[Group], cell_rows: list[di
         "claims": found["claims"],
         "paper_comparison": found["paper_comparison"],
         "alpha_epsilon": found["alpha_epsilon"],
+        **{k: found[k] for k in ("faults", "reward_path") if k in found},  # (sections 11, 12)
         "missing": missing,
         "figures": figures,
     }
