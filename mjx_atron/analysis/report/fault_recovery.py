@@ -29,8 +29,9 @@ DEFINITIONS = {
     "recovery": f"the first period q >= p1 whose moving mean over q..q+{RECOVERY_PERIODS - 1} "
                 f"reaches {RECOVERY_SHARE:g} x the trial's own mean velocity in the before "
                 "phase; recovery time = (q - p1) x period, in s; no such q by the trial's end: "
-                "not recovered. The same rule on the paired fault-free trial gives the rule's "
-                "floor (how soon an undisturbed trial 'recovers')",
+                "not recovered (a trial that stood still before the fault recovers at once). "
+                "The same rule on the paired fault-free trial gives the rule's floor (how soon "
+                "an undisturbed trial 'recovers')",
 }  # fmt: skip
 
 
