@@ -12,11 +12,13 @@ from mjx_atron.analysis.report.context import ReportContext
 from mjx_atron.analysis.report.document import Section
 from mjx_atron.analysis.report.sections import (
     alpha_epsilon,
+    faults,
     landscapes,
     maps,
     mean_velocity,
     paper,
     physics,
+    reward_path,
     setup,
     traces,
     transitions,
@@ -34,11 +36,13 @@ SECTIONS: tuple[Callable[[ReportContext], Section], ...] = (
     alpha_epsilon.alpha_epsilon_section,
     paper.paper_section,
     physics.physics_section,
+    faults.faults_section,  # (only in sweeps with faults: not in SECTION_TITLES)
+    reward_path.reward_path_section,  # (only with reward delay or noise: not in SECTION_TITLES)
 )
 SECTION_TITLES = tuple(
     m.TITLE
     for m in (setup, landscapes, maps, traces, mean_velocity, velocity, transitions,
               alpha_epsilon, paper, physics)
-)  # fmt: skip
+)  # fmt: skip  # the sections every report has
 
 __all__ = ["SECTIONS", "SECTION_TITLES"]
