@@ -150,7 +150,7 @@ class Trial:
             hold, target, limp = broken
             cmd = jnp.where(hold, actions.go_to(jnp, q + actions.wrap(jnp, target - q), q), cmd)
             mx = self.limp_model(limp)
-        ctrl = actions.servo_ctrl(jnp, cmd, d.qvel[self._dof])
+        ctrl = actions.servo_ctrl(jnp, cmd, d.qvel[self._dof], self.robot.preset.motor_kv)
         d = d.replace(ctrl=ctrl)
         if self._damp:
             d = d.replace(qfrc_applied=self.linear_damping(d))

@@ -64,9 +64,11 @@ def motor_command(xp, action, q, elapsed, period_s, base, gave_up):
     return cmd, gave_up
 
 
-def servo_ctrl(xp, omega_cmd, qvel):
-    """Velocity-servo control, clipped so the motor force kv (ctrl - qvel) is within its torque."""
-    slack = MOTOR_TORQUE / MOTOR_KV
+def servo_ctrl(xp, omega_cmd, qvel, kv=MOTOR_KV):
+    """Velocity-servo control, clipped so the motor force kv (ctrl - qvel) is within its torque
+    (kv: the servo's gain, the robot's preset.motor_kv).
+    """
+    slack = MOTOR_TORQUE / kv
     return xp.clip(omega_cmd, qvel - slack, qvel + slack)
 
 

@@ -21,7 +21,7 @@ DOME_HEIGHT = 0.042  # m, along the module axis
 DOME_SIDES = 24
 MOTOR_SPEED = 2 * math.pi / 6  # rad/s, one turn in 6 s unloaded
 MOTOR_TORQUE = 3.0  # N m
-MOTOR_KV = 10.0  # N m s/rad, velocity-servo gain: full torque at 0.3 rad/s speed error
+MOTOR_KV = 10.0  # N m s/rad, the default servo gain (a preset's motor_kv): full torque at 0.3 rad/s
 GRAVITY = 9.82
 FRICTION = 1.0
 RUBBER_SCALE, RUBBER_FREE_SCALE = 1.05, 0.95  # "wheel..." modules: north x1.05, south x0.95
@@ -169,7 +169,7 @@ def contact_xml(morph: Morphology, collision: str = "dome", prefix: str = "") ->
 
 def build_mjcf(morph: Morphology, preset: PhysicsPreset, collision: str = "dome") -> str:
     """The MJCF text of a robot on a flat floor (with its self-collisions, where asked for)."""
-    bodies, actuators = robot_xml(morph, collision)
+    bodies, actuators = robot_xml(morph, collision, kv=preset.motor_kv)
     return mjcf_document(morph.name, preset, collision, bodies, actuators,
                          contacts=contact_xml(morph, collision))  # fmt: skip
 
@@ -183,7 +183,7 @@ def build_packed_mjcf(morphs: list[Morphology], preset: PhysicsPreset, collision
     """
     bodies, actuators, contacts = [], [], []
     for r, morph in enumerate(morphs):
-        b, a = robot_xml(morph, collision, PACK_PREFIX.format(r))
+        b, a = robot_xml(morph, collision, PACK_PREFIX.format(r), kv=preset.motor_kv)
         bodies += b
         actuators += a
         contacts += contact_xml(morph, collision, PACK_PREFIX.format(r))
@@ -195,8 +195,10 @@ def build_packed_mjcf(morphs: list[Morphology], preset: PhysicsPreset, collision
 PACK_PREFIX = "r{}/"
 
 
-def robot_xml(morph: Morphology, collision: str = "dome", prefix: str = ""):
-    """(worldbody lines, actuator lines) of one robot, every name prefixed with `prefix`."""
+def robot_xml(morph: Morphology, collision: str = "dome", prefix: str = "", kv: float = MOTOR_KV):
+    """(worldbody lines, actuator lines) of one robot, every name prefixed with `prefix`; its
+    motors are velocity servos of gain kv.
+    """
     if collision not in COLLISION_SHAPES:
         raise ValueError(f"unknown collision shape {collision!r}; choose from {COLLISION_SHAPES}")
     tree = morph.kinematic_tree()
@@ -257,7 +259,7 @@ def robot_xml(morph: Morphology, collision: str = "dome", prefix: str = ""):
     root = [b for b in range(n_bodies) if tree.parent[b] < 0]
     assert root == [0], root
     actuators = [
-        f'    <velocity name="{prefix}{m.name}" joint="{prefix}{m.name}" kv="{MOTOR_KV}" '
+        f'    <velocity name="{prefix}{m.name}" joint="{prefix}{m.name}" kv="{kv}" '
         'ctrllimited="false"/>'
         for m in morph.modules
     ]

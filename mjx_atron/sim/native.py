@@ -32,10 +32,15 @@ class NativeSim:
         self.data = mujoco.MjData(self.model)
         mujoco.mj_forward(self.model, self.data)
 
-    def run(self, action, n_steps, record=None):
-        """Execute one period's (or the settle phase's) actions for n_steps physics steps."""
-        import mujoco
+    def run(self, action, n_steps, record=None, motor=None):
+        """Execute one period's (or the settle phase's) actions for n_steps physics steps.
 
+        record: a list to append qpos to after every step; motor: one to append each step's
+        (speed command, servo control, joint speed after the step) to, (M,) each: the implicit
+        integrator's servo torque over the step is kv (control - speed after). The give-up
+        flags at the end are left in self.gave_up.
+        """
+        import mujoco
 
         robot, model, data = self.robot, self.model, self.data
         qadr, dadr = robot.joint_qpos, robot.joint_dof
@@ -46,12 +51,15 @@ class NativeSim:
             cmd, gave_up = actions.motor_command(
                 np, np.asarray(action), data.qpos[qadr], i * dt, self.config.period_s, base, gave_up
             )
-            data.ctrl[:] = actions.servo_ctrl(np, cmd, data.qvel[dadr])
+            data.ctrl[:] = actions.servo_ctrl(np, cmd, data.qvel[dadr], robot.preset.motor_kv)
             if robot.preset.linear_velocity_factor < 1.0:
                 data.qfrc_applied[:] = native_linear_damping(robot, model, data)
             mujoco.mj_step(model, data)
             if record is not None:
                 record.append(data.qpos.copy())
+            if motor is not None:
+                motor.append((cmd, data.ctrl.copy(), data.qvel[dadr].copy()))
+        self.gave_up = gave_up
         return self
 
     def settle(self):

@@ -19,6 +19,7 @@ class PhysicsPreset:
         float  # per-step factor on every hemisphere's linear velocity (1 = none)
     )
     description: str
+    motor_kv: float = 10.0  # N m s/rad, the joints' velocity-servo gain (within MOTOR_TORQUE)
 
 
 PRESETS = {
@@ -31,6 +32,8 @@ PRESETS = {
         6,
         6,
         0.5,
-        "the 2008 USSR world: 10 ms step, every hemisphere's linear velocity halved each step",
+        "the 2008 USSR world: 10 ms step, every hemisphere's linear velocity halved each step, "
+        "a stiff motor (the joint follows its command up to the torque limit)",
+        motor_kv=50.0,
     ),
 }

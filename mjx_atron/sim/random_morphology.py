@@ -114,7 +114,7 @@ def floor_modules_settled(morph: Morphology) -> int:
     for _ in range(int(round(REST_S / robot.preset.timestep))):
         q = data.qpos[qadr]
         home = actions.go_to(np, q + actions.wrap(np, -q), q)  # HomeStop's command
-        data.ctrl[:] = actions.servo_ctrl(np, home, data.qvel[dadr])
+        data.ctrl[:] = actions.servo_ctrl(np, home, data.qvel[dadr], robot.preset.motor_kv)
         mujoco.mj_step(model, data)
     mujoco.mj_forward(model, data)
     if not np.isfinite(data.qpos).all():
