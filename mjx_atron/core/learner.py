@@ -15,6 +15,12 @@ from mjx_atron.core.reward_path import RewardPath
 from mjx_atron.sim.actions import HOME_STOP, N_ACTIONS
 
 INIT_PERIODS = N_ACTIONS  # the initial phase: every action once, in random order
+# How a module meets its untried actions: "forced", every action once in a random order first
+# (the paper's "evaluate all A in random order"); "untried", as the 2008 code (SkillQ.java): an
+# untried action's Q is a sentinel above every reward (+inf here), so the greedy choice picks
+# the untried ones first (ties at random) while exploration may fire, and its first reward
+# replaces the sentinel.
+INITIAL_PHASES = ("forced", "untried")
 
 
 @dataclass
@@ -26,6 +32,8 @@ class LearnerParams:
     accelerate: jax.Array  # () bool, the acceleration heuristic
     q_init: jax.Array  # (M, 3) explicit initial Q, used where use_q_init
     use_q_init: jax.Array  # () bool: start from q_init and skip the initial phase
+    untried: jax.Array  # () bool: the "untried" initial phase (INITIAL_PHASES), else "forced"
+    reward_scale: jax.Array  # () factor on each reward learned from: 1 m a period, 1/period_s m/s
     active: jax.Array  # (M,) bool; disabled modules always HomeStop and never learn
     # Absent (None) in the paper's trials; where present, the program has them for every trial.
     faults: FaultSchedule | None = None  # the trial's module faults (faults.py)
@@ -63,8 +71,12 @@ def draw(key: jax.Array, n_modules: int) -> Draws:
 
 
 def initial_q(params: LearnerParams) -> jax.Array:
-    """(M, 3) the Q a module starts from: q_init where use_q_init, else 0 (then "untried")."""
-    return jnp.where(params.use_q_init, params.q_init, 0.0).astype(jnp.float32)
+    """(M, 3) the Q a module starts from: q_init where use_q_init, else 0 (the forced initial
+    phase sets each on its first reward) or, for an active module, +inf (the untried initial
+    phase's sentinel).
+    """
+    unset = jnp.where(params.untried & params.active[:, None], jnp.inf, 0.0)
+    return jnp.where(params.use_q_init, params.q_init, unset).astype(jnp.float32)
 
 
 def init(key: jax.Array, params: LearnerParams, per_module: bool = False) -> LearnerState:
@@ -91,7 +103,9 @@ def age(state: LearnerState) -> jax.Array:
 
 
 def in_initial_phase(state: LearnerState, params: LearnerParams) -> jax.Array:
-    return jnp.logical_and(jnp.logical_not(params.use_q_init), age(state) < INIT_PERIODS)
+    """Whether the forced initial phase chooses this period's actions."""
+    forced = jnp.logical_not(jnp.logical_or(params.use_q_init, params.untried))
+    return jnp.logical_and(forced, age(state) < INIT_PERIODS)
 
 
 def greedy(q: jax.Array, tie: jax.Array) -> jax.Array:
@@ -121,10 +135,12 @@ def update(
     per-module clocks only): modules the reward did not reach, whose learner stays as it was.
     """
     taken = jax.nn.one_hot(action, N_ACTIONS, dtype=bool)
+    reward = jnp.asarray(reward, jnp.float32) * params.reward_scale
     # Q += ALPHA (R - Q), written as a lerp so that ALPHA = 1 gives exactly Q = R.
     ema = (1.0 - params.alpha) * state.q + params.alpha * reward
     initial = in_initial_phase(state, params)
-    new_value = jnp.where(initial if state.born is None else initial[:, None], reward, ema)
+    first = (initial if state.born is None else initial[:, None]) | jnp.isinf(state.q)
+    new_value = jnp.where(first, reward, ema)
     learn = jnp.logical_and(taken, params.active[:, None])
     if lost is None:
         q = jnp.where(learn, new_value, state.q)
@@ -198,10 +214,14 @@ def stack_params(params: list[LearnerParams]) -> LearnerParams:
 def strategy_params(
     strategy: str, alpha: float, epsilon: float, n_modules: int, active=None, q_init=None,
     faults: FaultSchedule | None = None, path: RewardPath | None = None,
+    initial_phase: str = "forced", reward_scale: float = 1.0,
 ) -> LearnerParams:
     """Learner parameters of one trial (host arrays), as its strategy has them (strategies.py:
-    `random` means EPSILON = 1 and no heuristic), with its faults and reward path if any.
+    `random` means EPSILON = 1 and no heuristic), with its faults and reward path if any, its
+    initial phase (INITIAL_PHASES) and the factor on the rewards it learns from.
     """
+    if initial_phase not in INITIAL_PHASES:
+        raise ValueError(f"unknown initial phase {initial_phase!r}; choose from {INITIAL_PHASES}")
     rule = strategies.strategy(strategy)
     active = np.ones(n_modules, bool) if active is None else np.asarray(active, bool)
     q0 = np.zeros((n_modules, 3), np.float32) if q_init is None else np.asarray(q_init, np.float32)
@@ -213,6 +233,8 @@ def strategy_params(
         accelerate=np.bool_(rule.accelerate),
         q_init=q0,
         use_q_init=np.bool_(q_init is not None),
+        untried=np.bool_(initial_phase == "untried"),
+        reward_scale=np.float32(reward_scale),
         active=active,
         faults=faults,
         path=path,

@@ -10,14 +10,22 @@ N_ACTIONS = 3
 class ReferenceModule:
     """One module's learning controller, line by line as in the paper's Algorithm 1."""
 
-    def __init__(self, alpha, epsilon, accelerate, init_order, q_init=None, active=True):
+    def __init__(self, alpha, epsilon, accelerate, init_order, q_init=None, active=True,
+                 initial_phase="forced", reward_scale=1.0):  # fmt: skip
+        """initial_phase "forced": every action once in init_order first; "untried": as the
+        2008 code, an untried action's Q is +inf (chosen first, ties at random, exploration
+        may fire) until its first reward. reward_scale: the factor on every reward learned from.
+        """
+        self.untried = initial_phase == "untried"
+        self.reward_scale = np.float32(reward_scale)
         self.alpha = float(alpha)
         self.epsilon = float(epsilon)
         self.accelerate = bool(accelerate)
         self.init_order = list(init_order)
         self.active = bool(active)
         self.explicit_q = q_init is not None
-        self.q0 = q_init if q_init is not None else [0.0] * N_ACTIONS
+        unset = float("inf") if self.untried and active else 0.0
+        self.q0 = q_init if q_init is not None else [unset] * N_ACTIONS
         self.forget()
 
     def forget(self):
@@ -28,7 +36,7 @@ class ReferenceModule:
         self.last_reward = None
 
     def in_initial_phase(self):
-        return not self.explicit_q and self.period < N_ACTIONS
+        return not self.explicit_q and not self.untried and self.period < N_ACTIONS
 
     def choose(self, explore_u, random_action, tie_u):
         if not self.active:
@@ -46,8 +54,9 @@ class ReferenceModule:
     def learn(self, action, reward, lost=False):
         if lost:  # the reward never reached the module (a `reward-lost` fault): nothing changes
             return
+        reward = np.float32(reward) * self.reward_scale
         if self.active:
-            if self.in_initial_phase():
+            if self.in_initial_phase() or self.q[action] == float("inf"):
                 self.q[action] = float(np.float32(reward))
             else:
                 # Q[A] += ALPHA (R - Q[A]) in float32 like the learner, written as a lerp so

@@ -42,11 +42,12 @@ CASES = list(
 )
 
 
-@pytest.mark.parametrize("strategy,alpha,epsilon,q_init", CASES)
-def test_jax_learner_matches_numpy_reference(strategy, alpha, epsilon, q_init):
-    seed = CASES.index((strategy, alpha, epsilon, q_init))
+def match_reference(seed, strategy, alpha, epsilon, q_init, initial_phase="forced",
+                    reward_scale=1.0):  # fmt: skip
+    """The JAX learner's actions and Q against the NumPy reference's, period by period."""
     active = np.array([True, True, False, True])
-    params = strategy_params(strategy, alpha, epsilon, N_MODULES, active, q_init)
+    params = strategy_params(strategy, alpha, epsilon, N_MODULES, active, q_init,
+                             initial_phase=initial_phase, reward_scale=reward_scale)  # fmt: skip
     state = learner.init(jax.random.key(seed), params)
     order = np.asarray(state.init_order)
     reward = reward_table(seed)
@@ -60,6 +61,8 @@ def test_jax_learner_matches_numpy_reference(strategy, alpha, epsilon, q_init):
             order[i],
             None if q_init is None else q_init,
             active[i],
+            initial_phase,
+            reward_scale,
         )
         for i in range(N_MODULES)
     ]
@@ -80,6 +83,29 @@ def test_jax_learner_matches_numpy_reference(strategy, alpha, epsilon, q_init):
 
     np.testing.assert_array_equal(np.asarray(jax_actions), ref_actions)
     np.testing.assert_allclose(np.asarray(jax_q), ref_q, rtol=2e-5, atol=1e-6)
+    return ref_actions, ref_q
+
+
+@pytest.mark.parametrize("strategy,alpha,epsilon,q_init", CASES)
+def test_jax_learner_matches_numpy_reference(strategy, alpha, epsilon, q_init):
+    seed = CASES.index((strategy, alpha, epsilon, q_init))
+    match_reference(seed, strategy, alpha, epsilon, q_init)
+
+
+UNTRIED_CASES = [("normal", 0.2, None), ("accelerated", 0.2, None), ("accelerated", 0.0, None),
+                 ("accelerated", 0.2, (0.1, 0.0, 0.0))]  # fmt: skip
+
+
+@pytest.mark.parametrize("strategy,epsilon,q_init", UNTRIED_CASES)
+def test_untried_initial_phase_and_m_per_s_rewards_match_numpy_reference(strategy, epsilon,
+                                                                         q_init):  # fmt: skip
+    seed = 100 + UNTRIED_CASES.index((strategy, epsilon, q_init))
+    actions, q = match_reference(seed, strategy, 0.1, epsilon, q_init, "untried", 1 / 7.0)
+    if q_init is None:
+        # every active module met each action once before any repeat unless it explored, and
+        # rewards are learnt in m/s: the landscape's 0-0.3 m a period becomes 0-0.043
+        assert np.isfinite(q[-1]).all() and q[-1].max() < 0.3 / 7 + 0.01
+        assert np.isinf(q[0]).sum() == 2 * 3  # after one period: two untried actions a module
 
 
 def test_initial_phase_tries_every_action_once_in_random_order():
