@@ -27,7 +27,7 @@ from mjx_atron.cli_study import (
     resolve_engine,
 )
 from mjx_atron.core import faults, strategies
-from mjx_atron.core.defaults import PERIOD_S, REWARD, REWARD_MODES
+from mjx_atron.core.defaults import INITIAL_PHASES, PERIOD_S, REWARD, REWARD_MODES, REWARD_UNITS
 from mjx_atron.core.strategies import DEFAULT_STRATEGY, PARAMETERS, STRATEGIES
 from mjx_atron.sim.engines import ENGINES
 from mjx_atron.sim.morphology import MAX_MODULES
@@ -221,6 +221,20 @@ def build_parser() -> Parser:
         type=_q_init,
         default=None,
         help="explicit initial Q for every module, e.g. 0.1,0,0 (skips the initial phase)",
+    )
+    run.add_argument(
+        "--initial-phase",
+        choices=INITIAL_PHASES,
+        default="forced",
+        help="forced: every action once in a random order first (the paper's text); untried: "
+        "as the 2008 code, untried actions look best and exploration may fire",
+    )
+    run.add_argument(
+        "--reward-unit",
+        choices=REWARD_UNITS,
+        default="m",
+        help="what the learner learns from: metres a period, or m/s (the unit of the paper's "
+        "Q0 = 0.1,0,0)",
     )
     run.add_argument(
         "--chunk",
@@ -450,6 +464,8 @@ def cmd_run(args) -> int:
         period_s=args.period,
         reward=args.reward,
         q_init=args.q_init,
+        initial_phase=args.initial_phase,
+        reward_unit=args.reward_unit,
         chunk_periods=args.chunk,
         out=args.out,
         resume=args.resume,

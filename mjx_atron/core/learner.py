@@ -9,18 +9,14 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjx_atron.core import strategies
+from mjx_atron.core.defaults import INITIAL_PHASES
 from mjx_atron.core.fault_schedule import FaultSchedule
 from mjx_atron.core.pytree import dataclass
 from mjx_atron.core.reward_path import RewardPath
 from mjx_atron.sim.actions import HOME_STOP, N_ACTIONS
 
 INIT_PERIODS = N_ACTIONS  # the initial phase: every action once, in random order
-# How a module meets its untried actions: "forced", every action once in a random order first
-# (the paper's "evaluate all A in random order"); "untried", as the 2008 code (SkillQ.java): an
-# untried action's Q is a sentinel above every reward (+inf here), so the greedy choice picks
-# the untried ones first (ties at random) while exploration may fire, and its first reward
-# replaces the sentinel.
-INITIAL_PHASES = ("forced", "untried")
+# INITIAL_PHASES (defaults.py): the untried phase's sentinel is +inf here.
 
 
 @dataclass

@@ -61,7 +61,8 @@ TRIAL_FIELDS = [
     "physics",
 ]
 # columns only trials with faults or the physical robots' reward path have (spec.extra_columns)
-EXTRA_FIELDS = ["faults", "reward_from", "reward_delay", "reward_noise"]
+EXTRA_FIELDS = ["faults", "reward_from", "reward_delay", "reward_noise", "initial_phase",
+                "reward_unit"]
 
 
 def table_fields(rows: list[dict], fields: list[str]) -> list[str]:
@@ -489,6 +490,9 @@ def _trial_row(row: dict) -> dict:
     for key in ("reward_delay", "reward_noise"):
         if key in row:
             out[key] = float(row[key] or 0.0)
+    for key in ("initial_phase", "reward_unit"):  # (where not the defaults: spec.learner_columns)
+        if not row.get(key):
+            out.pop(key, None)
     return out
 
 

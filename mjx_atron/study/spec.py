@@ -33,6 +33,9 @@ A sweep file:
     reward_delay = [0.0, 0.1]      # optional: s a hop the reward takes (reward_path.py; 0: none)
     reward_noise = [0.0]           # optional: sd of the tracker's error, metres a period
     reward_from = "y1"             # optional: the module the tracker's reward reaches first
+    initial_phase = "untried"      # optional, default "forced" (learner.INITIAL_PHASES)
+    reward_unit = "m/s"            # optional, default "m": the rewards learnt from, m a period
+                                   # or m/s (the unit of the paper's Q0 = [0.1, 0, 0])
 
 Each (robot, physics) pair runs as one batched program holding all its cells and trials. A
 cell is one (robot, physics, strategy, ALPHA, EPSILON, initial Q, faults, reward delay and
@@ -53,7 +56,14 @@ import jax
 import jax.numpy as jnp
 
 from mjx_atron.core import fault_schedule, faults, learner, strategies
-from mjx_atron.core.defaults import PERIOD_S, REWARD, REWARD_MODES, SETTLE_S
+from mjx_atron.core.defaults import (
+    INITIAL_PHASES,
+    PERIOD_S,
+    REWARD,
+    REWARD_MODES,
+    REWARD_UNITS,
+    SETTLE_S,
+)
 from mjx_atron.core.faults import Fault, FaultError
 from mjx_atron.core.reward_path import RewardPathError, check_reward_path, reward_path
 from mjx_atron.core.strategies import DEFAULT_STRATEGY, PARAMETERS, STRATEGIES
@@ -81,7 +91,9 @@ REFINE_REPEATS = 10  # runs of each controller in a landscape's second stage, by
 
 
 GRID_KEYS = {"robots", "physics", "strategies", "alpha", "epsilon", "trials", "q_init", "disabled",
-             "faults", "reward_delay", "reward_noise", "reward_from"}  # fmt: skip
+             "faults", "reward_delay", "reward_noise", "reward_from", "initial_phase",
+             "reward_unit"}  # fmt: skip
+LEARNER_DEFAULTS = {"initial_phase": "forced", "reward_unit": "m"}
 
 
 MAX_TRIALS = 10_000_000
@@ -105,6 +117,8 @@ class Cell:
     reward_delay: float = 0.0  # s a hop the reward takes from module reward_from (0: none)
     reward_noise: float = 0.0  # sd of the tracker's error, metres a period
     reward_from: str = ""  # the module the tracker's reward reaches ("" without a path)
+    initial_phase: str = "forced"  # INITIAL_PHASES
+    reward_unit: str = "m"  # REWARD_UNITS
 
     @property
     def group(self) -> str:
@@ -344,6 +358,7 @@ def parse_sweep(data: object, source: str = "<sweep>", base: Path = Path(".")) -
                 _fail(source, f"{where}: q_init must be three numbers, not {q_init!r}")
             q_init = tuple(float(_number(source, f"{where}: q_init", v)) for v in q_init)
         schedules = _schedules(source, where, grid.get("faults"))
+        options = learner_options(source, where, grid)
         delays = _path_setting(source, where, grid.get("reward_delay"), ("reward_delay",), hi=60)
         noises = _path_setting(source, where, grid.get("reward_noise"), ("reward_noise",), hi=100)
         for r in robots:
@@ -360,14 +375,16 @@ def parse_sweep(data: object, source: str = "<sweep>", base: Path = Path(".")) -
                         random = STRATEGIES[s].random
                         for e in [strategies.epsilon_in_effect(s, 1.0)] if random else epsilons:
                             for x in extras:
-                                key = (morph.name, p, s, float(a), float(e), q_init, *x)
+                                key = (morph.name, p, s, float(a), float(e), q_init, *x,
+                                       *options.values())
                                 if key in seen:
                                     cell = f"{morph.name}/{p}/{s}/alpha {a}/epsilon {e}"
                                     _fail(source, f"{where}: cell {cell}{_extras_text(x)} "
                                                   "appears twice")  # fmt: skip
                                 seen.add(key)
                                 cells.append(Cell(len(cells), morph.name, p, s, float(a),
-                                                  float(e), q_init, int(trials), *x))  # fmt: skip
+                                                  float(e), q_init, int(trials), *x,
+                                                  **options))  # fmt: skip
     return Sweep(
         name.strip(),
         description,
@@ -383,6 +400,19 @@ def parse_sweep(data: object, source: str = "<sweep>", base: Path = Path(".")) -
         *budgets,
         *refine,
     )
+
+
+def learner_options(source: str, where: str, table: dict) -> dict:
+    """The grid's (or run's) initial_phase and reward_unit, checked, defaults filled in."""
+    choices = {"initial_phase": INITIAL_PHASES, "reward_unit": REWARD_UNITS}
+    out = {}
+    for key, default in LEARNER_DEFAULTS.items():
+        value = table.get(key, default)
+        if value not in choices[key]:
+            at = f"{where}: " if where else ""
+            _fail(source, f"{at}{key} must be one of {', '.join(choices[key])}, not {value!r}")
+        out[key] = value
+    return out
 
 
 def refine_settings(data: dict, source: str) -> tuple[int, int]:
@@ -475,7 +505,7 @@ def extra_config(c) -> dict:
     if c.reward_path:
         out["reward_path"] = {"from": c.reward_from, "delay_s_a_hop": c.reward_delay,
                               "noise_sd_m": c.reward_noise}  # fmt: skip
-    return out
+    return out | learner_columns(c)
 
 
 def extra_columns(c) -> dict:
@@ -484,14 +514,21 @@ def extra_columns(c) -> dict:
     if c.reward_path:
         out |= {"reward_from": c.reward_from, "reward_delay": c.reward_delay,
                 "reward_noise": c.reward_noise}  # fmt: skip
-    return out
+    return out | learner_columns(c)
+
+
+def learner_columns(c) -> dict:
+    """A cell's or trial spec's learner options where not the defaults (none for the paper's)."""
+    values = {"initial_phase": c.initial_phase, "reward_unit": c.reward_unit}
+    return {k: v for k, v in values.items() if v != LEARNER_DEFAULTS[k]}
 
 
 def group_specs(sweep: Sweep, cells) -> list:
     """The TrialSpec of every trial of one group's cells, in the group's trial order."""
     return [
         TrialSpec(i, c.robot, c.strategy, c.alpha, c.epsilon, sweep.seed, c.q_init, c.index,
-                  c.physics, c.faults, c.reward_delay, c.reward_noise, c.reward_from)
+                  c.physics, c.faults, c.reward_delay, c.reward_noise, c.reward_from,
+                  c.initial_phase, c.reward_unit, sweep.period_s)
         for c in cells
         for i in range(c.trials)
     ]  # fmt: skip
@@ -542,6 +579,8 @@ class RunRequest:
     reward_delay: float = 0.0  # s a hop the reward takes (reward_path.py; 0: none)
     reward_noise: float = 0.0  # sd of the tracker's error, metres a period
     reward_from: str | None = None  # the module the tracker's reward reaches (None: the first)
+    initial_phase: str = "forced"  # INITIAL_PHASES
+    reward_unit: str = "m"  # REWARD_UNITS
 
     def as_sweep(self) -> Sweep:
         """The one-cell sweep of this request (SweepError for a setting out of range)."""
@@ -560,8 +599,10 @@ class RunRequest:
         (extras,) = _cell_extras(source, "", self.morph, [self.faults], [self.reward_delay],
                                  [self.reward_noise], self.reward_from, self.minutes,
                                  self.period_s)  # fmt: skip
+        options = learner_options(source, "", {"initial_phase": self.initial_phase,
+                                               "reward_unit": self.reward_unit})  # fmt: skip
         cell = Cell(0, self.morph.name, self.physics, self.strategy, float(self.alpha), epsilon,
-                    self.q_init, int(self.trials), *extras)  # fmt: skip
+                    self.q_init, int(self.trials), *extras, **options)  # fmt: skip
         return Sweep(self.morph.name, "", self.minutes, self.seed, self.period_s, self.settle_s,
                      self.reward, self.chunk_periods, (cell,), {self.morph.name: self.morph},
                      self.engine, self.contacts, self.rows)  # fmt: skip
@@ -584,16 +625,27 @@ class TrialSpec:
     reward_delay: float = 0.0
     reward_noise: float = 0.0
     reward_from: str = ""
+    initial_phase: str = "forced"  # as Cell's
+    reward_unit: str = "m"
+    period_s: float = PERIOD_S  # of the trial's sweep (a reward in m/s is metres / period_s)
 
     @property
     def reward_path(self) -> bool:
         return self.reward_delay > 0 or self.reward_noise > 0
 
     @property
+    def reward_scale(self) -> float:
+        """The factor on the metres a period that the learner learns from."""
+        return 1.0 / self.period_s if self.reward_unit == "m/s" else 1.0
+
+    @property
     def cell_label(self) -> str:
-        """The cell's identity: what its trials share (their random streams derive from it)."""
+        """The cell's identity: what its trials share (their random streams derive from it);
+        learner options other than the defaults are part of it.
+        """
         q = "-" if self.q_init is None else ",".join(f"{v:g}" for v in self.q_init)
-        return f"{self.physics}|{self.strategy}|{self.alpha:g}|{self.epsilon:g}|{q}"
+        options = "".join(f"|{v}" for v in learner_columns(self).values())
+        return f"{self.physics}|{self.strategy}|{self.alpha:g}|{self.epsilon:g}|{q}{options}"
 
     def key(self) -> jax.Array:
         return learner.trial_key(self.seed, self.index, self.robot, self.cell_label)
@@ -637,7 +689,8 @@ def spec_params(specs: list[TrialSpec], morph) -> learner.LearnerParams:
             path = reward_path(morph, s.reward_from or first, s.reward_delay, s.reward_noise,
                                timestep)  # fmt: skip
         out.append(learner.strategy_params(s.strategy, s.alpha, s.epsilon, morph.n_modules,
-                                           morph.active, s.q_init, sched, path))  # fmt: skip
+                                           morph.active, s.q_init, sched, path,
+                                           s.initial_phase, s.reward_scale))  # fmt: skip
     return learner.stack_params(out)
 
 

@@ -30,7 +30,7 @@ class Trajectory:
     matches_run: bool  # the replay's rewards equal the run's, bit for bit
 
 
-def trial_spec(row: dict) -> TrialSpec:
+def trial_spec(row: dict, period_s: float) -> TrialSpec:
     q = row.get("q_init")
     return TrialSpec(
         int(row["index"]),
@@ -46,6 +46,9 @@ def trial_spec(row: dict) -> TrialSpec:
         float(row.get("reward_delay") or 0.0),
         float(row.get("reward_noise") or 0.0),
         row.get("reward_from") or "",
+        row.get("initial_phase") or "forced",
+        row.get("reward_unit") or "m",
+        period_s,
     )
 
 
@@ -56,7 +59,7 @@ def exact_trajectory(clip, run) -> Trajectory:
     trial = Trial(robot, clip.config).sized(lanes)
     block, lane = divmod(clip.trial, lanes)
     rows = run.trials[block * lanes : (block + 1) * lanes]
-    specs = [trial_spec(r) for r in rows]
+    specs = [trial_spec(r, clip.config.period_s) for r in rows]
     params = spec_params(specs, morph)
     keys, params = pad_lanes(trial_keys(specs), params, lanes)
 
