@@ -6,9 +6,14 @@
 #   bash benchmarks/warp_gpu.sh STAGE...
 #
 # Stages:
-#   install    keep what this call carried in .dev (site.tar.xz: mujoco, mujoco-mjx, trimesh and
-#              mcap unpacked from their wheels; warp-lang's parts) in .wpkeep, and unpack each into
-#              /tmp/site once it is all there
+#   install    keep what this call carried in .dev or .dev2 (site.tar.xz: mujoco, mujoco-mjx,
+#              trimesh and mcap unpacked from their wheels; warp-lang's parts) in .wpkeep, and
+#              unpack each into /tmp/site once it is all there
+#
+# Transfer (a call carries 64 MiB with the tree): `bash ../shared/gpu/warp-parts.sh 1.18.0 30`
+# makes .wpall/warp.part.{a,b,c}; .dev holds site.tar.xz, part a, assemble.sh and warp.sha256
+# (call A: `install`, carry [".dev"]), .dev2 parts b and c with assemble.sh and warp.sha256
+# (call B, within 30 s of A's end, on the warm machine: `install smoke ...`, carry [".dev2"]).
 #   jax-a/-b   the jax engine's bench (and native MuJoCo on all cores): two robots each
 #   smoke      two identical warp runs (cold and warm caches): compile times, rerun identity
 #   land       warp landscapes of the two-wheeler (27) and the 4-active quadrupedal (81)
@@ -44,7 +49,7 @@ for s in "$@"; do
     case $s in
     install)  # what this call carried in .dev (the site packages, warp's parts), kept in .wpkeep
         mkdir -p .wpkeep /tmp/site
-        if [ -d .dev ]; then cp .dev/* .wpkeep/; fi
+        for d in .dev .dev2; do if [ -d $d ]; then cp $d/* .wpkeep/; fi; done
         if [ ! -d /tmp/site/mujoco ] && [ -f .wpkeep/site.tar.xz ]; then
             tar xJf .wpkeep/site.tar.xz -C /tmp/site
         fi
