@@ -32,8 +32,6 @@ PRESETS = {
         6,
         6,
         0.5,
-        "the 2008 USSR world: 10 ms step, every hemisphere's linear velocity halved each step, "
-        "a stiff motor (the joint follows its command up to the torque limit)",
-        motor_kv=50.0,
+        "the 2008 USSR world: 10 ms step, every hemisphere's linear velocity halved each step",
     ),
 }
