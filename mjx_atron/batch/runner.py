@@ -107,6 +107,7 @@ class BatchRunner:
         platform = self.devices[0].platform
         self.exported = trial.engine.exportable and programs.exported_on(platform)
         self._compiled: dict[int, tuple] = {}
+        self._carry = None
         self.compile_s = 0.0
         self.peak_usage = np.zeros(2, np.int64)  # of every chunk run so far (engine.usage)
 
@@ -141,6 +142,17 @@ class BatchRunner:
             self._compiled[device] = (init, chunk, state)
             self.compile_s += time.perf_counter() - t
         return self._compiled[device]
+
+    def carried(self, state, trained: learner.LearnerState, source):
+        """A block's initial state with each trial's learner continuing from trained (a batch of
+        another morphology's learners) module by module (learner.carry_over; source (lanes, M)).
+        """
+        if self._carry is None:
+            def carry(s, t, src):
+                return s.replace(learner=learner.carry_over(t, src, s.learner))
+
+            self._carry = jax.jit(jax.vmap(carry))
+        return self._carry(state, trained, source)
 
     def check_usage(self, records) -> None:
         """Keep the peak budget use of chunk records (PeriodRecords or tuples of them, as host
@@ -208,6 +220,13 @@ def pad_lanes(keys: jax.Array, params, n_lanes: int):
     return keys[idx], jax.tree.map(lambda x: x[idx], params)
 
 
+def pad_tree(tree, n_lanes: int):
+    """A batch of arrays (leading axis: its trials) filled up to n_lanes as pad_lanes does."""
+    n = jax.tree.leaves(tree)[0].shape[0]
+    idx = np.minimum(np.arange(n_lanes), n - 1)
+    return tree if n == n_lanes else jax.tree.map(lambda x: x[idx], tree)
+
+
 def run_blocks(
     runner: BatchRunner,
     keys: jax.Array,
@@ -216,11 +235,14 @@ def run_blocks(
     writer,
     on_chunk: Callable[[int, int, Progress], None],
     compiling: Callable[[], contextlib.AbstractContextManager] | None = None,
+    carry: Callable[[int, int], tuple] | None = None,
 ) -> Progress:
     """Run every trial in blocks of runner.lanes, rounds of one block per device, continuing
     each block from the writer's checkpoint (resume). on_chunk(real trials, periods, progress);
     compiling(): a context the first compile of each device's programs runs in (a progress
-    line that ticks, say).
+    line that ticks, say); carry(first, end): the trained learners (a batched LearnerState)
+    and module sources ((trials, M) int32) that trials first..end-1 continue from (a
+    self-reconfiguration, BatchRunner.carried), or None where they start afresh.
     """
     lanes = runner.lanes
     n_trials = keys.shape[0]
@@ -255,7 +277,12 @@ def run_blocks(
                     saved = dict(np.load(writer.checkpoint_path(b)))
                     states.append(runner.put(state_from_arrays(template, [saved]), dev))
                 else:
-                    states.append(init(k, p))
+                    state = init(k, p)
+                    given = carry(*writer.block_trials(b)) if carry is not None else None
+                    if given is not None:
+                        trained, source = (runner.put(pad_tree(x, lanes), dev) for x in given)
+                        state = runner.carried(state, trained, source)
+                    states.append(state)
                 keys_on.append(k)
                 params_on.append(p)
                 programs.append(chunk_fn)

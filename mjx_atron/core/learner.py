@@ -169,25 +169,34 @@ def forget(state: LearnerState, params: LearnerParams, reset: jax.Array) -> Lear
     )
 
 
-def carry_over(trained: LearnerState, names_a, fresh: LearnerState, names_b) -> LearnerState:
-    """The learner of morphology B (module names names_b) continuing from a trained learner of
-    morphology A (names_a), module by module by name: a module B shares with A keeps its Q,
-    last action and reward, initial-phase order and age; one new in B is as in `fresh` (B's
-    learner before its first period: Q initial, the initial phase ahead); A's others are
-    dropped. The result has per-module clocks, at fresh's period. One trial (no batch axis).
+def module_sources(names_a, names_b) -> np.ndarray:
+    """(len(names_b),) int32: for each module of morphology B the index of the module of A with
+    its name, -1 for a module A lacks (carry_over's `source`).
     """
-    src = np.array([list(names_a).index(n) if n in names_a else -1 for n in names_b])
-    kept = jnp.asarray(src >= 0)
-    at = jnp.asarray(np.maximum(src, 0))
-    n_b = len(names_b)
+    names_a = list(names_a)
+    return np.array([names_a.index(n) if n in names_a else -1 for n in names_b], np.int32)
+
+
+def carry_over(trained: LearnerState, source: jax.Array, fresh: LearnerState) -> LearnerState:
+    """The learner of morphology B continuing from a trained learner of morphology A, module by
+    module: source ((M_B,) int, module_sources) names the module of A each of B's continues,
+    -1 for one new in B. A module B shares with A keeps its Q, last action and reward,
+    initial-phase order and age; a new one is as in `fresh` (B's learner before its first
+    period: Q initial, the initial phase ahead); A's others are dropped. The result has
+    per-module clocks, at fresh's period. One trial (no batch axis); source may be traced.
+    """
+    source = jnp.asarray(source)
+    kept = source >= 0
+    at = jnp.maximum(source, 0)
+    n_a, n_b = trained.q.shape[0], source.shape[0]
     pick = lambda a, b: jnp.where(kept.reshape((n_b,) + (1,) * (b.ndim - 1)), a[at], b)  # noqa: E731
-    reward_a = jnp.broadcast_to(trained.reward, (len(names_a),))
+    reward_a = jnp.broadcast_to(trained.reward, (n_a,))
     return fresh.replace(
         q=pick(trained.q, fresh.q),
         action=pick(trained.action, fresh.action),
         reward=pick(reward_a, jnp.broadcast_to(fresh.reward, (n_b,))),
         init_order=pick(trained.init_order, fresh.init_order),
-        born=jnp.where(kept, fresh.period - jnp.broadcast_to(age(trained), (len(names_a),))[at],
+        born=jnp.where(kept, fresh.period - jnp.broadcast_to(age(trained), (n_a,))[at],
                        fresh.period if fresh.born is None else fresh.born),
     )
 

@@ -16,6 +16,7 @@ from mjx_atron.study.group import GroupResult, execute_group
 from mjx_atron.study.pack import execute_pack
 from mjx_atron.study.parts import execute_group_parts
 from mjx_atron.study.progress import Bar
+from mjx_atron.study.results import RunFolderError
 from mjx_atron.study.spec import Cell, Sweep, TrialSpec, group_specs
 
 
@@ -35,6 +36,7 @@ class GroupJob:
     metas: list[dict] = field(default_factory=list)
     resume: bool = False
     lanes: int = 0
+    carry_root: Path | None = None  # where the run folders are that carried trials continue
 
     @property
     def n_trials(self) -> int:
@@ -62,6 +64,7 @@ def group_job(sweep: Sweep, groups: list[list[Cell]], outs: list[Path], meta: di
         metas=[meta] * len(groups),
         resume=resume,
         lanes=lanes,
+        carry_root=Path(outs[0]).parent,  # (a sweep's groups/ folder)
     )
 
 
@@ -71,7 +74,13 @@ def run_group(job: GroupJob, bar: Bar) -> list[GroupResult]:
         return execute_pack(job.outs, job.morphs, job.physics, job.config, job.specs,
                             job.n_periods, job.chunk_periods, job.metas, bar, resume=job.resume,
                             lanes=job.lanes)  # fmt: skip
-    run = execute_group_parts if cluster.process_count() > 1 else execute_group
-    return [run(job.outs[0], job.morphs[0], job.physics, job.config, job.specs[0],
-                job.n_periods, job.chunk_periods, job.metas[0], bar, resume=job.resume,
-                lanes=job.lanes)]  # fmt: skip
+    if cluster.process_count() > 1:
+        if any(s.carry_from for s in job.specs[0]):
+            raise RunFolderError(f"{job.outs[0].name}: carried trials (carry_from) run in one "
+                                 "process; leave out --processes")  # fmt: skip
+        return [execute_group_parts(job.outs[0], job.morphs[0], job.physics, job.config,
+                                    job.specs[0], job.n_periods, job.chunk_periods,
+                                    job.metas[0], bar, resume=job.resume, lanes=job.lanes)]
+    return [execute_group(job.outs[0], job.morphs[0], job.physics, job.config, job.specs[0],
+                          job.n_periods, job.chunk_periods, job.metas[0], bar,
+                          resume=job.resume, lanes=job.lanes, carry_root=job.carry_root)]

@@ -18,6 +18,7 @@ from mjx_atron.sim.model import build_robot
 from mjx_atron.sim.morphology import Morphology
 from mjx_atron.sim.physics import BudgetError
 from mjx_atron.study.progress import Bar, summary_velocity
+from mjx_atron.study.reconfiguration import carried_learners
 from mjx_atron.study.results import (
     RunFolderError,
     RunWriter,
@@ -80,10 +81,12 @@ def execute_group(
     resume: bool = False,
     lanes: int = 0,
     size_to_memory: bool = True,
+    carry_root: Path | None = None,
 ) -> GroupResult:
     """Run every trial of one robot and physics as one batched program into run folder `out`,
     or continue it from its last complete chunk with resume=True. size_to_memory=False keeps
     `lanes` as given (a part of a multi-process run, whose lanes were agreed beforehand).
+    carry_root: the folder of the run folders that carried trials continue (reconfiguration.py).
 
     specs: TrialSpec per trial (their parameters may differ: one compiled program serves all).
     """
@@ -134,8 +137,9 @@ def execute_group(
             )
 
         compiling = lambda: bar.ticking(f"{morph.name}: compiling")  # noqa: E731
+        carry = carried_learners(specs, morph.names, carry_root, config.period_s)
         prog = run_budgeted(runner, keys, params, n_periods, writer, on_chunk, out, resume,
-                            compiling)  # fmt: skip
+                            compiling, carry)  # fmt: skip
         wall = time.perf_counter() - start
         return finish_group(
             writer, morph.name, config, bar, wall, prog.compile_s,
@@ -144,14 +148,15 @@ def execute_group(
         )  # fmt: skip
 
 
-def run_budgeted(runner, keys, params, n_periods, writer, on_chunk, out, resume, compiling=None):
+def run_budgeted(runner, keys, params, n_periods, writer, on_chunk, out, resume, compiling=None,
+                 carry=None):  # fmt: skip
     """runner.run_blocks into `writer`; a step past the engine's budget (engine.BudgetError) in
     a folder this call started and wrote nothing to removes the folder, so that the same
     command with a larger budget can simply be run again.
     """
     try:
         return run_blocks(runner, keys, params, n_periods, writer, on_chunk,
-                          compiling=compiling)  # fmt: skip
+                          compiling=compiling, carry=carry)  # fmt: skip
     except BudgetError as e:
         if resume or writer.trial_periods_done():
             raise BudgetError(f"{e}; the chunks written before are kept (the budget is part of "

@@ -38,16 +38,22 @@ A sweep file:
     initial_phase = "untried"      # optional, default "forced" (learner.INITIAL_PHASES)
     reward_unit = "m/s"            # optional, default "m": the rewards learnt from, m a period
                                    # or m/s (the unit of the paper's Q0 = [0.1, 0, 0])
+    carry_from = ["", "quadrupedal@1750"]  # optional: a self-reconfiguration (a cell each; "":
+                                   # none): the trials continue the learners of the same cell of
+                                   # that robot after that many seconds (reconfiguration.py)
 
 Each (robot, physics) pair runs as one batched program holding all its cells and trials. A
 cell is one (robot, physics, strategy, ALPHA, EPSILON, initial Q, faults, reward delay and
 noise); its trials are numbered 0..trials-1 and draw their random streams from (seed, robot,
 cell, index) alone, where the faults and the reward path are not part of the cell's identity:
 trial i of a cell with faults is trial i of the same cell without, until its first fault.
+The same holds for carried cells (carry_from), which run as a group of their own
+(ROBOT__PHYSICS__carried) after the others.
 """
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import tomllib
@@ -72,6 +78,7 @@ from mjx_atron.core.strategies import DEFAULT_STRATEGY, PARAMETERS, STRATEGIES
 from mjx_atron.sim.engines import ENGINES
 from mjx_atron.sim.morphology import Morphology, MorphologyError, get_robot, load_morphology
 from mjx_atron.sim.presets import DEFAULT_PRESET, PRESETS
+from mjx_atron.study import reconfiguration
 from mjx_atron.study.morphology_files import load_morphology_files
 
 TOP_KEYS = {
@@ -95,7 +102,7 @@ REFINE_REPEATS = 10  # runs of each controller in a landscape's second stage, by
 
 GRID_KEYS = {"robots", "morphologies", "physics", "strategies", "alpha", "epsilon", "trials",
              "q_init", "disabled", "faults", "reward_delay", "reward_noise", "reward_from",
-             "initial_phase", "reward_unit"}  # fmt: skip
+             "initial_phase", "reward_unit", "carry_from"}  # fmt: skip
 LEARNER_DEFAULTS = {"initial_phase": "forced", "reward_unit": "m"}
 
 
@@ -122,10 +129,12 @@ class Cell:
     reward_from: str = ""  # the module the tracker's reward reaches ("" without a path)
     initial_phase: str = "forced"  # INITIAL_PHASES
     reward_unit: str = "m"  # REWARD_UNITS
+    carry_from: str = ""  # ROBOT@SECONDS: continuing that cell's learners (reconfiguration.py)
 
     @property
     def group(self) -> str:
-        return f"{self.robot}__{self.physics}"
+        # (a carried cell runs after the groups it continues, so never in one of them)
+        return f"{self.robot}__{self.physics}" + ("__carried" if self.carry_from else "")
 
     @property
     def reward_path(self) -> bool:
@@ -134,7 +143,8 @@ class Cell:
 
     def extras_text(self) -> str:
         """Its faults and reward path as the tail of its name ("" for the paper's cells)."""
-        return _extras_text((self.faults, self.reward_delay, self.reward_noise, self.reward_from))
+        text = _extras_text((self.faults, self.reward_delay, self.reward_noise, self.reward_from))
+        return text + (f"/carried from {self.carry_from} s" if self.carry_from else "")
 
 
 @dataclass(frozen=True)
@@ -164,8 +174,11 @@ class Sweep:
         return sum(c.trials for c in self.cells)
 
     def groups(self) -> dict[str, list[Cell]]:
+        """The cells of each group, in the order the groups run: the carried ones last (after
+        the groups whose learners they continue).
+        """
         out: dict[str, list[Cell]] = {}
-        for c in self.cells:
+        for c in sorted(self.cells, key=lambda c: bool(c.carry_from)):  # (stable)
             out.setdefault(c.group, []).append(c)
         return out
 
@@ -371,6 +384,12 @@ def parse_sweep(data: object, source: str = "<sweep>", base: Path = Path(".")) -
             q_init = tuple(float(_number(source, f"{where}: q_init", v)) for v in q_init)
         schedules = _schedules(source, where, grid.get("faults"))
         options = learner_options(source, where, grid)
+        carries = _list(source, f"{where}: carry_from", grid.get("carry_from"), [""])
+        for text in carries:
+            try:
+                reconfiguration.parse_carry(text)
+            except ValueError as e:
+                _fail(source, f"{where}: {e}")
         delays = _path_setting(source, where, grid.get("reward_delay"), ("reward_delay",), hi=60)
         noises = _path_setting(source, where, grid.get("reward_noise"), ("reward_noise",), hi=100)
         for r in robots:
@@ -386,9 +405,9 @@ def parse_sweep(data: object, source: str = "<sweep>", base: Path = Path(".")) -
                         # (a random cell runs with EPSILON = 1 whatever was asked: one cell)
                         random = STRATEGIES[s].random
                         for e in [strategies.epsilon_in_effect(s, 1.0)] if random else epsilons:
-                            for x in extras:
+                            for x, carry in itertools.product(extras, carries):
                                 key = (morph.name, p, s, float(a), float(e), q_init, *x,
-                                       *options.values())
+                                       *options.values(), carry)
                                 if key in seen:
                                     cell = f"{morph.name}/{p}/{s}/alpha {a}/epsilon {e}"
                                     _fail(source, f"{where}: cell {cell}{_extras_text(x)} "
@@ -396,7 +415,10 @@ def parse_sweep(data: object, source: str = "<sweep>", base: Path = Path(".")) -
                                 seen.add(key)
                                 cells.append(Cell(len(cells), morph.name, p, s, float(a),
                                                   float(e), q_init, int(trials), *x,
-                                                  **options))  # fmt: skip
+                                                  **options, carry_from=carry))  # fmt: skip
+    problem = reconfiguration.check_carried(cells, minutes, period_s)
+    if problem:
+        _fail(source, problem)
     return Sweep(
         name.strip(),
         description,
@@ -436,7 +458,7 @@ def refine_settings(data: dict, source: str) -> tuple[int, int]:
 
 
 LIST_KEYS = {"robots", "morphologies", "physics", "strategies", "alpha", "epsilon", "q_init",
-             "disabled", "faults", "reward_delay", "reward_noise"}  # fmt: skip
+             "disabled", "faults", "reward_delay", "reward_noise", "carry_from"}  # fmt: skip
 
 
 def apply_overrides(data: dict, overrides, source: str) -> dict:
@@ -517,6 +539,8 @@ def extra_config(c) -> dict:
     if c.reward_path:
         out["reward_path"] = {"from": c.reward_from, "delay_s_a_hop": c.reward_delay,
                               "noise_sd_m": c.reward_noise}  # fmt: skip
+    if c.carry_from:
+        out["carry_from"] = c.carry_from
     return out | learner_columns(c)
 
 
@@ -526,6 +550,8 @@ def extra_columns(c) -> dict:
     if c.reward_path:
         out |= {"reward_from": c.reward_from, "reward_delay": c.reward_delay,
                 "reward_noise": c.reward_noise}  # fmt: skip
+    if c.carry_from:
+        out["carry_from"] = c.carry_from
     return out | learner_columns(c)
 
 
@@ -537,10 +563,12 @@ def learner_columns(c) -> dict:
 
 def group_specs(sweep: Sweep, cells) -> list:
     """The TrialSpec of every trial of one group's cells, in the group's trial order."""
+    source = {c.index: reconfiguration.source_cell(sweep.cells, c) for c in cells}
     return [
         TrialSpec(i, c.robot, c.strategy, c.alpha, c.epsilon, sweep.seed, c.q_init, c.index,
                   c.physics, c.faults, c.reward_delay, c.reward_noise, c.reward_from,
-                  c.initial_phase, c.reward_unit, sweep.period_s)
+                  c.initial_phase, c.reward_unit, sweep.period_s, c.carry_from,
+                  -1 if source[c.index] is None else source[c.index].index)
         for c in cells
         for i in range(c.trials)
     ]  # fmt: skip
@@ -549,12 +577,13 @@ def group_specs(sweep: Sweep, cells) -> list:
 def pack_groups(sweep: Sweep, size: int) -> dict[str, list[list[str]]]:
     """The packs of each physics preset: its groups, most trials first and among as many
     trials fewest modules first (so that robots of one size share packs), `size` at a time. A
-    group with faults or a reward path is not packed (packed.py runs neither): it runs alone.
+    group with faults, a reward path or carried learners is not packed (packed.py runs none of
+    them): it runs alone.
     """
     groups = sweep.groups()
     by_physics: dict[str, list[str]] = {}
     for g, cs in groups.items():
-        if any(c.faults or c.reward_path for c in cs):
+        if any(c.faults or c.reward_path or c.carry_from for c in cs):
             continue
         by_physics.setdefault(cs[0].physics, []).append(g)
     out = {}
@@ -654,6 +683,8 @@ class TrialSpec:
     initial_phase: str = "forced"  # as Cell's
     reward_unit: str = "m"
     period_s: float = PERIOD_S  # of the trial's sweep (a reward in m/s is metres / period_s)
+    carry_from: str = ""  # as Cell's (not part of the identity, as faults are not)
+    carry_cell: int = -1  # the cell whose trial `index` it continues (-1: none)
 
     @property
     def reward_path(self) -> bool:
@@ -700,7 +731,8 @@ def spec_params(specs: list[TrialSpec], morph) -> learner.LearnerParams:
     where any trial has them, every trial's faults in as many slots as the longest schedule
     and every trial's reward path: one program for all).
     """
-    slots = max(len(s.faults) for s in specs)
+    # (carried learners need per-module clocks, which a fault schedule brings: an empty one)
+    slots = max(max(len(s.faults) for s in specs), int(any(s.carry_from for s in specs)))
     late = any(s.reward_path for s in specs)
     names, first = morph.names, morph.names[0]
     out = []

@@ -111,7 +111,9 @@ def test_carry_over_keeps_q_by_module_name_and_starts_new_modules_fresh():
         period=jnp.int32(10))  # fmt: skip
     pb = strategy_params("accelerated", 0.1, 0.2, 3)
     fresh = learner.init(jax.random.key(1), pb, per_module=True)
-    b = learner.carry_over(trained, ["a", "b", "c"], fresh, ["c", "d", "a"])
+    source = learner.module_sources(["a", "b", "c"], ["c", "d", "a"])
+    np.testing.assert_array_equal(source, [2, -1, 0])
+    b = learner.carry_over(trained, source, fresh)
     np.testing.assert_array_equal(b.q, [[7, 8, 9], [0, 0, 0], [1, 2, 3]])
     np.testing.assert_array_equal(b.action, [0, 0, 1])
     np.testing.assert_array_equal(b.reward, [5.0, -np.inf, 5.0])

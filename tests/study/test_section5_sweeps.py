@@ -3,6 +3,7 @@
 import dataclasses
 from pathlib import Path
 
+from mjx_atron.study.reconfiguration import source_cell
 from mjx_atron.study.spec import load_sweep
 
 SWEEPS = Path(__file__).resolve().parents[2] / "sweeps"
@@ -35,3 +36,14 @@ def test_reward_path_levels_have_their_baseline_and_scaling_its_sizes():
     assert {c.robot for c in scaling.cells} == {f"millipede-{n}" for n in range(1, 13)}
     assert {c.strategy for c in scaling.cells} == {"random", "normal", "accelerated"}
     assert all(c.trials == 100 for c in scaling.cells) and scaling.minutes == 60
+
+
+def test_every_carried_cell_has_its_source_and_its_scratch_twin():
+    sweep = load_sweep(SWEEPS / "reconfiguration.toml")
+    carried = [c for c in sweep.cells if c.carry_from]
+    scratch = {_twin(c) for c in sweep.cells if not c.carry_from}
+    assert len(carried) == 8 and all(_twin(c, carry_from="") in scratch for c in carried)
+    pairs = {(source_cell(sweep.cells, c).robot, c.robot) for c in carried}
+    assert pairs == {("quadrupedal", "walker"), ("walker", "quadrupedal"),
+                     ("tripedal", "crawler"), ("crawler", "tripedal")}  # fmt: skip
+    assert {c.carry_from.split("@")[1] for c in carried} == {"1750"}

@@ -18,6 +18,7 @@ from mjx_atron.analysis.report.sections import (
     mean_velocity,
     paper,
     physics,
+    reconfiguration,
     reward_path,
     setup,
     traces,
@@ -38,6 +39,7 @@ SECTIONS: tuple[Callable[[ReportContext], Section], ...] = (
     physics.physics_section,
     faults.faults_section,  # (only in sweeps with faults: not in SECTION_TITLES)
     reward_path.reward_path_section,  # (only with reward delay or noise: not in SECTION_TITLES)
+    reconfiguration.reconfiguration_section,  # (only with carried cells: not in SECTION_TITLES)
 )
 SECTION_TITLES = tuple(
     m.TITLE

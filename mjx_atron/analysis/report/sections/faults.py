@@ -17,7 +17,7 @@ TITLE = "11. Faults"
 CLAIM = "the paper (section 5): the strategy \"seamlessly adapted to failed modules\""
 
 
-def _ci_text(d: dict, digits: int = 4) -> str:
+def ci_text(d: dict, digits: int = 4) -> str:
     if not d["n"]:
         return "-"
     lo, hi = fmt_num(d["ci_lo"], digits), fmt_num(d["ci_hi"], digits)
@@ -89,7 +89,7 @@ def faults_section(ctx: ReportContext) -> Section:
              *(f"{ph}: fault - paired (m/s, 95% CI)" for ph in PHASES),
              "recovered (fault)", "recovered (paired: the rule's floor)", "verdict"],
             [[r["faults"], r["strategy"], str(r["pairs"]),
-              *(_ci_text(r[ph]["difference"]) for ph in PHASES),
+              *(ci_text(r[ph]["difference"]) for ph in PHASES),
               _recovery_text(r["recovery"]["fault"]), _recovery_text(r["recovery"]["paired"]),
               verdict(r)] for r in rows],
         )  # fmt: skip
