@@ -20,6 +20,7 @@ from mjx_atron.analysis.report.sections import (
     physics,
     reconfiguration,
     reward_path,
+    scaling,
     setup,
     traces,
     transitions,
@@ -40,6 +41,7 @@ SECTIONS: tuple[Callable[[ReportContext], Section], ...] = (
     faults.faults_section,  # (only in sweeps with faults: not in SECTION_TITLES)
     reward_path.reward_path_section,  # (only with reward delay or noise: not in SECTION_TITLES)
     reconfiguration.reconfiguration_section,  # (only with carried cells: not in SECTION_TITLES)
+    scaling.scaling_section,  # (only with 3+ millipede sizes: not in SECTION_TITLES)
 )
 SECTION_TITLES = tuple(
     m.TITLE
