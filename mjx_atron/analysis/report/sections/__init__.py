@@ -18,6 +18,7 @@ from mjx_atron.analysis.report.sections import (
     mean_velocity,
     paper,
     physics,
+    random_robots,
     reconfiguration,
     reward_path,
     scaling,
@@ -42,6 +43,7 @@ SECTIONS: tuple[Callable[[ReportContext], Section], ...] = (
     reward_path.reward_path_section,  # (only with reward delay or noise: not in SECTION_TITLES)
     reconfiguration.reconfiguration_section,  # (only with carried cells: not in SECTION_TITLES)
     scaling.scaling_section,  # (only with 3+ millipede sizes: not in SECTION_TITLES)
+    random_robots.random_robots_section,  # (only with 10+ robots: not in SECTION_TITLES)
 )
 SECTION_TITLES = tuple(
     m.TITLE
