@@ -28,6 +28,11 @@ def add_study_commands(sub, positive, float_in) -> None:
         "--dry-run", action="store_true", help="check the file and print the cells; run nothing"
     )
     sweep.add_argument(
+        "--estimate", action="store_true",
+        help="with --dry-run: compile each batched program and time its first chunks on this "
+        "device, and print how long the sweep would take here",
+    )  # fmt: skip
+    sweep.add_argument(
         "--cells", action="store_true",
         help=f"with --dry-run: list every cell, also of a sweep of more than {DRY_RUN_CELLS}",
     )  # fmt: skip
@@ -363,8 +368,11 @@ def cmd_sweep(args, usage_error) -> int:
     from mjx_atron.study.sweep import execute_sweep, resume_preview
 
     sweep = load_sweep(args.file, args.set)
-    if args.cells and not args.dry_run:
-        raise usage_error("--cells goes with --dry-run")
+    for flag, given in (("--cells", args.cells), ("--estimate", args.estimate)):
+        if given and not args.dry_run:
+            raise usage_error(f"{flag} goes with --dry-run")
+    if args.estimate and (args.processes > 1 or args.coordinator):
+        raise usage_error("--estimate times one process on this machine; leave out --processes")
     if args.dry_run:
         listed = args.cells or len(sweep.cells) <= DRY_RUN_CELLS
         for c in sweep.cells if listed else ():
@@ -387,6 +395,11 @@ def cmd_sweep(args, usage_error) -> int:
                       "deletes nothing)")  # fmt: skip
         elif args.resume:
             print(f"--resume: {args.out} does not exist yet; a resume would start it")
+        if args.estimate:
+            print_estimate(sweep_as_run(args, sweep), args.lanes, args.pack)
+        else:
+            print("--estimate measures how long it would take on this device (it compiles and "
+                  "times each program)")  # fmt: skip
         return 0
     if args.pack and args.processes > 1:
         raise usage_error("--pack runs in one process; leave out --processes")
@@ -397,12 +410,8 @@ def cmd_sweep(args, usage_error) -> int:
         if distributed.process_count() > 1:  # (a scheduler's job of several tasks)
             raise usage_error("--pack runs in one process; run it as one task")
     prepare_output(args, usage_error)
-    budgets = {k: v for k, v in (("max_contacts", args.max_contacts),
-                                 ("max_rows", args.max_rows)) if v}  # fmt: skip
-    sweep = dataclasses.replace(sweep, engine=resolve_engine(args.engine or sweep.engine),
-                                **budgets)  # fmt: skip
     execute_sweep(
-        sweep,
+        sweep_as_run(args, sweep),
         args.out,
         args.file.read_text(),
         progress=not args.quiet,
@@ -412,6 +421,37 @@ def cmd_sweep(args, usage_error) -> int:
         overrides=args.set,
     )
     return 0
+
+
+def sweep_as_run(args, sweep):
+    """The sweep with the command line's engine and warp budgets, as it runs (imports jax)."""
+    budgets = {k: v for k, v in (("max_contacts", args.max_contacts),
+                                 ("max_rows", args.max_rows)) if v}  # fmt: skip
+    return dataclasses.replace(sweep, engine=resolve_engine(args.engine or sweep.engine),
+                               **budgets)  # fmt: skip
+
+
+def print_estimate(sweep, lanes: int, pack: int) -> None:
+    """Time every program of the sweep here and print a line each as it is timed, then the sum."""
+    from mjx_atron.batch.configure import cache_folder
+    from mjx_atron.study.estimate import estimate_sweep
+
+    def row(p):  # (the program's name last: a pack's names are long)
+        print(f"{p.trials:>7} {p.lanes:>6} {p.timing.compile_s:>9.1f} "
+              f"{p.s_per_simulated_minute:>9.2f} {p.total_s:>10.1f}  {p.name}",
+              flush=True)  # fmt: skip
+
+    print(f"{'trials':>7} {'lanes':>6} {'compile s':>9} {'s/sim min':>9} {'estimate s':>10}  "
+          "program", flush=True)  # fmt: skip
+    done = estimate_sweep(sweep, lanes, pack, row)
+    n = len(done.programs)
+    # the programs just compiled are in the cache now: a run here loads them
+    cached = "; a run here compiles faster (they are cached now)" if cache_folder() else ""
+    print(
+        f"estimated total {done.total_s:,.1f} s ({done.total_s / 3600:.2f} h) for {n} "
+        f"program{'s' * (n != 1)} on {done.device}, {sweep.engine} engine (measured in "
+        f"{done.measured_s:.0f} s: each program compiled, its first chunks run{cached})"
+    )
 
 
 def _final_controllers(folder: Path) -> list[str]:

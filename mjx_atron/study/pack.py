@@ -63,6 +63,19 @@ class PackWriter:
                 w.add_chunk(block, start, records[r], checkpoint if r == 0 else {})
 
 
+def pack_inputs(morphs, specs) -> tuple[jax.Array, tuple]:
+    """A pack's trial keys, (worlds, members), and its members' parameters, one stack each:
+    world w holds trial w of every member (a member with fewer trials: its last one again).
+    """
+    n_worlds = len(specs[0])  # (the members come most trials first)
+    keys, params = [], []
+    for s, morph in zip(specs, morphs, strict=True):
+        k, p = pad_lanes(trial_keys(s), spec_params(s, morph), n_worlds)
+        keys.append(k)
+        params.append(p)
+    return jax.numpy.stack(keys, axis=1), tuple(params)
+
+
 def execute_pack(
     outs,
     morphs,
@@ -133,13 +146,7 @@ def execute_pack(
         for o in outs:
             create_run_folder(Path(o), allow_empty=resume)
         lanes = choose_lanes(n_worlds, 1, jax_backend(), lanes)
-    keys, params = [], []
-    for s, morph in zip(specs, morphs, strict=True):
-        k, p = pad_lanes(trial_keys(s), spec_params(s, morph), n_worlds)
-        keys.append(k)
-        params.append(p)
-    keys = jax.numpy.stack(keys, axis=1)  # (worlds, members)
-    params = tuple(params)
+    keys, params = pack_inputs(morphs, specs)
     env = environment()
     with write_errors(Path(outs[0])):
         writers = [

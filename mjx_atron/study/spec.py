@@ -567,15 +567,25 @@ def pack_groups(sweep: Sweep, size: int) -> dict[str, list[list[str]]]:
     return out
 
 
+def sweep_programs(sweep: Sweep, pack: int = 0) -> list[list[str]]:
+    """The groups of each batched program the sweep runs, in the order execute_sweep runs them:
+    a group alone, or with `pack` each pack (pack_groups) where the sweep meets its first member.
+    """
+    packs = {g: members for ms in pack_groups(sweep, pack).values() for members in ms
+             for g in members} if pack else {}  # fmt: skip
+    out, seen = [], set()
+    for g in sweep.groups():
+        if g not in seen:
+            out.append(packs.get(g, [g]))
+            seen.update(out[-1])
+    return out
+
+
 def program_count(sweep: Sweep, pack: int = 0) -> int:
     """The batched programs the sweep runs: a group each, or with `pack` its packs and the
     groups not packed.
     """
-    if not pack:
-        return len(sweep.groups())
-    packs = pack_groups(sweep, pack)
-    packed = sum(len(m) for ms in packs.values() for m in ms)
-    return sum(len(ms) for ms in packs.values()) + len(sweep.groups()) - packed
+    return len(sweep_programs(sweep, pack))
 
 
 @dataclass(frozen=True)
