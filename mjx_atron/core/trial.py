@@ -28,6 +28,9 @@ class TrialConfig:
     engine: str = "jax"  # one of engine.ENGINES
     contacts: int = 0  # warp: contacts a world may hold (0: from the model, engine.budget_for)
     rows: int = 0  # warp: constraint rows a world may hold (0: from the model)
+    # each module its own learner clock (faults bring them too): for learners carried over from
+    # another morphology, whose modules are of different ages (study/reconfiguration.py)
+    module_clocks: bool = False
 
     def period_steps(self, robot: Robot) -> int:
         return int(round(self.period_s / robot.preset.timestep))
@@ -250,7 +253,8 @@ class Trial:
             motor = Motor(jnp.full(m, actions.HOME_STOP, jnp.int32), base, jnp.zeros(m, bool))
         return TrialState(
             data=d,
-            learner=learner.init(k_order, params, per_module=params.faults is not None),
+            learner=learner.init(k_order, params,
+                                 per_module=params.faults is not None or self.config.module_clocks),
             key=k_learn,
             com=self.com(d),
             diverged_at=jnp.array(-1, jnp.int32),

@@ -5,6 +5,7 @@ the processes of a cluster, or in this process.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -53,11 +54,14 @@ def trial_config(sweep: Sweep) -> TrialConfig:
 def group_job(sweep: Sweep, groups: list[list[Cell]], outs: list[Path], meta: dict,
               resume: bool = False, lanes: int = 0) -> GroupJob:  # fmt: skip
     """The job of one group's cells (or of several groups' cells, packed)."""
+    config = trial_config(sweep)
+    if any(c.carry_from for cells in groups for c in cells):  # (their modules differ in age)
+        config = dataclasses.replace(config, module_clocks=True)
     return GroupJob(
         outs=[Path(o) for o in outs],
         morphs=[sweep.morphologies[cells[0].robot] for cells in groups],
         physics=groups[0][0].physics,
-        config=trial_config(sweep),
+        config=config,
         specs=[group_specs(sweep, cells) for cells in groups],
         n_periods=sweep.n_periods,
         chunk_periods=sweep.chunk_periods,

@@ -741,8 +741,7 @@ def spec_params(specs: list[TrialSpec], morph) -> learner.LearnerParams:
     where any trial has them, every trial's faults in as many slots as the longest schedule
     and every trial's reward path: one program for all).
     """
-    # (carried learners need per-module clocks, which a fault schedule brings: an empty one)
-    slots = max(max(len(s.faults) for s in specs), int(any(s.carry_from for s in specs)))
+    slots = max(len(s.faults) for s in specs)
     late = any(s.reward_path for s in specs)
     names, first = morph.names, morph.names[0]
     out = []
