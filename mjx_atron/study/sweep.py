@@ -226,7 +226,7 @@ def execute_sweep(
                     offset += c.trials
                     lines.append(
                         f"  {robot:<20} {physics:<9} {c.strategy:<11} alpha {c.alpha:<5g} "
-                        f"epsilon {c.epsilon:<4g}{c.extras_text().replace('/', ', ')} "
+                        f"epsilon {f'{c.epsilon:g}' + c.extras_text().replace('/', ', '):<4} "
                         f"x{c.trials}: {describe_velocity(v)}"
                     )
                 done = sum(v["status"] == "complete" for v in manifest["groups"].values())

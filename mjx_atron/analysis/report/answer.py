@@ -21,7 +21,7 @@ def answer_lines(groups: list[Group]) -> list[str]:
     """
     lines = []
     for g in groups:
-        name = f"{g.robot} ({g.physics})"
+        name = g.label
         a, b = g.window
         learned = [t for t in g.trials if t["strategy"] in LEARNING]
         rnd = [t for t in g.trials if t["strategy"] == "random"]

@@ -70,6 +70,14 @@ class Group:
     check: dict | None = None  # landscape_check, once the trials are analysed
 
     @property
+    def label(self) -> str:
+        """How the report names the group: robot (physics), and whether its learners were carried
+        over from another robot (a self-reconfiguration's group).
+        """
+        carried = ", carried" if self.name.endswith("__carried") else ""
+        return f"{self.robot} ({self.physics}{carried})"
+
+    @property
     def active_idx(self) -> np.ndarray:
         return np.flatnonzero(self.morph.active)
 

@@ -80,7 +80,7 @@ def faults_section(ctx: ReportContext) -> Section:
     out = []
     doc.summary["faults"] = {"definitions": DEFINITIONS, "rows": out}
     for g, rows in found:
-        doc.h3(f"{g.robot} ({g.physics})")
+        doc.h3(g.label)
         doc.fig(_figure(g, rows, ctx.out_dir),
                 f"Mean velocity of the fault trials and their paired fault-free trials, "
                 f"{g.robot} ({g.physics}); shaded: the fault window.")  # fmt: skip

@@ -54,7 +54,7 @@ def landscapes_section(ctx: ReportContext) -> Section:
         )
         edge, close = _edge(land)
         if close:
-            tight.append(f"{g.robot} ({g.physics})")
+            tight.append(g.label)
         rows.append(
             [
                 g.robot,
@@ -163,7 +163,7 @@ def _landscape_check_table(doc: Section, groups, out_dir):
         "where it disagrees and a controller would change sides of the optimal set's edge, "
         "convergence (to the landscape's set) is not the gait the robot met."
     )
-    unchecked = [f"{g.robot} ({g.physics})" for g, c in checks if not c["controllers"]]
+    unchecked = [g.label for g, c in checks if not c["controllers"]]
     checks = [(g, c) for g, c in checks if c["controllers"]]
     if not checks:
         doc.note(

@@ -53,7 +53,7 @@ def maps_section(ctx: ReportContext) -> Section:
                 f"{g.robot} ({g.physics}): landscape ranked by velocity; "
                 "triangles: the learning trials' final controllers."
             )
-        doc.h3(f"{g.robot} ({g.physics})")
+        doc.h3(g.label)
         doc.fig(name, cap)
         done = True
     if not done:

@@ -28,7 +28,7 @@ def mean_velocity_section(ctx: ReportContext) -> Section:
         if not main:
             continue
         name = fig_mean_velocity(g, main, out_dir)
-        doc.h3(f"{g.robot} ({g.physics})")
+        doc.h3(g.label)
         doc.fig(name, f"{g.robot} ({g.physics}): mean velocity vs time, convergence bars.")
         note = main_cells_note(g, cells)
         if note:

@@ -87,7 +87,7 @@ def reconfiguration_section(ctx: ReportContext) -> Section:
     out = []
     doc.summary["reconfiguration"] = {"definitions": DEFINITIONS, "rows": out}
     for g, rows in found:
-        doc.h3(f"{g.robot} ({g.physics})")
+        doc.h3(g.label)
         doc.fig(_figure(g, rows, ctx.out_dir),
                 f"Mean velocity of the carried trials of {g.robot} ({g.physics}) and their "
                 "paired trials learning from scratch, from the switch on.")  # fmt: skip

@@ -45,7 +45,7 @@ def reward_path_section(ctx: ReportContext) -> Section:
     out = []
     doc.summary["reward_path"] = {"definitions": DEFINITIONS, "rows": out}
     for g, rows in found:
-        doc.h3(f"{g.robot} ({g.physics})")
+        doc.h3(g.label)
         doc.table(["strategy", "ALPHA / EPSILON", "delay (s a hop)", "noise sd (m)", "trials",
                    "converged", "median time (s)", "velocity (m/s)", "- baseline (m/s)"],
                   [_row(r) for r in rows])  # fmt: skip

@@ -27,7 +27,7 @@ def traces_section(ctx: ReportContext) -> Section:
             continue
         picks = {s: typical_trials(g, rows, 1)[0] for s, rows in main.items()}
         name = fig_traces(g, picks, out_dir)
-        doc.h3(f"{g.robot} ({g.physics})")
+        doc.h3(g.label)
         doc.fig(name, f"{g.robot} ({g.physics}): reward traces of typical trials.")
         any_fig = True
         if g.land is None:

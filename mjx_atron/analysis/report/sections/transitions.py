@@ -52,7 +52,7 @@ def transitions_section(ctx: ReportContext) -> Section:
             )
             rows.append(
                 [
-                    f"{g.robot} ({g.physics})",
+                    g.label,
                     s,
                     f"{tr['n_counted']} of {tr['n_trials']}",
                     f"{fmt_num(tr['mean'], 2)} ({fmt_num(tr['sd'], 2)})",
