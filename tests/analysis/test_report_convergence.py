@@ -12,12 +12,14 @@ from report_sweep import (
     QUAD_NORMAL_CONV,
     WHEEL_OPT,
     WHEEL_REFINED,
+    make_sweep,
     planted_landscape,
     wheel_paths,
     write_landscape,
     write_refinement,
 )
 
+from mjx_atron.analysis import report
 from mjx_atron.analysis.report import claims, document, groups
 from mjx_atron.analysis.stats import code_to_letters
 from mjx_atron.sim.morphology import get_robot
@@ -199,3 +201,26 @@ def test_the_claims_table_has_one_row_per_claim_with_a_verdict_per_preset(built)
     assert claims.verdict([document.AGREES, document.NOT_COMPARABLE,
                            document.DIFFERS]) == document.DIFFERS  # fmt: skip
     assert claims.verdict([document.AGREES] * 3) == document.AGREES and claims.verdict([]) == "-"
+
+
+def test_a_diverged_trial_is_counted_apart_not_averaged_into_its_cell(tmp_path, monkeypatch):
+    sweep_dir, _ = make_sweep(tmp_path)
+    group = sorted((sweep_dir / "groups").iterdir())[0]
+    reward = np.load(group / "reward.npy")
+    reward[0, 5:] = np.nan  # trial 0 diverged in period 5: frozen, NaN rewards from there
+    np.save(group / "reward.npy", reward)
+    diverged = np.zeros(reward.shape, bool)
+    diverged[0, 5:] = True
+    np.save(group / "diverged.npy", diverged)
+    with open(group / "trials.csv", newline="") as f:
+        cell = int(next(csv.DictReader(f))["cell"])
+
+    def no_physics(*a, **k):
+        raise AssertionError("the report must use the cached landscapes")
+
+    monkeypatch.setattr(ground_truth, "compute_ground_truth", no_physics)
+    out = report.write_report(sweep_dir, tmp_path / "report", log=lambda *_: None)
+    with open(out / "summary.csv", newline="") as f:
+        row = next(r for r in csv.DictReader(f) if int(r["cell"]) == cell)
+    assert int(row["n_diverged"]) == 1
+    assert np.isfinite(float(row["velocity_mean"])) and np.isfinite(float(row["velocity_share"]))

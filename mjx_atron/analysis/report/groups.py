@@ -274,12 +274,16 @@ def cell_summary(g: Group | None, cell: dict) -> dict:
     rows = g.rows(cells={cell["cell"]})
     trials = [g.trials[r] for r in rows]
     v = np.array([t["velocity"] for t in trials], float)
+    # a trial whose physics diverged has no velocity: counted apart, not averaged in
+    diverged = int((~np.isfinite(v)).sum())
+    v = v[np.isfinite(v)]
     vm, vs = mean_sd(v)
     vlo, vhi = mean_ci(v)
     best = g.land.best[1] if g.land is not None else float("nan")
     per_best = 1.0 / best if best > 0 else float("nan")  # (no landscape, or a best <= 0: NaN)
     out = base | {
         "n_trials": len(rows),
+        "n_diverged": diverged,
         "velocity_mean": vm,
         "velocity_sd": vs,
         "velocity_ci_lo": vlo,
@@ -357,6 +361,7 @@ CSV_FIELDS = [
     "epsilon",
     "q_init",
     "n_trials",
+    "n_diverged",  # trials whose physics diverged: left out of the velocity columns
     "velocity_mean",
     "velocity_sd",
     "velocity_ci_lo",
