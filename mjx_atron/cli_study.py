@@ -396,7 +396,7 @@ def cmd_sweep(args, usage_error) -> int:
         elif args.resume:
             print(f"--resume: {args.out} does not exist yet; a resume would start it")
         if args.estimate:
-            print_estimate(sweep_as_run(args, sweep), args.lanes, args.pack)
+            return print_estimate(sweep_as_run(args, sweep), args.lanes, args.pack)
         else:
             print("--estimate measures how long it would take on this device (it compiles and "
                   "times each program)")  # fmt: skip
@@ -431,8 +431,11 @@ def sweep_as_run(args, sweep):
                                **budgets)  # fmt: skip
 
 
-def print_estimate(sweep, lanes: int, pack: int) -> None:
-    """Time every program of the sweep here and print a line each as it is timed, then the sum."""
+def print_estimate(sweep, lanes: int, pack: int) -> int:
+    """Time every program of the sweep here and print a line each as it is timed, then the sum;
+    the exit code (a SIGTERM stops the estimate: nothing was written to resume).
+    """
+    from mjx_atron.batch import stopping
     from mjx_atron.batch.configure import cache_folder
     from mjx_atron.study.estimate import estimate_sweep
 
@@ -443,7 +446,12 @@ def print_estimate(sweep, lanes: int, pack: int) -> None:
 
     print(f"{'trials':>7} {'lanes':>6} {'compile s':>9} {'s/sim min':>9} {'estimate s':>10}  "
           "program", flush=True)  # fmt: skip
-    done = estimate_sweep(sweep, lanes, pack, row)
+    try:
+        done = estimate_sweep(sweep, lanes, pack, row)
+    except stopping.StopRequested:  # (the timed rounds run under run_blocks' SIGTERM rule)
+        print("the estimate was stopped on request (SIGTERM); a dry run writes nothing",
+              file=sys.stderr)  # fmt: skip
+        return stopping.EXIT_CODE
     n = len(done.programs)
     # the programs just compiled are in the cache now: a run here loads them
     cached = "; a run here compiles faster (they are cached now)" if cache_folder() else ""
@@ -452,6 +460,7 @@ def print_estimate(sweep, lanes: int, pack: int) -> None:
         f"program{'s' * (n != 1)} on {done.device}, {sweep.engine} engine (measured in "
         f"{done.measured_s:.0f} s: each program compiled, its first chunks run{cached})"
     )
+    return 0
 
 
 def _final_controllers(folder: Path) -> list[str]:
