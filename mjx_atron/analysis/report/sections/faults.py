@@ -44,8 +44,13 @@ def verdict(row: dict) -> str:
 
 
 def _figure(g, rows: list[dict], out_dir) -> str:
-    fig = Figure(figsize=(8, 2.6 * len(rows)), dpi=100)
-    axes = fig.subplots(len(rows), 1, squeeze=False)[:, 0]
+    cols = 1 if len(rows) <= 3 else 2  # (a sweep of every fault kind: two columns, not a tower)
+    n = math.ceil(len(rows) / cols)
+    fig = Figure(figsize=(8 * cols, 2.4 * n), dpi=100)
+    grid = fig.subplots(n, cols, squeeze=False)
+    axes = grid.ravel()[: len(rows)]
+    for ax in grid.ravel()[len(rows):]:
+        ax.set_visible(False)
     t = np.arange(g.n_periods) * g.period_s / 60
     for ax, r in zip(axes, rows, strict=True):
         ax.plot(t, r["trace_paired"], color="#7f7f7f", lw=0.8, label="no fault (paired)")
@@ -55,7 +60,8 @@ def _figure(g, rows: list[dict], out_dir) -> str:
         ax.set_title(f"{g.robot} {g.physics} {r['strategy']}: {r['faults']}", fontsize=9)
         ax.set_ylabel("velocity (m/s)")
         ax.legend(fontsize=7, loc="upper left")
-    axes[-1].set_xlabel("learning time (min)")
+    for c in range(cols):  # the lowest plot of each column
+        axes[c::cols][-1].set_xlabel("learning time (min)")
     fig.tight_layout()
     name = f"faults_{safe_name(g.name)}.png"
     fig.savefig(out_dir / name)
