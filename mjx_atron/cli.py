@@ -626,7 +626,7 @@ def usage_error_types() -> tuple[type[Exception], ...]:
 def main(argv=None) -> int:
     try:
         args = build_parser().parse_args(argv)
-        if args.command in DRAWING_COMMANDS:
+        if args.command in DRAWING_COMMANDS or getattr(args, "gallery", False):
             # offscreen OpenGL, chosen before mujoco is imported; other commands leave it alone,
             # so they run on hosts without EGL (mujoco imports its EGL bindings when asked to)
             os.environ.setdefault("MUJOCO_GL", "egl")

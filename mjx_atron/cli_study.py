@@ -194,6 +194,9 @@ def add_study_commands(sub, positive, float_in) -> None:
                      default=None, metavar="R",
                      help="runs of each controller in the second stage (default: the sweep "
                           "file's `refine_repeats`, else 10)")  # fmt: skip
+    rep.add_argument("--gallery", action="store_true",
+                     help="in a report of many robots (section 15): render a GIF of the best "
+                          "trial of the robots at each end of the ranking")  # fmt: skip
     rep.add_argument(
         "--landscapes-only",
         action="store_true",
@@ -692,6 +695,7 @@ def cmd_report(args, usage_error) -> int:
         engine=resolve_engine(args.engine),
         refine=args.refine,
         refine_repeats=args.refine_repeats,
+        gallery=args.gallery,
     )
     print(f"wrote {out}/report.html, report.md, summary.json, summary.csv and figures")
     answer = json.loads((out / "summary.json").read_text()).get("answer", [])

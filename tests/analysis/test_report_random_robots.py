@@ -4,13 +4,19 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from report_sweep import make_sweep
 
 from mjx_atron.analysis.report.context import ReportContext
 from mjx_atron.analysis.report.groups import Group
 from mjx_atron.analysis.report.robot_sample import dependence, robot_rows, shape_features
-from mjx_atron.analysis.report.sections.random_robots import TITLE, random_robots_section
+from mjx_atron.analysis.report.sections.random_robots import (
+    TITLE,
+    random_robots_section,
+    render_gallery,
+)
 from mjx_atron.sim.morphology import get_robot
 from mjx_atron.sim.random_morphology import grow
+from mjx_atron.study.results import load_run
 
 P = 7.0
 N = 90  # 10.5 minutes: the final window is minutes 5.25-10.5
@@ -74,3 +80,14 @@ def test_fewer_than_ten_robots_no_section(tmp_path):
     groups = [_group(i, m, True) for i, m in enumerate(_robots(4))]
     ctx = ReportContext(None, groups, [], [], N * P / 60, {}, [], tmp_path)
     assert random_robots_section(ctx).blocks == []
+
+
+@pytest.mark.slow
+def test_the_gallery_renders_a_trials_gif_from_its_run_folder(tmp_path):
+    # a run folder of report_sweep's synthetic sweep: its recorded actions replayed in C MuJoCo
+    sweep_dir, _ = make_sweep(tmp_path)
+    run = load_run(sweep_dir, robot="two-wheeler", physics="realistic")
+    g = SimpleNamespace(run=run)
+    render_gallery(g, 1, tmp_path / "t.gif", minutes=0.25)
+    data = (tmp_path / "t.gif").read_bytes()
+    assert data[:6] == b"GIF89a" and data.count(b"\x21\xf9\x04") > 10  # frames (their headers)

@@ -19,6 +19,7 @@ class ReportContext:
     paper: dict  # the paper's numbers (comparison.load_paper_numbers)
     missing: list[str]  # groups left out or unfinished, a line each
     out_dir: Path  # the report folder, where the figures go
+    gallery: bool = False  # render the GIFs a section's gallery names (section 15's robots)
 
     @property
     def manifest(self) -> dict:

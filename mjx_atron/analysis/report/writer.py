@@ -91,6 +91,7 @@ def write_report(
     engine: str = "jax",
     refine: int | None = None,
     refine_repeats: int | None = None,
+    gallery: bool = False,
 ) -> Path:
     """Write the report of a sweep folder, or of a run folder (a one-cell sweep), into out_dir
     (default sweep_dir/report); returns it.
@@ -98,7 +99,8 @@ def write_report(
     Refuses (ReportError) an out_dir that exists. Landscapes are read from, or computed into,
     sweep_dir/landscapes/ (computing runs physics with `engine`: minutes on a CPU). refine,
     refine_repeats: the landscapes' second stage (ground_truth.with_second_stage); None: the
-    sweep file's (none by default).
+    sweep file's (none by default). gallery: render the GIFs of the robots section 15 ranks
+    at both ends (C MuJoCo replays of their best trials: seconds each).
     """
     t_start = time.perf_counter()
     sweep_dir = Path(sweep_dir)
@@ -130,7 +132,7 @@ def write_report(
     cell_rows = [cell_summary(by_name.get(c["group"]), c) for c in cells]
 
     out_dir.mkdir(parents=True)
-    ctx = ReportContext(sweep, groups, cells, cell_rows, minutes, paper, missing, out_dir)
+    ctx = ReportContext(sweep, groups, cells, cell_rows, minutes, paper, missing, out_dir, gallery)
     doc, found = Doc(), {}
     for write_section in SECTIONS:
         section = write_section(ctx)

@@ -19,11 +19,23 @@ from mjx_atron.analysis.report.robot_sample import (
     robot_rows,
 )
 from mjx_atron.sim.model import build_robot
+from mjx_atron.study.ground_truth import safe_name
 from mjx_atron.study.progress import summary_window
+from mjx_atron.viz.record import run_clip
+from mjx_atron.viz.video import render_clip
 
 TITLE = "15. Many robots: the title claim"
 CLAIM = "the paper's title: one learner works whatever the morphology"
 GALLERY = 5  # robots at each end of the ratio's ranking
+GALLERY_MINUTES = 2.0  # of each best trial's start (report --gallery)
+GALLERY_SIZE = (320, 240)
+GALLERY_FPS = 10.0
+
+
+def render_gallery(g, trial: int, path, minutes: float = GALLERY_MINUTES) -> None:
+    """A GIF of a group's trial (its run folder's actions replayed in C MuJoCo)."""
+    clip = run_clip(g.run.path, trial, minutes)
+    render_clip(clip, path, GALLERY_FPS, *GALLERY_SIZE)
 
 
 def _pairs(g) -> int:
@@ -105,6 +117,14 @@ def random_robots_section(ctx: ReportContext) -> Section:
                     fmt_p(r["p_adjusted"]),
                     f"`mjx-atron render --run groups/{r['group']} --trial {r['best_trial']} "
                     f"--minutes 2 --out {r['robot']}.gif`"] for r in ends])  # fmt: skip
+        if ctx.gallery:
+            by_name = {g.name: g for g in groups}
+            for r in ends:
+                name = f"gallery_{strategy}_{safe_name(r['robot'])}.gif"
+                render_gallery(by_name[r["group"]], r["best_trial"], ctx.out_dir / name)
+                doc.fig(name, f"{r['robot']} ({r['modules']} modules): its best {strategy} "
+                              f"trial, the first {GALLERY_MINUTES:g} minutes; learned / random "
+                              f"{fmt_num(r['ratio'], 2)}.")  # fmt: skip
         verdicts[strategy] = verdict(share, lo)
         doc.p(f"{n_sig} of {len(mine)} robots ({fmt_pct(share)}, 95% CI {fmt_pct(lo)} - "
               f"{fmt_pct(hi)}) learn significantly better than random; median ratio "
