@@ -4,7 +4,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from report_sweep import make_sweep
+from report_sweep import PERIOD_S, make_sweep
 
 from mjx_atron.analysis.report.context import ReportContext
 from mjx_atron.analysis.report.groups import Group
@@ -88,6 +88,6 @@ def test_the_gallery_renders_a_trials_gif_from_its_run_folder(tmp_path):
     sweep_dir, _ = make_sweep(tmp_path)
     run = load_run(sweep_dir, robot="two-wheeler", physics="realistic")
     g = SimpleNamespace(run=run)
-    render_gallery(g, 1, tmp_path / "t.gif", minutes=0.25)
+    render_gallery(g, 1, tmp_path / "t.gif", minutes=PERIOD_S / 60)  # one period
     data = (tmp_path / "t.gif").read_bytes()
     assert data[:6] == b"GIF89a" and data.count(b"\x21\xf9\x04") > 10  # frames (their headers)
