@@ -7,9 +7,10 @@ import numpy as np
 from mjx_atron.analysis.report.fault_recovery import (
     RECOVERY_PERIODS,
     RECOVERY_SHARE,
+    ci_summary,
     recovery_period,
+    time_summary,
 )
-from mjx_atron.analysis.report.numbers import mean_ci, median_ci, wilson_ci
 
 EARLY_PERIODS = 60  # the first periods after the switch (7 min at 7 s) compared pair by pair
 DEFINITIONS = {
@@ -49,27 +50,10 @@ def pairs(carried: list[dict], scratch: list[dict]) -> dict[tuple, list[tuple[in
     return out
 
 
-def _ci(values) -> dict:
-    x = np.asarray(values, float)
-    x = x[np.isfinite(x)]
-    lo, hi = mean_ci(x)
-    return {"n": int(x.size), "mean": float(x.mean()) if x.size else float("nan"),
-            "ci_lo": lo, "ci_hi": hi}  # fmt: skip
-
-
-def _times(times: list) -> dict:
-    done = [t for t in times if t is not None]
-    lo, hi = wilson_ci(len(done), len(times))
-    mlo, mhi = median_ci(done)
-    return {"reached": len(done), "n": len(times), "share_ci": [lo, hi],
-            "median_s": float(np.median(done)) if done else float("nan"),
-            "median_ci": [mlo, mhi]}  # fmt: skip
-
-
 def _convergence(trials: list[dict], rows: list[int]) -> dict:
     picked = [trials[r] for r in rows]
     times = [t["convergence_time_s"] if t["converged"] else None for t in picked]
-    return _times(times)
+    return time_summary(times, "reached")
 
 
 def adaptation_rows(carried, scratch, window: np.ndarray) -> list[dict]:
@@ -92,10 +76,10 @@ def adaptation_rows(carried, scratch, window: np.ndarray) -> list[dict]:
                 times[name].append(None if q is None else q * carried.period_s)
         row = {"carry_from": carry_from, "strategy": strategy, "pairs": len(rows),
                "level": level,
-               "early": {"carried": _ci(c[:, :early].mean(1)),
-                         "scratch": _ci(s[:, :early].mean(1)),
-                         "difference": _ci(c[:, :early].mean(1) - s[:, :early].mean(1))},
-               "adaptation": {k: _times(t) for k, t in times.items()},
+               "early": {"carried": ci_summary(c[:, :early].mean(1)),
+                         "scratch": ci_summary(s[:, :early].mean(1)),
+                         "difference": ci_summary(c[:, :early].mean(1) - s[:, :early].mean(1))},
+               "adaptation": {k: time_summary(t, "reached") for k, t in times.items()},
                "trace_carried": c.mean(0), "trace_scratch": s.mean(0)}  # fmt: skip
         if carried.land is not None and scratch.land is not None and strategy != "random":
             row["convergence"] = {"carried": _convergence(carried.trials, [a for a, _ in rows]),

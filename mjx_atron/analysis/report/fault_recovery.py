@@ -89,7 +89,8 @@ def recovery_period(v: np.ndarray, level: float, p1: int) -> int | None:
     return int(p1 + hit[0]) if hit.size else None
 
 
-def _ci(values) -> dict:
+def ci_summary(values) -> dict:
+    """n, mean and bootstrap 95% CI of the finite values."""
     x = np.asarray(values, float)
     x = x[np.isfinite(x)]
     lo, hi = mean_ci(x)
@@ -97,11 +98,14 @@ def _ci(values) -> dict:
             "ci_lo": lo, "ci_hi": hi}  # fmt: skip
 
 
-def _recovery(times: list) -> dict:
+def time_summary(times: list, done_key: str = "recovered") -> dict:
+    """Of per-trial times (None: never): how many have one (under done_key) with the share's
+    Wilson CI, and their median with its bootstrap CI.
+    """
     done = [t for t in times if t is not None]
     lo, hi = wilson_ci(len(done), len(times))
     mlo, mhi = median_ci(done)
-    return {"recovered": len(done), "n": len(times), "share_ci": [lo, hi],
+    return {done_key: len(done), "n": len(times), "share_ci": [lo, hi],
             "median_s": float(np.median(done)) if done else float("nan"),
             "median_ci": [mlo, mhi]}  # fmt: skip
 
@@ -120,14 +124,15 @@ def fault_rows(reward: np.ndarray, trials: list[dict], period_s: float) -> list[
                "window_s": [w.p0 * period_s, w.p1 * period_s]}  # fmt: skip
         for ph in PHASES:
             vf, vp = _phase(f, w, ph), _phase(p, w, ph)
-            row[ph] = {"fault": _ci(vf), "paired": _ci(vp), "difference": _ci(vf - vp)}
+            row[ph] = {"fault": ci_summary(vf), "paired": ci_summary(vp),
+                      "difference": ci_summary(vf - vp)}
         before = _phase(f, w, "before")
         times = {"fault": [], "paired": []}
         for i in range(len(rows)):
             for name, trace in (("fault", f[i]), ("paired", p[i])):
                 q = recovery_period(trace, float(before[i]), w.p1)
                 times[name].append(None if q is None else (q - w.p1) * period_s)
-        row["recovery"] = {k: _recovery(t) for k, t in times.items()}
+        row["recovery"] = {k: time_summary(t) for k, t in times.items()}
         row["trace_fault"] = f.mean(0)
         row["trace_paired"] = p.mean(0)
         out.append(row)

@@ -18,6 +18,14 @@ def fmt_num(x, digits: int = 4, thousands: bool = False) -> str:
     return f"{x:,.{digits}f}" if thousands else f"{x:.{digits}f}"
 
 
+def fmt_ci(x, lo_hi, digits: int = 4) -> str:
+    """A value with its interval, 'x (lo - hi)'; '-' for a missing value."""
+    lo, hi = lo_hi
+    if x is None or not math.isfinite(x):
+        return "-"
+    return f"{fmt_num(x, digits)} ({fmt_num(lo, digits)} - {fmt_num(hi, digits)})"
+
+
 def fmt_p(p) -> str:
     """A P value: 2 significant digits, scientific below 1e-4; '-' for missing."""
     if p is None or not math.isfinite(p):

@@ -24,10 +24,13 @@ def ci_text(d: dict, digits: int = 4) -> str:
     return f"{fmt_num(d['mean'], digits)} ({lo} - {hi})"
 
 
-def _recovery_text(r: dict) -> str:
+def times_text(r: dict | None, done_key: str = "recovered") -> str:
+    """A fault_recovery.time_summary as a table cell: k/n (share CI), median (CI); None: -."""
+    if r is None:
+        return "-"
     lo, hi = r["share_ci"]
-    text = f"{r['recovered']}/{r['n']} ({fmt_pct(lo)} - {fmt_pct(hi)})"
-    if r["recovered"]:
+    text = f"{r[done_key]}/{r['n']} ({fmt_pct(lo)} - {fmt_pct(hi)})"
+    if r[done_key]:
         mlo, mhi = r["median_ci"]
         text += f", median {fmt_num(r['median_s'], 3)} s ({fmt_num(mlo, 3)} - {fmt_num(mhi, 3)})"
     return text
@@ -96,7 +99,7 @@ def faults_section(ctx: ReportContext) -> Section:
              "recovered (fault)", "recovered (paired: the rule's floor)", "verdict"],
             [[r["faults"], r["strategy"], str(r["pairs"]),
               *(ci_text(r[ph]["difference"]) for ph in PHASES),
-              _recovery_text(r["recovery"]["fault"]), _recovery_text(r["recovery"]["paired"]),
+              times_text(r["recovery"]["fault"]), times_text(r["recovery"]["paired"]),
               verdict(r)] for r in rows],
         )  # fmt: skip
         for r in rows:

@@ -10,25 +10,14 @@ from matplotlib.figure import Figure
 from mjx_atron.analysis.report.adaptation import DEFINITIONS, adaptation_rows
 from mjx_atron.analysis.report.context import ReportContext
 from mjx_atron.analysis.report.document import Section
-from mjx_atron.analysis.report.numbers import fmt_num, fmt_pct
-from mjx_atron.analysis.report.sections.faults import ci_text
+from mjx_atron.analysis.report.numbers import fmt_num
+from mjx_atron.analysis.report.sections.faults import ci_text, times_text
 from mjx_atron.study.ground_truth import safe_name
 from mjx_atron.study.progress import window_periods
 
 TITLE = "13. Self-reconfiguration"
 CLAIM = ("the paper (section 5): after a self-reconfiguration the modules keep learning in the "
          "new shape")  # fmt: skip
-
-
-def _times_text(r: dict | None) -> str:
-    if r is None:
-        return "-"
-    lo, hi = r["share_ci"]
-    text = f"{r['reached']}/{r['n']} ({fmt_pct(lo)} - {fmt_pct(hi)})"
-    if r["reached"]:
-        mlo, mhi = r["median_ci"]
-        text += f", median {fmt_num(r['median_s'], 3)} s ({fmt_num(mlo, 3)} - {fmt_num(mhi, 3)})"
-    return text
 
 
 def verdict(row: dict) -> str:
@@ -96,10 +85,10 @@ def reconfiguration_section(ctx: ReportContext) -> Section:
              "early: carried - scratch (m/s, 95% CI)", "adapted (carried)",
              "adapted (scratch)", "converged (carried)", "converged (scratch)", "verdict"],
             [[r["carry_from"], r["strategy"], str(r["pairs"]), fmt_num(r["level"], 4),
-              ci_text(r["early"]["difference"]), _times_text(r["adaptation"]["carried"]),
-              _times_text(r["adaptation"]["scratch"]),
-              _times_text(r.get("convergence", {}).get("carried")),
-              _times_text(r.get("convergence", {}).get("scratch")), verdict(r)]
+              ci_text(r["early"]["difference"]), times_text(r["adaptation"]["carried"], "reached"),
+              times_text(r["adaptation"]["scratch"], "reached"),
+              times_text(r.get("convergence", {}).get("carried"), "reached"),
+              times_text(r.get("convergence", {}).get("scratch"), "reached"), verdict(r)]
              for r in rows],
         )  # fmt: skip
         for r in rows:

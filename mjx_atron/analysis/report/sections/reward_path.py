@@ -6,7 +6,7 @@ import math
 
 from mjx_atron.analysis.report.context import ReportContext
 from mjx_atron.analysis.report.document import Section
-from mjx_atron.analysis.report.numbers import fmt_num, fmt_pct
+from mjx_atron.analysis.report.numbers import fmt_ci, fmt_num, fmt_pct
 from mjx_atron.analysis.report.reward_levels import DEFINITIONS, reward_path_rows
 
 TITLE = "12. The physical robots' reward path"
@@ -15,20 +15,14 @@ CLAIM = ("the paper (section 4): the physical quadrupedal's reward was noisier a
          "slower")  # fmt: skip
 
 
-def _ci(x, lo_hi, digits=4) -> str:
-    lo, hi = lo_hi
-    if not math.isfinite(x):
-        return "-"
-    return f"{fmt_num(x, digits)} ({fmt_num(lo, digits)} - {fmt_num(hi, digits)})"
-
-
 def _row(r: dict) -> list[str]:
     lo, hi = r["converged_ci"]
     share = f"{r['converged']}/{r['learners']} ({fmt_pct(lo)} - {fmt_pct(hi)})"
     return [r["strategy"], f"{r['alpha']:g} / {r['epsilon']:g}", f"{r['delay_s']:g}",
             f"{r['noise_m']:g}", str(r["n"]), share if r["learners"] else "-",
-            _ci(r["median_time_s"], r["median_time_ci"], 3), _ci(r["velocity"], r["velocity_ci"]),
-            _ci(r["difference"], r["difference_ci"])]  # fmt: skip
+            fmt_ci(r["median_time_s"], r["median_time_ci"], 3),
+            fmt_ci(r["velocity"], r["velocity_ci"]),
+            fmt_ci(r["difference"], r["difference_ci"])]  # fmt: skip
 
 
 def reward_path_section(ctx: ReportContext) -> Section:

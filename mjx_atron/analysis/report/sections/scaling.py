@@ -10,7 +10,7 @@ from matplotlib.figure import Figure
 
 from mjx_atron.analysis.report.context import ReportContext
 from mjx_atron.analysis.report.document import Section
-from mjx_atron.analysis.report.numbers import fmt_num, fmt_pct
+from mjx_atron.analysis.report.numbers import fmt_ci, fmt_num, fmt_pct
 from mjx_atron.analysis.report.scaling import (
     DEFINITIONS,
     MIN_SIZES,
@@ -27,13 +27,6 @@ CLAIM = ("the paper (section 5): the strategy scales to robots of up to 60 modul
 FIGURES = (("ratio", "learned / random level"), ("settled_share", "share settled"),
            ("settle_median_s", "median settling time (s)"),
            ("changes", "modules changing action a period"))  # fmt: skip
-
-
-def _range(x, lo_hi, digits=3) -> str:
-    lo, hi = lo_hi
-    if not math.isfinite(x):
-        return "-"
-    return f"{fmt_num(x, digits)} ({fmt_num(lo, digits)} - {fmt_num(hi, digits)})"
 
 
 def _size_rows(groups, physics: str) -> list[dict]:
@@ -139,11 +132,11 @@ def scaling_section(ctx: ReportContext) -> Section:
                    "settled", "median settling (s, 95% CI)", "changes a period (95% CI)"],
                   [[r["robot"], str(r["modules"]), r["strategy"], str(r["trials"]),
                     fmt_num(r["mean_level"], 4),
-                    "-" if r["strategy"] == "random" else _range(r["ratio"], r["ratio_ci"]),
+                    "-" if r["strategy"] == "random" else fmt_ci(r["ratio"], r["ratio_ci"], 3),
                     f"{r['settled']}/{r['trials']} ({fmt_pct(r['settled_ci'][0])} - "
                     f"{fmt_pct(r['settled_ci'][1])})",
-                    _range(r["settle_median_s"], r["settle_median_ci"], 0),
-                    _range(r["changes"], r["changes_ci"])] for r in rows])  # fmt: skip
+                    fmt_ci(r["settle_median_s"], r["settle_median_ci"], 0),
+                    fmt_ci(r["changes"], r["changes_ci"], 3)] for r in rows])  # fmt: skip
         trends = {}
         for strategy in sorted({r["strategy"] for r in rows} - {"random"}):
             mine = [r for r in rows if r["strategy"] == strategy]
@@ -151,7 +144,7 @@ def scaling_section(ctx: ReportContext) -> Section:
             trends[strategy] = {key: trend(x, [r[key] for r in mine]) for key, _ in FIGURES}
             trends[strategy]["verdict"] = verdict(trends[strategy])
             t = trends[strategy]
-            slope = {k: _range(t[k]["slope"], t[k]["ci"], 1 if k == "settle_median_s" else 4)
+            slope = {k: fmt_ci(t[k]["slope"], t[k]["ci"], 1 if k == "settle_median_s" else 4)
                      for k, _ in FIGURES}  # fmt: skip
             doc.p(f"{strategy}: per module, the median settling time changes by "
                   f"{slope['settle_median_s']} s, the share settled by {slope['settled_share']}, "
