@@ -12,13 +12,13 @@ run folder (q.npy, action.npy, reward.npy), which the sweep runs first.
 
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 
 import numpy as np
 
 from mjx_atron.core import learner
+from mjx_atron.study.results import read_csv_rows
 
 SYNTAX = "ROBOT@SECONDS"
 
@@ -93,14 +93,13 @@ def check_carried(cells, minutes: float, period_s: float) -> str | None:
 
 
 def _module_names(folder: Path) -> list[str]:
-    with open(folder / "modules.csv", newline="") as f:
-        return [row["name"] for row in csv.DictReader(f)]
+    return [row["name"] for row in read_csv_rows(folder / "modules.csv")]
 
 
 def _trial_rows(folder: Path) -> dict[tuple[int, int], int]:
     """(cell, index) -> row of a run folder's trials."""
-    with open(folder / "trials.csv", newline="") as f:
-        return {(int(r["cell"]), int(r["index"])): i for i, r in enumerate(csv.DictReader(f))}
+    rows = read_csv_rows(folder / "trials.csv")
+    return {(int(r["cell"]), int(r["index"])): i for i, r in enumerate(rows)}
 
 
 def carried_learners(specs, names_b, groups_dir: Path, period_s: float):

@@ -471,7 +471,8 @@ class Run:
         return f"Run({self.path}, robot={self.robot!r}, trials={t}, periods={p})"
 
 
-def _read_csv(path: Path) -> list[dict]:
+def read_csv_rows(path: Path) -> list[dict]:
+    """A CSV file's rows as dicts of strings."""
     with open(path, newline="") as f:
         return list(csv.DictReader(f))
 
@@ -591,7 +592,7 @@ def load_sweep_results(path: Path) -> SweepResults:
         for g, info in manifest["groups"].items()
         if (path / info["folder"] / "run.json").is_file()
     }
-    return SweepResults(path, manifest, _read_csv(path / "cells.csv"), runs)
+    return SweepResults(path, manifest, read_csv_rows(path / "cells.csv"), runs)
 
 
 def load_run(path, robot=None, physics=None):
@@ -613,8 +614,8 @@ def load_run(path, robot=None, physics=None):
             f"{path} is a run over {meta.get('processes')} processes that has not finished (its "
             "parts are in parts/); finish it with --resume"
         )
-    trials = [_trial_row(r) for r in _read_csv(path / "trials.csv")]
-    modules = _read_csv(path / "modules.csv")
+    trials = [_trial_row(r) for r in read_csv_rows(path / "trials.csv")]
+    modules = read_csv_rows(path / "modules.csv")
     if meta.get("layout") == "chunks":  # running, or stopped before the end: the chunks so far
         manifest_path = path / MANIFEST
         manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else None
