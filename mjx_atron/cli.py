@@ -16,12 +16,14 @@ from mjx_atron.cli_study import (
     add_output_options,
     add_study_commands,
     can_write_into,
+    check_output,
     cmd_bench,
     cmd_export,
     cmd_landscape,
     cmd_report,
     cmd_runs,
     cmd_sweep,
+    jax_ready,
     join_cluster,
     prepare_output,
     resolve_engine,
@@ -446,10 +448,12 @@ def cmd_show(args) -> int:
 
 
 def cmd_run(args) -> int:
+    morph = _morphology(args, args.self_collision)
+    check_output(args, UsageError)  # (again in prepare_output: here before jax loads)
+    jax_ready()
     from mjx_atron.study.run import execute_run
     from mjx_atron.study.spec import RunRequest
 
-    morph = _morphology(args, args.self_collision)
     join_cluster(args, UsageError)
     prepare_output(args, UsageError)
     request = RunRequest(
@@ -525,6 +529,7 @@ def _note_whole_periods(args, clip) -> None:
 
 
 def cmd_record(args) -> int:
+    jax_ready()
     from mjx_atron.viz.record import ClipError, check_fps, write_mcap
 
     out = _new_file(args.out)
@@ -552,6 +557,7 @@ def cmd_record(args) -> int:
 
 
 def cmd_render(args) -> int:
+    jax_ready()
     from mjx_atron.viz.record import ClipError, check_fps
     from mjx_atron.viz.video import DEFAULT_SIZE, check_render, render_clip
 
@@ -630,9 +636,6 @@ def main(argv=None) -> int:
             # offscreen OpenGL, chosen before mujoco is imported; other commands leave it alone,
             # so they run on hosts without EGL (mujoco imports its EGL bindings when asked to)
             os.environ.setdefault("MUJOCO_GL", "egl")
-        from mjx_atron.batch.configure import configure  # (jax and MJX: after the flags' checks)
-
-        configure()
         return COMMANDS[args.command](args)
     except stopping.StopRequested as e:
         print(f"{e}; what was written so far is kept (continue with --resume)", file=sys.stderr)

@@ -319,15 +319,10 @@ def prepare_output(args, usage_error) -> None:
     if args.resume and not out.exists() and distributed.is_leader():
         # (so that a job script can always pass --resume: the first attempt starts it)
         print(f"--resume: {out} does not exist yet; starting it", file=sys.stderr)
-    if not out.exists():
-        can_write_into(out.parent, usage_error, made_if_missing=True)
+    check_output(args, usage_error)
     if not out.exists() or args.resume:
         distributed.barrier("output checked")
         return
-    if not args.force:
-        raise usage_error(
-            f"output folder {out} already exists; choose a new --out, or --resume / --force"
-        )
     from mjx_atron.study.results import unstarted_run_folder
     from mjx_atron.study.sweep import unstarted_sweep_folder
 
@@ -343,6 +338,28 @@ def prepare_output(args, usage_error) -> None:
     if distributed.is_leader():
         shutil.rmtree(out)
     distributed.barrier("output cleared")
+
+
+def check_output(args, usage_error) -> None:
+    """Refuse an --out that exists without --resume or --force, or whose folder cannot take
+    it: a check of files alone, which a command can make before it loads jax.
+    """
+    if not args.out.exists():
+        can_write_into(args.out.parent, usage_error, made_if_missing=True)
+    elif not (args.resume or args.force):
+        raise usage_error(
+            f"output folder {args.out} already exists; choose a new --out, or --resume / --force"
+        )
+
+
+def jax_ready() -> None:
+    """configure() (batch/configure.py) for a command that runs jax or MJX, once its flags are
+    checked: commands that only read or write files (robots, runs, export, ...) never load
+    them, and a bad flag is a one-line error at once rather than after seconds of imports.
+    """
+    from mjx_atron.batch.configure import configure  # (it imports jax and MJX)
+
+    configure()
 
 
 def can_write_into(folder: Path, usage_error, made_if_missing: bool = False) -> None:
@@ -366,6 +383,7 @@ def can_write_into(folder: Path, usage_error, made_if_missing: bool = False) -> 
 
 
 def cmd_sweep(args, usage_error) -> int:
+    jax_ready()
     from mjx_atron.study.morphology_files import robots_summary
     from mjx_atron.study.spec import load_sweep, program_count
     from mjx_atron.study.sweep import execute_sweep, resume_preview
@@ -486,6 +504,7 @@ def _final_controllers(folder: Path) -> list[str]:
 
 
 def cmd_landscape(args, usage_error, morphology_of) -> int:
+    jax_ready()
     from mjx_atron.sim.actions import code_to_letters
     from mjx_atron.study.landscape import (
         PARTIAL,
@@ -578,6 +597,7 @@ def cmd_landscape(args, usage_error, morphology_of) -> int:
 
 
 def cmd_bench(args, usage_error) -> int:
+    jax_ready()
     from mjx_atron.sim.morphology import get_robot
     from mjx_atron.study import bench
 
@@ -663,6 +683,7 @@ def cmd_runs(args, usage_error) -> int:
 
 
 def cmd_report(args, usage_error) -> int:
+    jax_ready()
     from mjx_atron.analysis.report import write_report
     from mjx_atron.study.ground_truth import prepare_landscapes
 

@@ -25,11 +25,25 @@ ONE_DEVICE = {"XLA_FLAGS": "--xla_force_host_platform_device_count=1"}
 # 1 s periods, chunks of 3, 8 lanes), so that they load it from the compilation cache.
 RUN = ["run", "--robot", "two-wheeler", "--trials", "26", "--minutes", "0.2", "--period", "1",
        "--chunk", "3", "--quiet"]  # fmt: skip
+# first on a subprocess's path: a `warp` that fails to import (tests/without_warp/warp)
+WITHOUT_WARP = ROOT / "tests" / "without_warp"
 
 
-def cli(*args, cwd=None, **env_extra):
-    """Run `python -m mjx_atron ARGS` from this checkout; returns the CompletedProcess."""
-    env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONWARNINGS="ignore", **env_extra)
+def command_env(warp: bool = False, **extra) -> dict:
+    """The environment of a test's mjx-atron subprocess: this checkout on the path and, unless
+    warp=True, warp-lang hidden, as on a CPU user's machine (setup.sh installs it only beside
+    a GPU; the test venv has it for the warp engine's tests). Importing MJX with warp-lang
+    present also defines MuJoCo Warp's kernels, seconds per command.
+    """
+    path = str(ROOT) if warp else os.pathsep.join([str(WITHOUT_WARP), str(ROOT)])
+    return dict(os.environ, PYTHONPATH=path, PYTHONWARNINGS="ignore", **extra)
+
+
+def cli(*args, cwd=None, warp=False, **env_extra):
+    """Run `python -m mjx_atron ARGS` from this checkout (warp-lang hidden unless warp=True:
+    command_env); returns the CompletedProcess.
+    """
+    env = command_env(warp, **env_extra)
     t = time.perf_counter()
     result = subprocess.run(
         [sys.executable, "-m", "mjx_atron", *map(str, args)],
@@ -115,7 +129,7 @@ def cluster(args, n: int, scheduler: str | None = None):
     flags, each process in the environment that srun / mpirun (Open MPI 4) gives its tasks.
     """
     port = free_port()
-    env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONWARNINGS="ignore", **ONE_DEVICE)
+    env = command_env(**ONE_DEVICE)
     flags = lambda i: ["--coordinator", f"localhost:{port}", "--processes", str(n),  # noqa: E731
                        "--process-id", str(i)]  # fmt: skip
     task_env = {

@@ -89,6 +89,27 @@ def test_a_bad_flag_is_reported_before_jax_loads():
     )
 
 
+@pytest.mark.parametrize(
+    "args, out",
+    [
+        (["robots"], "two-wheeler"),
+        (["runs", "nowhere"], "error: nowhere is not a folder"),
+        (["run", "--robot", "nope", "--out", "o"], "error: unknown robot 'nope'"),
+        (["run", "--robot", "two-wheeler", "--out", "tests"], "error: output folder tests already"),
+    ],
+)
+def test_commands_that_end_before_any_trial_never_load_jax(args, out):
+    """Listing robots or run folders, and a run's bad robot or existing --out: at once, without
+    jax's and MJX's seconds of imports (a command configures jax only once its flags are checked).
+    """
+    code = ("import sys; from mjx_atron.cli import main; rc = main(sys.argv[1:]); "
+            "print(rc, sorted(m for m in ('jax', 'mujoco') if m in sys.modules))")  # fmt: skip
+    r = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True,
+                       cwd=ROOT, env=dict(os.environ, PYTHONPATH=str(ROOT)), timeout=60)  # fmt: skip
+    assert r.stdout.strip().splitlines()[-1] in ("0 []", "2 []"), (r.stdout, r.stderr)
+    assert (r.stdout + r.stderr).find(out) >= 0, (r.stdout, r.stderr)
+
+
 def test_run_rejects_invalid_morphology_file_naming_the_module(tmp_path):
     bad = {
         "name": "bad",

@@ -25,9 +25,11 @@ import re
 import sys
 import tempfile
 from dataclasses import dataclass
+from importlib import metadata
 from pathlib import Path
 
 import jax
+import jaxlib
 from jax import export
 
 from mjx_atron.batch.provenance import source_digest
@@ -49,11 +51,6 @@ def folder() -> Path | None:
 
 @functools.cache
 def _versions() -> tuple[str, ...]:
-    from importlib import metadata
-
-    import jaxlib
-
-
     def version(dist):
         try:
             return metadata.version(dist)

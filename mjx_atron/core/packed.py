@@ -25,6 +25,7 @@ from functools import cached_property
 
 import jax
 import jax.numpy as jnp
+import mujoco
 import numpy as np
 
 from mjx_atron.core import learner
@@ -105,8 +106,6 @@ class PackedRobot:
 
 
 def _root_body(m, prefix: str) -> int:
-    import mujoco
-
     return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"{prefix}body0")
 
 

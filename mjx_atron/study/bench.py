@@ -6,12 +6,14 @@ import json
 import os
 import platform
 import subprocess
+import sys
 import time
 
 import jax
 import jax.numpy as jnp
 import mujoco
 import numpy as np
+from mujoco import rollout
 
 from mjx_atron.batch.runner import BatchRunner
 from mjx_atron.core.learner import stack_params, strategy_params, trial_key
@@ -123,8 +125,6 @@ def native_throughput(
     (all cores when 0) with `mujoco.rollout`: open-loop motor speeds that turn every module,
     no learner (which favours native MuJoCo a little).
     """
-    from mujoco import rollout
-
     threads = threads or os.cpu_count() or 1
     morph = get_robot(robot)
     built = build_robot(morph, physics)
@@ -242,8 +242,6 @@ def _measure_in_subprocess(
     robot, physics, batch, periods, where, timeout_s, overhead=False, period_s=PERIOD_S,
     engine="jax",
 ):  # fmt: skip
-    import sys
-
     env = dict(os.environ)
     if where == "cpu":
         env["JAX_PLATFORMS"] = "cpu"

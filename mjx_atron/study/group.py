@@ -10,6 +10,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import jax
 import numpy as np
 
 from mjx_atron.batch.runner import BatchRunner, choose_lanes, plan_chunks, run_blocks
@@ -90,9 +91,6 @@ def execute_group(
 
     specs: TrialSpec per trial (their parameters may differ: one compiled program serves all).
     """
-    import jax
-
-
     robot = build_robot(morph, physics)
     trial = Trial(robot, config)
     _, chunk = plan_chunks(n_periods, chunk_periods)
@@ -122,7 +120,7 @@ def execute_group(
         if already:
             bar.update(already, f"{morph.name}: resumed")
         runner = BatchRunner(trial, chunk, lanes)
-        too_wide = size_to_memory and not resume and jax_backend() != "cpu"
+        too_wide = size_to_memory and not resume and jax.default_backend() != "cpu"
         if too_wide:  # the block may be too wide for the device's memory
             fit = runner.memory_lanes(keys, params)
             if fit < lanes:
@@ -247,11 +245,6 @@ def group_result(folder: Path, period_s: float) -> GroupResult:
                        t.get("physics_steps", 0), velocity, window_min,
                        len(run.diverged_trials))  # fmt: skip
 
-
-def jax_backend() -> str:
-    import jax
-
-    return jax.default_backend()
 
 
 def resume_check(out: Path, meta: dict) -> dict | None:

@@ -620,8 +620,6 @@ def plot_landscape(land: Landscape, path: Path, active_names: list[str]) -> None
 
 def write_landscape(land: Landscape, morph: Morphology, out: Path) -> None:
     """landscape.csv (fastest first), landscape.png and landscape.json into folder `out`."""
-    import json
-
     write_landscape_csv(land, out / "landscape.csv")
     active_names = morph.active_names
     plot_landscape(land, out / "landscape.png", active_names)

@@ -16,7 +16,6 @@ from mjx_atron.study.group import (
     finish_group,
     group_meta,
     group_result,
-    jax_backend,
     module_rows,
     resume_check,
     usage_record,
@@ -145,7 +144,7 @@ def execute_pack(
     else:
         for o in outs:
             create_run_folder(Path(o), allow_empty=resume)
-        lanes = choose_lanes(n_worlds, 1, jax_backend(), lanes)
+        lanes = choose_lanes(n_worlds, 1, jax.default_backend(), lanes)
     keys, params = pack_inputs(morphs, specs)
     env = environment()
     with write_errors(Path(outs[0])):
@@ -166,7 +165,7 @@ def execute_pack(
         if already:
             bar.update(already, "pack: resumed")
         runner = BatchRunner(trial, chunk, lanes)
-        if not started and jax_backend() != "cpu":
+        if not started and jax.default_backend() != "cpu":
             fit = runner.memory_lanes(keys, params)
             if fit < lanes:
                 bar.note(f"pack: {lanes} lanes do not fit the device's memory; using {fit}")

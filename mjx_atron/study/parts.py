@@ -24,7 +24,7 @@ from mjx_atron.batch.cluster import agree_min, barrier, process_count
 from mjx_atron.batch.runner import BatchRunner, choose_lanes, plan_chunks
 from mjx_atron.core.trial import Trial
 from mjx_atron.sim.model import build_robot
-from mjx_atron.study.group import execute_group, group_result, jax_backend
+from mjx_atron.study.group import execute_group, group_result
 from mjx_atron.study.results import (
     ARRAYS,
     FORMAT,
@@ -74,8 +74,8 @@ def execute_group_parts(out, morph, physics, config, specs, n_periods, chunk_per
             )
         lanes = recorded["lanes"]
     else:
-        lanes = choose_lanes(len(specs), jax.device_count(), jax_backend(), lanes)
-        if jax_backend() != "cpu":
+        lanes = choose_lanes(len(specs), jax.device_count(), jax.default_backend(), lanes)
+        if jax.default_backend() != "cpu":
             lanes = agree_min("lanes", _memory_lanes(morph, physics, config, specs,
                                                      chunk_periods, n_periods, lanes))  # fmt: skip
         if me == 0:

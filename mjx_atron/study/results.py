@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import io
 import json
 import os
 import platform
@@ -96,8 +97,6 @@ def write_npy(path: Path, array: np.ndarray) -> None:
 
 def write_csv(path: Path, fields: list[str], rows: list[dict]) -> None:
     def write(f):
-        import io
-
         text = io.StringIO()
         w = csv.DictWriter(text, fieldnames=fields, lineterminator="\n")
         w.writeheader()
@@ -135,9 +134,9 @@ def command_line(argv: list[str] | None = None) -> str:
 
 def environment() -> dict:
     """Versions of what produced a run, and the device it ran on."""
+    # (imported here: reading run folders, the rest of this module, needs neither)
     import jax
     import mujoco
-
 
     try:
         from importlib.metadata import version

@@ -40,7 +40,6 @@ import json
 import math
 from collections.abc import Iterator
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -55,9 +54,6 @@ from mjx_atron.sim.native import NativeSim
 from mjx_atron.sim.presets import DEFAULT_PRESET
 from mjx_atron.study.results import Run, RunFolderError, load_run
 from mjx_atron.viz.replay import TrajectorySim, exact_trajectory
-
-if TYPE_CHECKING:
-    from mjx_atron.core.trial import TrialConfig
 
 PATH_POINTS = 500  # at most this many points in a /com_path message
 PATH_DT = 0.25  # s between the path's points, doubled whenever it grows past PATH_POINTS

@@ -16,6 +16,10 @@ from __future__ import annotations
 import copy
 import math
 import os
+import pickle
+import subprocess
+import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -324,11 +328,6 @@ def render_clip(
 
 
 def _render_in_subprocess(gl: str, clip, path: Path, fps, width, height) -> tuple[bool, str]:
-    import pickle
-    import subprocess
-    import sys
-    import tempfile
-
     env = dict(os.environ, MUJOCO_GL=gl, PYOPENGL_PLATFORM=gl)
     code = (
         "import pickle, sys; from mjx_atron.viz.video import _render_clip; "

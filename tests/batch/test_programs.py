@@ -3,7 +3,6 @@ stale or broken file only means tracing again.
 """
 
 import json
-import os
 import shutil
 import subprocess
 import sys
@@ -11,7 +10,7 @@ import sys
 import jax
 import numpy as np
 import pytest
-from cli_helpers import ROOT
+from cli_helpers import ROOT, command_env
 
 from mjx_atron.batch import programs
 from mjx_atron.core.trial import Trial, TrialConfig
@@ -89,7 +88,7 @@ def test_the_exported_program_gives_the_traced_numbers_and_a_new_process_loads_i
     # a new process loads both programs from the files (no tracing) and gets the same numbers
     child = SCRIPT + CHILD
     out = tmp_path / "child.npz"
-    env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONWARNINGS="ignore")
+    env = command_env()
     result = subprocess.run([sys.executable, "-c", child, out], capture_output=True, text=True,
                             cwd=ROOT, env=env, timeout=600)  # fmt: skip
     assert result.returncode == 0, result.stderr

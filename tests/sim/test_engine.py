@@ -1,15 +1,12 @@
 """The engine switch: jax and warp behind one trial, budgets, their record, their errors."""
 
 import json
-import os
-import subprocess
-import sys
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from cli_helpers import ROOT, assert_usage_error, cli, cli_inline
+from cli_helpers import assert_usage_error, cli, cli_inline
 
 from mjx_atron.core.trial import Trial, TrialConfig
 from mjx_atron.sim import physics as engine
@@ -22,9 +19,10 @@ from mjx_atron.study.results import RunFolderError
 from mjx_atron.study.spec import SweepError, parse_sweep
 
 needs_warp = pytest.mark.skipif(not engine.warp_available(), reason="warp-lang not installed")
-# warp on a CPU: a few 1 s periods of the two-wheeler in blocks of 2 (its kernels compile once
-# per machine into the warp cache beside jax's, then every run loads them)
-WARP_RUN = ["run", "--robot", "two-wheeler", "--trials", "2", "--minutes", "0.05", "--period",
+# warp on a CPU: one 1 s period of the two-wheeler in a block of 2 (its kernels compile once per
+# machine into the warp cache beside jax's, then every run loads them; a step of warp's CPU
+# kernels takes tens of ms)
+WARP_RUN = ["run", "--robot", "two-wheeler", "--trials", "2", "--minutes", "0.02", "--period",
             "1", "--chunk", "3", "--lanes", "2", "--engine", "warp", "--quiet"]  # fmt: skip
 
 
@@ -45,12 +43,8 @@ def test_the_default_engine_here_is_jax_and_unknown_ones_are_refused():
 
 
 def test_a_missing_warp_lang_is_a_one_line_error(tmp_path):
-    # a `warp` package that fails to import, first on the path: as on a machine without it
-    (tmp_path / "warp").mkdir()
-    (tmp_path / "warp" / "__init__.py").write_text("raise ImportError('no warp here')\n")
-    env = dict(os.environ, PYTHONPATH=f"{tmp_path}{os.pathsep}{ROOT}", PYTHONWARNINGS="ignore")
-    r = subprocess.run([sys.executable, "-m", "mjx_atron", *WARP_RUN, "--out", str(tmp_path / "r")],
-                       capture_output=True, text=True, env=env, timeout=300)  # fmt: skip
+    # (cli hides warp-lang from its subprocess, as on a machine without it: command_env)
+    r = cli(*WARP_RUN, "--out", tmp_path / "r")
     assert_usage_error(r, "warp-lang", "--engine jax")
     assert not (tmp_path / "r").exists()
 
@@ -113,7 +107,7 @@ def test_warp_steps_the_physics_of_native_mujoco():
 @needs_warp
 def test_a_warp_run_records_its_engine_budget_and_use(tmp_path):
     out = tmp_path / "r"
-    r = cli(*WARP_RUN, "--out", out)
+    r = cli(*WARP_RUN, "--out", out, warp=True)
     assert r.returncode == 0, r.stderr
     meta = json.loads((out / "run.json").read_text())
     assert meta["config"]["engine"] == "warp"
@@ -129,8 +123,8 @@ def test_a_warp_run_records_its_engine_budget_and_use(tmp_path):
 @needs_warp
 def test_a_step_past_the_warp_budget_is_a_one_line_error_naming_the_flag(tmp_path):
     out = tmp_path / "r"
-    r = cli(*WARP_RUN, "--max-contacts", "1", "--out", out)
+    r = cli(*WARP_RUN, "--max-contacts", "1", "--out", out, warp=True)
     assert_usage_error(r, "contacts", "--max-contacts", "nothing was kept")
     assert not out.exists()  # the same command with a larger budget runs as if new
-    r = cli(*WARP_RUN, "--max-rows", "2", "--out", out)
+    r = cli(*WARP_RUN, "--max-rows", "2", "--out", out, warp=True)
     assert_usage_error(r, "constraint rows", "--max-rows")

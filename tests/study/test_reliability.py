@@ -23,6 +23,7 @@ from cli_helpers import (
     cli,
     cli_inline,
     cluster,
+    command_env,
     once_per_cache,
     shared_folder,
 )
@@ -54,7 +55,7 @@ def reference(run_program):
 
 
 def start(out, *extra):
-    env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONWARNINGS="ignore")
+    env = command_env()
     return subprocess.Popen(
         [sys.executable, "-m", "mjx_atron", *RUN, "--out", str(out), *extra],
         env=env,
@@ -188,7 +189,7 @@ def test_a_scheduler_job_joins_its_cluster_without_flags(reference, tmp_path, sc
 
 def test_sigterm_outside_a_run_ends_the_command_at_once(tmp_path):
     """Only a run's chunk loop defers SIGTERM; a landscape (or a report) dies as by default."""
-    env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONWARNINGS="ignore")
+    env = command_env()
     p = subprocess.Popen([sys.executable, "-m", "mjx_atron", "landscape", "two-wheeler", "--out",
                           str(tmp_path / "land")], env=env, stdout=subprocess.DEVNULL,
                          stderr=subprocess.DEVNULL)  # fmt: skip
@@ -256,7 +257,7 @@ def _limit_file_size():
 def test_full_disk_is_a_one_line_error_and_keeps_what_was_written(reference, tmp_path):
     ref = reference
     out = tmp_path / "run"
-    env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONWARNINGS="ignore")
+    env = command_env()
     r = subprocess.run(
         [sys.executable, "-m", "mjx_atron", *RUN, "--out", str(out)],
         env=env, capture_output=True, text=True, preexec_fn=_limit_file_size, timeout=600,
@@ -271,7 +272,7 @@ def test_full_disk_is_a_one_line_error_and_keeps_what_was_written(reference, tmp
 def test_a_sweep_folder_write_that_fails_is_a_one_line_error(tmp_path):
     """A sweep whose first file cannot be written: one line, and no half-made folder left."""
     out = tmp_path / "sweep"
-    env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONWARNINGS="ignore")
+    env = command_env()
 
     def tiny_files():
         signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
@@ -382,7 +383,7 @@ def test_a_killed_sweep_resumes_keeping_its_complete_groups(sweep_reference, tmp
     sweep = tmp_path / "tiny.toml"
     sweep.write_text(SWEEP)
     out = tmp_path / "out"
-    env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONWARNINGS="ignore")
+    env = command_env()
     p = subprocess.Popen(
         [sys.executable, "-m", "mjx_atron", "sweep", str(sweep), "--out", str(out), "--quiet"],
         env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
@@ -517,7 +518,7 @@ def test_a_killed_landscape_resumes_to_the_uninterrupted_one(tmp_path, landscape
     land = ["landscape", "two-wheeler", "--periods", "2", "--repeats", "1", "--batch", "8"]
     ref, out = tmp_path / "ref", tmp_path / "land"
     assert cli(*land, "--out", ref).returncode == 0
-    env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONWARNINGS="ignore")
+    env = command_env()
     p = subprocess.Popen([sys.executable, "-m", "mjx_atron", *land, "--out", str(out)], env=env,
                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
     partial, deadline = out / "landscape.partial.npz", time.time() + 300
