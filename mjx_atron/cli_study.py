@@ -383,10 +383,8 @@ def can_write_into(folder: Path, usage_error, made_if_missing: bool = False) -> 
 
 
 def cmd_sweep(args, usage_error) -> int:
-    jax_ready()
     from mjx_atron.study.morphology_files import robots_summary
     from mjx_atron.study.spec import load_sweep, program_count
-    from mjx_atron.study.sweep import execute_sweep, resume_preview
 
     sweep = load_sweep(args.file, args.set)
     for flag, given in (("--cells", args.cells), ("--estimate", args.estimate)):
@@ -410,6 +408,8 @@ def cmd_sweep(args, usage_error) -> int:
             + ("" if listed else " (--cells lists the cells)")
         )
         if args.out.exists():
+            from mjx_atron.study.sweep import resume_preview  # (it imports MJX: only here)
+
             print("\n".join(resume_preview(args.out, sweep, args.file.read_text())))
             if args.force:
                 print(f"--force would delete {args.out} first and run everything (a dry run "
@@ -417,6 +417,7 @@ def cmd_sweep(args, usage_error) -> int:
         elif args.resume:
             print(f"--resume: {args.out} does not exist yet; a resume would start it")
         if args.estimate:
+            jax_ready()
             return print_estimate(sweep_as_run(args, sweep), args.lanes, args.pack)
         else:
             print("--estimate measures how long it would take on this device (it compiles and "
@@ -424,6 +425,10 @@ def cmd_sweep(args, usage_error) -> int:
         return 0
     if args.pack and args.processes > 1:
         raise usage_error("--pack runs in one process; leave out --processes")
+    check_output(args, usage_error)  # (again in prepare_output: here before jax loads)
+    jax_ready()
+    from mjx_atron.study.sweep import execute_sweep
+
     join_cluster(args, usage_error)
     if args.pack:
         from mjx_atron.batch import cluster as distributed

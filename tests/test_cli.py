@@ -89,25 +89,34 @@ def test_a_bad_flag_is_reported_before_jax_loads():
     )
 
 
+NO_JAX = ("jax", "mujoco")
+
+
 @pytest.mark.parametrize(
-    "args, out",
+    "args, out, unloaded",
     [
-        (["robots"], "two-wheeler"),
-        (["runs", "nowhere"], "error: nowhere is not a folder"),
-        (["run", "--robot", "nope", "--out", "o"], "error: unknown robot 'nope'"),
-        (["run", "--robot", "two-wheeler", "--out", "tests"], "error: output folder tests already"),
+        (["robots"], "two-wheeler", NO_JAX),
+        (["runs", "nowhere"], "error: nowhere is not a folder", NO_JAX),
+        (["run", "--robot", "nope", "--out", "o"], "error: unknown robot 'nope'", NO_JAX),
+        (["run", "--robot", "two-wheeler", "--out", "tests"], "error: output folder tests already",
+         NO_JAX),
+        # (a sweep file's checks load jax and mujoco, not MJX)
+        (["sweep", "sweeps/quick.toml", "--out", "tests"], "error: output folder tests already",
+         ("mujoco.mjx",)),
+        (["sweep", "sweeps/quick.toml", "--dry-run", "--out", "o"], "27 trials", ("mujoco.mjx",)),
     ],
-)
-def test_commands_that_end_before_any_trial_never_load_jax(args, out):
-    """Listing robots or run folders, and a run's bad robot or existing --out: at once, without
-    jax's and MJX's seconds of imports (a command configures jax only once its flags are checked).
+)  # fmt: skip
+def test_commands_that_end_before_any_trial_never_load_mjx(args, out, unloaded):
+    """Listing robots or run folders, a sweep's dry run, a run's bad robot or existing --out: at
+    once, without MJX's seconds of imports (a command configures jax once its flags are checked).
     """
-    code = ("import sys; from mjx_atron.cli import main; rc = main(sys.argv[1:]); "
-            "print(rc, sorted(m for m in ('jax', 'mujoco') if m in sys.modules))")  # fmt: skip
-    r = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True,
-                       cwd=ROOT, env=dict(os.environ, PYTHONPATH=str(ROOT)), timeout=60)  # fmt: skip
+    code = ("import sys; from mjx_atron.cli import main; rc = main(sys.argv[2:]); "
+            "print(rc, [m for m in sys.argv[1].split(',') if m in sys.modules])")  # fmt: skip
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    r = subprocess.run([sys.executable, "-c", code, ",".join(unloaded), *args],
+                       capture_output=True, text=True, cwd=ROOT, env=env, timeout=60)  # fmt: skip
     assert r.stdout.strip().splitlines()[-1] in ("0 []", "2 []"), (r.stdout, r.stderr)
-    assert (r.stdout + r.stderr).find(out) >= 0, (r.stdout, r.stderr)
+    assert out in r.stdout + r.stderr, (r.stdout, r.stderr)
 
 
 def test_run_rejects_invalid_morphology_file_naming_the_module(tmp_path):
