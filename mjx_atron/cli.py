@@ -449,7 +449,7 @@ def cmd_show(args) -> int:
 
 def cmd_run(args) -> int:
     morph = _morphology(args, args.self_collision)
-    check_output(args, UsageError)  # (again in prepare_output: here before jax loads)
+    check_output(args, UsageError)  # (before jax loads; prepare_output acts on it)
     jax_ready()
     from mjx_atron.study.run import execute_run
     from mjx_atron.study.spec import RunRequest

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import shutil
 import sys
 from pathlib import Path
 
@@ -307,19 +308,16 @@ def join_cluster(args, usage_error) -> None:
 
 
 def prepare_output(args, usage_error) -> None:
-    """Refuse an existing --out unless --resume (checked later) or --force (delete it first,
-    only if it is a run or sweep folder of ours). In a cluster every process checks, then
-    process 0 alone deletes, and all wait for it.
+    """After check_output (which refused an existing --out without --resume or --force): with
+    --force delete it first, only if it is a run or sweep folder of ours (--resume is checked
+    later). In a cluster every process checks, then process 0 alone deletes, and all wait for it.
     """
-    import shutil
-
     from mjx_atron.batch import cluster as distributed
 
     out = args.out
     if args.resume and not out.exists() and distributed.is_leader():
         # (so that a job script can always pass --resume: the first attempt starts it)
         print(f"--resume: {out} does not exist yet; starting it", file=sys.stderr)
-    check_output(args, usage_error)
     if not out.exists() or args.resume:
         distributed.barrier("output checked")
         return
@@ -425,7 +423,7 @@ def cmd_sweep(args, usage_error) -> int:
         return 0
     if args.pack and args.processes > 1:
         raise usage_error("--pack runs in one process; leave out --processes")
-    check_output(args, usage_error)  # (again in prepare_output: here before jax loads)
+    check_output(args, usage_error)  # (before jax loads; prepare_output acts on it)
     jax_ready()
     from mjx_atron.study.sweep import execute_sweep
 

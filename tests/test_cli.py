@@ -74,14 +74,20 @@ def test_run_rejects_bad_input_in_one_line(tmp_path, args, words):
     assert not out.exists()
 
 
+def main_in_new_process(args, modules):
+    """main(args) in a new interpreter, which then prints its exit code and which of `modules`
+    it loaded (sorted): `rc [names]` as its last line of stdout.
+    """
+    code = ("import sys; from mjx_atron.cli import main; rc = main(sys.argv[2:]); "
+            "print(rc, sorted(m for m in sys.argv[1].split(',') if m in sys.modules))")  # fmt: skip
+    return subprocess.run([sys.executable, "-c", code, ",".join(modules), *args],
+                          capture_output=True, text=True, cwd=ROOT,
+                          env=dict(os.environ, PYTHONPATH=str(ROOT)), timeout=60)  # fmt: skip
+
+
 def test_a_bad_flag_is_reported_before_jax_loads():
     """A bad flag is reported before the library is imported: one line at once, not seconds."""
-    code = (
-        "import sys; from mjx_atron.cli import main; rc = main(['run', '--trials', 'x', '--out', "
-        "'o']); print(rc, sorted(m for m in ('jax', 'mujoco', 'scipy') if m in sys.modules))"
-    )
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
-                       env=dict(os.environ, PYTHONPATH=str(ROOT)), timeout=60)  # fmt: skip
+    r = main_in_new_process(["run", "--trials", "x", "--out", "o"], ("jax", "mujoco", "scipy"))
     assert r.stdout.strip() == "2 []", (r.stdout, r.stderr)
     assert (
         r.stderr.strip()
@@ -110,11 +116,7 @@ def test_commands_that_end_before_any_trial_never_load_mjx(args, out, unloaded):
     """Listing robots or run folders, a sweep's dry run, a run's bad robot or existing --out: at
     once, without MJX's seconds of imports (a command configures jax once its flags are checked).
     """
-    code = ("import sys; from mjx_atron.cli import main; rc = main(sys.argv[2:]); "
-            "print(rc, [m for m in sys.argv[1].split(',') if m in sys.modules])")  # fmt: skip
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    r = subprocess.run([sys.executable, "-c", code, ",".join(unloaded), *args],
-                       capture_output=True, text=True, cwd=ROOT, env=env, timeout=60)  # fmt: skip
+    r = main_in_new_process(args, unloaded)
     assert r.stdout.strip().splitlines()[-1] in ("0 []", "2 []"), (r.stdout, r.stderr)
     assert out in r.stdout + r.stderr, (r.stdout, r.stderr)
 

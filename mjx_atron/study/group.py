@@ -246,7 +246,6 @@ def group_result(folder: Path, period_s: float) -> GroupResult:
                        len(run.diverged_trials))  # fmt: skip
 
 
-
 def resume_check(out: Path, meta: dict) -> dict | None:
     """The recorded run.json of a run to continue (None: nothing there yet, start afresh);
     raises RunFolderError when the folder holds something else than this request.

@@ -10,7 +10,7 @@ from matplotlib.figure import Figure
 from mjx_atron.analysis.report.context import ReportContext
 from mjx_atron.analysis.report.document import Section
 from mjx_atron.analysis.report.fault_recovery import DEFINITIONS, PHASES, fault_rows
-from mjx_atron.analysis.report.numbers import fmt_num, fmt_pct
+from mjx_atron.analysis.report.numbers import fmt_ci, fmt_num, fmt_pct
 from mjx_atron.study.ground_truth import safe_name
 
 TITLE = "11. Faults"
@@ -18,10 +18,8 @@ CLAIM = "the paper (section 5): the strategy \"seamlessly adapted to failed modu
 
 
 def ci_text(d: dict, digits: int = 4) -> str:
-    if not d["n"]:
-        return "-"
-    lo, hi = fmt_num(d["ci_lo"], digits), fmt_num(d["ci_hi"], digits)
-    return f"{fmt_num(d['mean'], digits)} ({lo} - {hi})"
+    """A fault_recovery.ci_summary as 'mean (lo - hi)'; '-' without values (its mean is nan)."""
+    return fmt_ci(d["mean"], (d["ci_lo"], d["ci_hi"]), digits)
 
 
 def times_text(r: dict | None, done_key: str = "recovered") -> str:
