@@ -10,7 +10,6 @@ import sys
 import time
 
 import jax
-import jax.numpy as jnp
 import mujoco
 import numpy as np
 from mujoco import rollout
@@ -97,8 +96,10 @@ def physics_only_seconds(trial: Trial, settled, n_steps: int, calls: int = 2) ->
     is noise.
     """
     batch = settled.qpos.shape[0]
-    ctrl = jnp.asarray(np.random.default_rng(0).choice([-1.0, 0.0, 1.0], (batch, trial.mx.nu)))
-    data = settled.replace(ctrl=ctrl * MOTOR_SPEED)
+    ctrl = np.random.default_rng(0).choice([-1.0, 0.0, 1.0], (batch, trial.mx.nu)) * MOTOR_SPEED
+    # placed as the settled ctrl it replaces, as every call's output is: an uncommitted input
+    # would make the second call trace and compile again, and be timed doing so
+    data = settled.replace(ctrl=jax.device_put(ctrl.astype(np.float32), settled.ctrl.sharding))
 
     def one(d):
         def body(d, _):

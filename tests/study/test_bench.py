@@ -31,8 +31,9 @@ def test_bench_measures_mjx_and_native_mujoco_and_writes_json(tmp_path):
     mjx_row = next(row for row in result["rows"] if row["engine"] == "jax-cpu")
     assert mjx_row["compile_s"] > 0 and mjx_row["batch"] == 2 and mjx_row["steps"] == 2 * 200
     # the bare physics of the same number of steps was timed beside the chunk (on a CPU, where
-    # MJX's solver exits early, its share is noise: the bare steps take other contacts)
-    assert mjx_row["physics_only_s"] > 0
+    # MJX's solver exits early, its share is noise: the bare steps take other contacts), and
+    # without a compile in its timed call (that would be hundreds of times the chunk)
+    assert 0 < mjx_row["physics_only_s"] < 5 * mjx_row["run_s"]
     np.testing.assert_allclose(
         mjx_row["overhead_share"], 1.0 - mjx_row["physics_only_s"] / mjx_row["run_s"]
     )
