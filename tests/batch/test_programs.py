@@ -33,6 +33,8 @@ def programs_of(runner):
     params = stack_params([strategy_params("accelerated", 0.1, 0.2, morph.n_modules)] * 5)
     keys = jax.vmap(lambda i: trial_key(0, i))(np.arange(5))
     keys, params = pad_lanes(keys, params, 8)
+    # committed to the device, as the runner's own are: XLA compiles uncommitted arguments apart
+    keys, params = runner.put(keys, 0), runner.put(params, 0)
     init, chunk, _ = runner.programs(keys, params)
     state = init(keys, params)
     outputs = []
