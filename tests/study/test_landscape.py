@@ -123,16 +123,19 @@ def test_a_sample_computed_before_its_extras_gives_the_landscape_computed_in_one
 
 
 @pytest.mark.slow
-def test_a_warm_up_runs_its_actions_before_the_controller():
+def test_a_warm_up_runs_its_actions_before_the_controller(landscape_program):
     """A warm-up of W periods of the controller itself gives the last periods of a run W periods
     longer without one; warm-up actions are each run's own, drawn from its code and repeat.
     """
     morph = get_robot("two-wheeler")
     codes = np.array([[0, 2, 1], [0, 1, 2], [1, 1, 1]], np.int32)
     yaw = np.array([0.3, 1.1, 2.0], np.float32)
-    plain = Evaluator(morph, "realistic", 3).velocities(codes, yaw, batch=3)
-    warmed = Evaluator(morph, "realistic", 2, warmup=1)
-    v = warmed.velocities(codes, yaw, batch=3, warm=codes[:, None, :])
+    # the run W = 1 period longer: the landscape program above (2 periods, batches of 8), cached;
+    # the warmed runs in batches of 8 too: a program of another batch size rounds otherwise, and
+    # the contacts make that 7% of a velocity here (batches of 3 against 8)
+    plain = Evaluator(morph, "realistic", 2).velocities(codes, yaw, batch=8)
+    warmed = Evaluator(morph, "realistic", 1, warmup=1)
+    v = warmed.velocities(codes, yaw, batch=8, warm=codes[:, None, :])
     np.testing.assert_allclose(v, plain[:, 1:], rtol=1e-5, atol=1e-7)
     with pytest.raises(ValueError, match="warm must be"):
         warmed.velocities(codes, yaw, batch=3)
