@@ -29,7 +29,14 @@ from mjx_atron.cli_study import (
     resolve_engine,
 )
 from mjx_atron.core import faults, strategies
-from mjx_atron.core.defaults import INITIAL_PHASES, PERIOD_S, REWARD, REWARD_MODES, REWARD_UNITS
+from mjx_atron.core.defaults import (
+    INITIAL_PHASES,
+    PERIOD_S,
+    REWARD,
+    REWARD_MODES,
+    REWARD_UNITS,
+    SETTLE_S,
+)
 from mjx_atron.core.strategies import DEFAULT_STRATEGY, PARAMETERS, STRATEGIES
 from mjx_atron.sim.engines import ENGINES
 from mjx_atron.sim.morphology import MAX_MODULES
@@ -212,6 +219,10 @@ def build_parser() -> Parser:
         default=PERIOD_S,
         help="learning period in seconds",
     )
+    run.add_argument("--settle", type=_at_least_zero("settle", 600), default=SETTLE_S,
+                     metavar="SECONDS", help="seconds the robot settles on the ground, every "
+                     "module at home, before the first period (a sweep file's settle_s; "
+                     f"default {SETTLE_S:g})")  # fmt: skip
     run.add_argument(
         "--reward",
         choices=REWARD_MODES,
@@ -466,6 +477,7 @@ def cmd_run(args) -> int:
         seed=args.seed,
         physics=args.physics,
         period_s=args.period,
+        settle_s=args.settle,
         reward=args.reward,
         q_init=args.q_init,
         initial_phase=args.initial_phase,

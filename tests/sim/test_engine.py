@@ -19,11 +19,12 @@ from mjx_atron.study.results import RunFolderError
 from mjx_atron.study.spec import SweepError, parse_sweep
 
 needs_warp = pytest.mark.skipif(not engine.warp_available(), reason="warp-lang not installed")
-# warp on a CPU: one 1 s period of the two-wheeler in a block of 2 (its kernels compile once per
-# machine into the warp cache beside jax's, then every run loads them; a step of warp's CPU
-# kernels takes tens of ms)
-WARP_RUN = ["run", "--robot", "two-wheeler", "--trials", "2", "--minutes", "0.02", "--period",
-            "1", "--chunk", "3", "--lanes", "2", "--engine", "warp", "--quiet"]  # fmt: skip
+# warp on a CPU: one 0.5 s period of the two-wheeler after a 0.2 s settle, in a block of 2 (its
+# kernels compile once per machine into the warp cache beside jax's, then every run loads them;
+# a step of warp's CPU kernels takes tens of ms)
+WARP_RUN = ["run", "--robot", "two-wheeler", "--trials", "2", "--minutes", "0.01", "--period",
+            "0.5", "--settle", "0.2", "--chunk", "3", "--lanes", "2", "--engine", "warp",
+            "--quiet"]  # fmt: skip
 
 
 def test_budgets_come_from_the_model_unless_given():
@@ -110,7 +111,7 @@ def test_a_warp_run_records_its_engine_budget_and_use(tmp_path):
     r = cli(*WARP_RUN, "--out", out, warp=True)
     assert r.returncode == 0, r.stderr
     meta = json.loads((out / "run.json").read_text())
-    assert meta["config"]["engine"] == "warp"
+    assert meta["config"]["engine"] == "warp" and meta["config"]["settle_s"] == 0.2
     assert meta["config"]["budget"] == {"contacts_per_world": 24, "rows_per_world": 96}
     use = meta["timing"]["budget_use"]
     assert use["worlds"] == 2
