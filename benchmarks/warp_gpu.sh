@@ -7,13 +7,14 @@
 #
 # Stages:
 #   install    keep what this call carried in .dev or .dev2 (site.tar.xz: mujoco, mujoco-mjx,
-#              trimesh and mcap unpacked from their wheels; warp-lang's parts) in .wpkeep, and
+#              trimesh and mcap unpacked from their wheels; warp-lang's parts) in /tmp/wpkeep, and
 #              unpack each into /tmp/site once it is all there
 #
 # Transfer (a call carries 64 MiB with the tree): `bash ../shared/gpu/warp-parts.sh 1.18.0 30`
 # makes .wpall/warp.part.{a,b,c}; .dev holds site.tar.xz, part a, assemble.sh and warp.sha256
 # (call A: `install`, carry [".dev"]), .dev2 parts b and c with assemble.sh and warp.sha256
 # (call B, within 30 s of A's end, on the warm machine: `install smoke ...`, carry [".dev2"]).
+#   engines    jax, warp and native MuJoCo in one bench (the committed engine table)
 #   jax-a/-b   the jax engine's bench (and native MuJoCo on all cores): two robots each
 #   smoke      two identical warp runs (cold and warm caches): compile times, rerun identity
 #   land       warp landscapes of the two-wheeler (27) and the 4-active quadrupedal (81)
@@ -47,16 +48,17 @@ stage() {  # $1: name; the rest: the command, its output in runs/warp-gpu/$1.log
 }
 for s in "$@"; do
     case $s in
-    install)  # what this call carried in .dev (the site packages, warp's parts), kept in .wpkeep
-        mkdir -p .wpkeep /tmp/site
-        for d in .dev .dev2; do if [ -d $d ]; then cp $d/* .wpkeep/; fi; done
-        if [ ! -d /tmp/site/mujoco ] && [ -f .wpkeep/site.tar.xz ]; then
-            tar xJf .wpkeep/site.tar.xz -C /tmp/site
+    install)  # what this call carried in .dev or .dev2, kept in /tmp/wpkeep (the warm machine
+        # keeps /tmp between calls; it wipes folders of the tree that the tree does not ignore)
+        mkdir -p /tmp/wpkeep /tmp/site
+        for d in .dev .dev2; do if [ -d $d ]; then cp $d/* /tmp/wpkeep/; fi; done
+        if [ ! -d /tmp/site/mujoco ] && [ -f /tmp/wpkeep/site.tar.xz ]; then
+            tar xJf /tmp/wpkeep/site.tar.xz -C /tmp/site
         fi
-        if [ ! -d /tmp/site/warp ] && [ "$(ls .wpkeep/warp.part.* 2>/dev/null | wc -l)" -eq 3 ]; then
-            bash .wpkeep/assemble.sh /tmp/site 2>&1 | tail -1
+        if [ ! -d /tmp/site/warp ] && [ "$(ls /tmp/wpkeep/warp.part.* 2>/dev/null | wc -l)" -eq 3 ]; then
+            bash /tmp/wpkeep/assemble.sh /tmp/site 2>&1 | tail -1
         fi
-        ls .wpkeep
+        ls /tmp/wpkeep
         nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader
         "$py" -c "import jax, mujoco; print('jax', jax.__version__, jax.devices(), 'mujoco', mujoco.__version__)"
         "$py" -c "import warp, mujoco.mjx.warp as w; print('warp', warp.__version__, w.WARP_INSTALLED)" 2>&1 | tail -1
@@ -65,6 +67,12 @@ for s in "$@"; do
         rm -f "$w/bench-jax-a.json"
         stage jax-a mx bench --engine jax --robots two-wheeler,quadrupedal --batches 8192 \
             --native-batch 256 --out "$w/bench-jax-a.json"
+        ;;
+    engines)  # jax, warp and native MuJoCo in one bench: the engine axis on one host
+        rm -f "$w/bench-engines.json"
+        TAIL=16 stage engines mx bench --engine jax,warp --timeout ${ETIMEOUT:-120} \
+            --robots ${EROBOTS:-two-wheeler,quadrupedal,walker,millipede-12} \
+            --batches ${EBATCHES:-16384} --native-batch 256 --out "$w/bench-engines.json"
         ;;
     jax-b)
         rm -f "$w/bench-jax-b.json"
@@ -107,8 +115,9 @@ for i in (1, 2):
         rm -rf "$w/det-full" "$w/det-stop" "$w/det-l128"
         stage det-full mx run --robot two-wheeler --trials ${TRIALS:-64} --minutes ${MIN2:-2} --chunk 4 --engine warp \
             --lanes ${LANES:-64} --out "$w/det-full" --quiet
-        ( mx run --robot two-wheeler --trials ${TRIALS:-64} --minutes ${MIN2:-2} --chunk 4 --engine warp --lanes ${LANES:-64} \
-            --out "$w/det-stop" --quiet > "$w/det-stop.log" 2>&1 ) &
+        # the python process itself in the background, so that SIGTERM reaches it
+        "$py" -m mjx_atron run --robot two-wheeler --trials ${TRIALS:-64} --minutes ${MIN2:-2} --chunk 4 \
+            --engine warp --lanes ${LANES:-64} --out "$w/det-stop" --quiet > "$w/det-stop.log" 2>&1 &
         pid=$!
         for _ in $(seq 240); do  # SIGTERM once the first chunk is on disk
             sleep 0.5

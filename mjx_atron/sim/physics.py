@@ -16,6 +16,7 @@ data of one trial, freezes a diverged trial and reports how much of its budgets 
 from __future__ import annotations
 
 import contextlib
+import copy
 import dataclasses
 import io
 import os
@@ -24,6 +25,7 @@ from pathlib import Path
 
 import jax
 import jax.numpy as jnp
+import mujoco
 
 from mjx_atron.sim.engines import ENGINES
 from mjx_atron.sim.mjx import mjx
@@ -141,15 +143,15 @@ class WarpPhysics:
         self.budget = budget_for(robot, config.contacts, config.rows)
 
     def put_model(self, mj_model):
-        mx = put_model(mj_model, impl="warp")
+        mx = put_model(warp_model(mj_model), impl="warp")
         # Overflows are detected from the step's counts (usage/check) and reported once as an
         # error; MuJoCo Warp's own warnings would print from every world of every step.
         opt = mx.opt.replace(_impl=mx.opt._impl.replace(warn_overflow=0))
         return mx.replace(opt=opt)
 
     def make_data(self, mj_model, mx, worlds: int):
-        return mjx.make_data(mj_model, impl="warp", naconmax=self.budget.contacts * worlds,
-                             njmax=self.budget.rows)  # fmt: skip
+        return mjx.make_data(warp_model(mj_model), impl="warp",
+                             naconmax=self.budget.contacts * worlds, njmax=self.budget.rows)
 
     def keep(self, frozen, old, new):
         """`old` where `frozen`, else `new`, for the trial's own fields: the state MuJoCo steps
@@ -188,6 +190,20 @@ class WarpPhysics:
 
 
 PHYSICS = {"jax": JaxPhysics, "warp": WarpPhysics}
+
+WARP_DENSE_NV_MAX = 60  # MuJoCo Warp refuses a dense Jacobian above this many dofs (its put_model)
+
+
+def warp_model(mj_model):
+    """`mj_model` as MuJoCo Warp takes it: a dense Jacobian above Warp's dense limit (a packed
+    world of many robots) becomes the sparse one, the same constraint rows stored by row; any
+    other model is returned as it is.
+    """
+    if mj_model.nv <= WARP_DENSE_NV_MAX or mj_model.opt.jacobian != mujoco.mjtJacobian.mjJAC_DENSE:
+        return mj_model
+    sparse = copy.copy(mj_model)
+    sparse.opt.jacobian = mujoco.mjtJacobian.mjJAC_SPARSE
+    return sparse
 
 
 def physics_of(robot, config):
