@@ -4,10 +4,12 @@ import json
 
 import jax
 import jax.numpy as jnp
+import mujoco
 import numpy as np
 import pytest
 from cli_helpers import assert_usage_error, cli, cli_inline
 
+from mjx_atron.core.packed import PackedRobot
 from mjx_atron.core.trial import Trial, TrialConfig
 from mjx_atron.sim import physics as engine
 from mjx_atron.sim.mjx import mjx
@@ -74,6 +76,27 @@ def test_a_run_resumes_only_with_the_engine_it_was_started_with(tmp_path):
 
 def test_bench_refuses_an_unknown_engine():
     assert_usage_error(cli_inline("bench", "--engine", "jax,cuda"), "unknown engine 'cuda'")
+
+
+@needs_warp
+def test_a_packed_world_past_warps_dense_limit_gets_the_sparse_jacobian():
+    """The paper's 8 robots in one world (85 dofs): MuJoCo Warp refuses its dense Jacobian, so
+    the warp engine puts a sparse copy; the robot's own model, and one robot alone, are kept.
+    """
+    names = ["quadrupedal", "two-wheeler", "snake-4", "bipedal", "crawler", "tripedal", "walker"]
+    world = PackedRobot.build([build_robot(get_robot(n)) for n in names + ["quadrupedal"]])
+    m = world.mj_model
+    assert m.nv > engine.WARP_DENSE_NV_MAX and m.opt.jacobian == mujoco.mjtJacobian.mjJAC_DENSE
+    with pytest.raises(ValueError, match="Dense is unsupported"):
+        engine.put_model(m, impl="warp")
+    sparse = engine.warp_model(m)
+    assert sparse.opt.jacobian == mujoco.mjtJacobian.mjJAC_SPARSE
+    assert m.opt.jacobian == mujoco.mjtJacobian.mjJAC_DENSE and sparse.nv == m.nv
+    physics = engine.WarpPhysics(world, TrialConfig(engine="warp"))
+    data = physics.make_data(m, physics.put_model(m), worlds=2)
+    assert data.qpos.shape == (m.nq,)
+    alone = build_robot(get_robot("walker")).mj_model
+    assert engine.warp_model(alone) is alone
 
 
 @pytest.mark.slow
