@@ -7,7 +7,7 @@
 #
 # Stages:
 #   install    keep what this call carried in .dev or .dev2 (site.tar.xz: mujoco, mujoco-mjx,
-#              trimesh and mcap unpacked from their wheels; warp-lang's parts) in /tmp/wpkeep, and
+#              trimesh and mcap unpacked from their wheels; warp-lang's parts) in /tmp/.wpkeep, and
 #              unpack each into /tmp/site once it is all there
 #
 # Transfer (a call carries 64 MiB with the tree): `bash ../shared/gpu/warp-parts.sh 1.18.0 30`
@@ -48,17 +48,17 @@ stage() {  # $1: name; the rest: the command, its output in runs/warp-gpu/$1.log
 }
 for s in "$@"; do
     case $s in
-    install)  # what this call carried in .dev or .dev2, kept in /tmp/wpkeep (the warm machine
+    install)  # what this call carried in .dev or .dev2, kept in /tmp/.wpkeep (the warm machine
         # keeps /tmp between calls; it wipes folders of the tree that the tree does not ignore)
-        mkdir -p /tmp/wpkeep /tmp/site
-        for d in .dev .dev2; do if [ -d $d ]; then cp $d/* /tmp/wpkeep/; fi; done
-        if [ ! -d /tmp/site/mujoco ] && [ -f /tmp/wpkeep/site.tar.xz ]; then
-            tar xJf /tmp/wpkeep/site.tar.xz -C /tmp/site
+        mkdir -p /tmp/.wpkeep /tmp/site
+        for d in .dev .dev2; do if [ -d $d ]; then cp $d/* /tmp/.wpkeep/; fi; done
+        if [ ! -d /tmp/site/mujoco ] && [ -f /tmp/.wpkeep/site.tar.xz ]; then
+            tar xJf /tmp/.wpkeep/site.tar.xz -C /tmp/site
         fi
-        if [ ! -d /tmp/site/warp ] && [ "$(ls /tmp/wpkeep/warp.part.* 2>/dev/null | wc -l)" -eq 3 ]; then
-            bash /tmp/wpkeep/assemble.sh /tmp/site 2>&1 | tail -1
+        if [ ! -d /tmp/site/warp ] && [ "$(ls /tmp/.wpkeep/warp.part.* 2>/dev/null | wc -l)" -eq 3 ]; then
+            (cd /tmp && bash .wpkeep/assemble.sh /tmp/site 2>&1 | tail -1)  # it reads ./.wpkeep
         fi
-        ls /tmp/wpkeep
+        ls /tmp/.wpkeep
         nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader
         "$py" -c "import jax, mujoco; print('jax', jax.__version__, jax.devices(), 'mujoco', mujoco.__version__)"
         "$py" -c "import warp, mujoco.mjx.warp as w; print('warp', warp.__version__, w.WARP_INSTALLED)" 2>&1 | tail -1
