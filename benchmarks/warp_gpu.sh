@@ -24,6 +24,12 @@
 #   variants   benchmarks/warp_variants.py: CUDA-graph modes and XLA's graph size
 #   pack       a 1-minute paper study, groups one after another and packed 8 to a world
 #   paper      sweeps/paper.toml on warp (continued with --resume when a folder is there), packed
+#
+# Done on an H100 (2026-12-21, results/warp-h100-2026-12-21): smoke, land, bench, quick, det
+# (its resume unstopped), 80 of paper's 514 periods. Stage times there, after a fresh start of
+# about 150 s: install 10-20 s a call, smoke 96 s, land 49 s, bench 107 s, quick 90 s, det 70 s,
+# paper's compile about 150 s, then about 28 s a chunk of 16 periods (both presets about 23 min).
+# Still to run: engines (it needs more than 250 s: give it 400), det, pack, paper to its end.
 set -uo pipefail
 out=${OUT:-$PWD/runs/warp-gpu-out}
 w=$PWD/runs/warp-gpu
