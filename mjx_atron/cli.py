@@ -31,6 +31,7 @@ from mjx_atron.cli_study import (
 from mjx_atron.core import faults, strategies
 from mjx_atron.core.defaults import (
     INITIAL_PHASES,
+    MAX_SPAN_S,
     PERIOD_S,
     REWARD,
     REWARD_MODES,
@@ -215,11 +216,11 @@ def build_parser() -> Parser:
     run.add_argument("--physics", choices=list(PRESETS), default=DEFAULT_PRESET, help=presets)
     run.add_argument(
         "--period",
-        type=_positive("period", float, 600),
+        type=_positive("period", float, MAX_SPAN_S),
         default=PERIOD_S,
         help="learning period in seconds",
     )
-    run.add_argument("--settle", type=_at_least_zero("settle", 600), default=SETTLE_S,
+    run.add_argument("--settle", type=_at_least_zero("settle", MAX_SPAN_S), default=SETTLE_S,
                      metavar="SECONDS", help="seconds the robot settles on the ground, every "
                      "module at home, before the first period (a sweep file's settle_s; "
                      f"default {SETTLE_S:g})")  # fmt: skip
@@ -350,7 +351,7 @@ def _add_clip_arguments(p, fps: int) -> None:
     p.add_argument("--physics", choices=list(PRESETS), default=None)
     p.add_argument(
         "--period",
-        type=_positive("period", float, 600),
+        type=_positive("period", float, MAX_SPAN_S),
         default=None,
         help="period in seconds with --controller (default 7; a run has its own)",
     )

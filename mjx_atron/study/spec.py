@@ -66,6 +66,7 @@ import jax.numpy as jnp
 from mjx_atron.core import fault_schedule, faults, learner, strategies
 from mjx_atron.core.defaults import (
     INITIAL_PHASES,
+    MAX_SPAN_S,
     PERIOD_S,
     REWARD,
     REWARD_MODES,
@@ -315,8 +316,9 @@ def parse_sweep(data: object, source: str = "<sweep>", base: Path = Path(".")) -
         _fail(source, "minutes is required")
     minutes = float(_number(source, "minutes", data["minutes"], 0, 100_000, lo_open=True))
     seed = _number(source, "seed", data.get("seed", 0), 0, 2**32 - 1, integer=True)
-    period_s = float(_number(source, "period_s", data.get("period_s", PERIOD_S), 0, 600, True))
-    settle_s = float(_number(source, "settle_s", data.get("settle_s", SETTLE_S), 0, 600))
+    period = data.get("period_s", PERIOD_S)
+    period_s = float(_number(source, "period_s", period, 0, MAX_SPAN_S, True))
+    settle_s = float(_number(source, "settle_s", data.get("settle_s", SETTLE_S), 0, MAX_SPAN_S))
     reward = data.get("reward", REWARD)
     if reward not in REWARD_MODES:
         _fail(source, f"reward must be one of {', '.join(REWARD_MODES)}, not {reward!r}")
