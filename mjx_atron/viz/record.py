@@ -236,7 +236,9 @@ def run_clip(
     if exact:
 
         clip.trajectory = exact_trajectory(clip, run)
-        how = "bit-identical to" if clip.trajectory.matches_run else "NOT identical to (device?)"
+        # warp's reruns differ from run to run (atomic contact writes); jax's only by device
+        why = "warp reruns differ" if clip.config.engine == "warp" else "device?"
+        how = "bit-identical to" if clip.trajectory.matches_run else f"NOT identical to ({why})"
         clip.source += f", its MJX physics re-run exactly ({how} the recorded rewards)"
     return clip
 
