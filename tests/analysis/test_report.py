@@ -349,6 +349,16 @@ def test_an_unfinished_sweep_is_not_compared_with_the_paper(tmp_path):
     assert "unfinished: 1 group(s) have run" in welch["note"]
 
 
+def test_the_setup_names_the_engine_and_what_warp_does_not_keep():
+    run = lambda config: SimpleNamespace(run=SimpleNamespace(meta={"config": config}))  # noqa: E731
+    assert report_setup._engine_text({"engine": "jax"}, []) == "jax"
+    warp = report_setup._engine_text({"engine": "warp"}, [])
+    assert warp.startswith("warp (") and "not bit for bit" in warp
+    # a run folder (no sweep manifest), and folders from before the switch, which ran jax
+    assert report_setup._engine_text({}, [run({"engine": "warp"})]).startswith("warp (")
+    assert report_setup._engine_text({}, [run({}), run({"engine": "jax"})]) == "jax"
+
+
 def test_the_setup_says_where_a_sweep_was_resumed():
     assert report_setup._resumes_text([]) == "never (one uninterrupted command)"
     assert report_setup._resumes_text(None).startswith("not recorded")

@@ -62,6 +62,7 @@ def setup_section(ctx: ReportContext) -> Section:
         ],
         ["seed", str(man.get("seed", "?"))],
         ["physics presets", ", ".join(physics)],
+        ["engine", _engine_text(man, groups)],
         ["strategies", ", ".join(strategies)],
         ["ALPHA values", ", ".join(f"{a:g}" for a in sorted({c["alpha"] for c in cells}))],
         [
@@ -157,6 +158,17 @@ def setup_section(ctx: ReportContext) -> Section:
 def _calls_wall(calls: list[dict]) -> float:
     """The wall time of a run.json's or sweep.json's "calls", summed."""
     return sum(float(c.get("wall_s") or 0.0) for c in calls)
+
+
+def _engine_text(man: dict, groups) -> str:
+    """The physics engine of the sweep (or its runs: folders from before the switch are jax)."""
+    engines = {man.get("engine")} if man.get("engine") else {
+        str((g.run.meta.get("config") or {}).get("engine", "jax")) for g in groups
+    }
+    text = ", ".join(sorted(engines)) or "jax"
+    if "warp" in engines:
+        text += " (MuJoCo Warp: reruns agree in statistics, not bit for bit)"
+    return text
 
 
 def _ran_for_text(man: dict) -> str:
