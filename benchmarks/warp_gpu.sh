@@ -14,8 +14,8 @@
 # makes .wpall/warp.part.{a,b,c}; .dev holds site.tar.xz, part a, assemble.sh and warp.sha256
 # (call A: `install`, carry [".dev"]), .dev2 parts b and c with assemble.sh and warp.sha256
 # (call B, within 30 s of A's end, on the warm machine: `install smoke ...`, carry [".dev2"]).
-#   engines    jax, warp and native MuJoCo in one bench (the committed engine table)
-#   jax-a/-b   the jax engine's bench (and native MuJoCo on all cores): two robots each
+#   engines    jax, warp and native MuJoCo in one bench (the committed engine table); EROBOTS,
+#              EBATCHES and ETIMEOUT split it over calls (e.g. EROBOTS=walker,millipede-12)
 #   smoke      two identical warp runs (cold and warm caches): compile times, rerun identity
 #   land       warp landscapes of the two-wheeler (27) and the 4-active quadrupedal (81)
 #   bench      the warp engine's bench at several batches, native MuJoCo beside it
@@ -69,21 +69,12 @@ for s in "$@"; do
         "$py" -c "import jax, mujoco; print('jax', jax.__version__, jax.devices(), 'mujoco', mujoco.__version__)"
         "$py" -c "import warp, mujoco.mjx.warp as w; print('warp', warp.__version__, w.WARP_INSTALLED)" 2>&1 | tail -1
         ;;
-    jax-a)
-        rm -f "$w/bench-jax-a.json"
-        stage jax-a mx bench --engine jax --robots two-wheeler,quadrupedal --batches 8192 \
-            --native-batch 256 --out "$w/bench-jax-a.json"
-        ;;
     engines)  # jax, warp and native MuJoCo in one bench: the engine axis on one host
-        rm -f "$w/bench-engines.json"
+        robots=${EROBOTS:-two-wheeler,quadrupedal,walker,millipede-12}
+        json="$w/bench-engines-${robots//,/+}.json"  # one file per split
+        rm -f "$json"
         TAIL=16 stage engines mx bench --engine jax,warp --timeout ${ETIMEOUT:-120} \
-            --robots ${EROBOTS:-two-wheeler,quadrupedal,walker,millipede-12} \
-            --batches ${EBATCHES:-16384} --native-batch 256 --out "$w/bench-engines.json"
-        ;;
-    jax-b)
-        rm -f "$w/bench-jax-b.json"
-        stage jax-b mx bench --engine jax --robots walker,millipede-12 --batches 8192 \
-            --native-batch 256 --out "$w/bench-jax-b.json"
+            --robots "$robots" --batches ${EBATCHES:-16384} --native-batch 256 --out "$json"
         ;;
     smoke)
         rm -rf "$w/smoke1" "$w/smoke2"
