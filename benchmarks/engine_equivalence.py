@@ -7,11 +7,17 @@ engine's own action rules) from the same headings, settle and periods as `mjx-at
 controllers' mean velocities lie apart in units of their noise: the standard error of a mean
 over `repeats` runs from random headings (a run's periods are not independent samples, so the
 runs are the units), and whether the best controller and the optimal sets agree.
+`sweeps` reads the summary.csv of two `mjx-atron report`s of the same sweep file run on two
+engines and prints, per cell, both velocity means with their 95% CIs, Welch's z of the
+difference, and the converged counts with Fisher's exact two-sided P (both reports must read the
+same landscapes, e.g. one folder's landscapes/ copied into the other, for the counts to compare).
 
     python benchmarks/engine_equivalence.py native two-wheeler --repeats 8 --out tw-native.csv
     python benchmarks/engine_equivalence.py native quadrupedal --disable y1,y2,y3,y4 ...
     python benchmarks/engine_equivalence.py compare --repeats 8 native=tw-native.csv \
         jax=land-tw-jax/landscape.csv warp=land-tw-warp/landscape.csv
+    python benchmarks/engine_equivalence.py sweeps jax=rep-jax/summary.csv \
+        warp=rep-warp/summary.csv --physics ussr2008 --out paper-ussr2008.csv
 """
 
 from __future__ import annotations
@@ -142,6 +148,75 @@ def compare(args) -> None:
               f"{np.median(s) / math.sqrt(args.repeats):.4f}")  # fmt: skip
 
 
+def _fisher_two_sided(a: int, n1: int, b: int, n2: int) -> float:
+    """Fisher's exact test of a/n1 against b/n2: the summed probability of every table with the
+    same margins that is no more likely than the one seen.
+    """
+    k, n = a + b, n1 + n2
+
+    def p(x):
+        return math.comb(n1, x) * math.comb(n2, k - x) / math.comb(n, k)
+
+    seen = p(a)
+    tables = range(max(0, k - n2), min(k, n1) + 1)
+    return min(1.0, sum(p(x) for x in tables if p(x) <= seen * (1 + 1e-9)))
+
+
+def _summary(path: str, physics: str) -> dict[tuple, dict]:
+    with open(path) as f:
+        head = f.readline().strip().split(",")
+        rows = [dict(zip(head, line.rstrip("\n").split(","), strict=True)) for line in f]
+    return {(r["robot"], r["physics"], r["strategy"]): r for r in rows
+            if not physics or r["physics"] == physics}  # fmt: skip
+
+
+def _velocity(r: dict) -> str:
+    return f"{float(r['velocity_mean']):.4f} ({float(r['velocity_ci_lo']):.4f}-" \
+           f"{float(r['velocity_ci_hi']):.4f})"  # fmt: skip
+
+
+def _converged(r: dict, learner: bool):
+    return int(float(r["n_converged"])) if learner else None
+
+
+def sweeps(args) -> None:
+    (la, pa), (lb, pb) = (spec.partition("=")[::2] for spec in args.files)
+    ta, tb = _summary(pa, args.physics), _summary(pb, args.physics)
+    cells = [k for k in ta if k in tb]
+    out = [f"robot,physics,strategy,trials_{la},trials_{lb},velocity_{la},ci_lo_{la},ci_hi_{la},"
+           f"velocity_{lb},ci_lo_{lb},ci_hi_{lb},welch_z,converged_{la},converged_{lb},fisher_p"]
+    print(f"| robot | physics | strategy | trials | {la} velocity (95% CI) "
+          f"| {lb} velocity (95% CI) | z | converged {la} / {lb} | Fisher P |")  # fmt: skip
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    zs = []
+    for key in cells:
+        a, b = ta[key], tb[key]
+        na, nb = int(a["n_trials"]), int(b["n_trials"])
+        se = math.hypot(float(a["velocity_sd"]) / math.sqrt(na),
+                        float(b["velocity_sd"]) / math.sqrt(nb))  # fmt: skip
+        z = (float(a["velocity_mean"]) - float(b["velocity_mean"])) / se if se > 0 else 0.0
+        zs.append(z)
+        # a cell of random trials, or one without a landscape, has no convergence figures
+        learner = key[2] != "random" and "" not in (a.get("n_converged", ""),
+                                                    b.get("n_converged", ""))  # fmt: skip
+        ca, cb = _converged(a, learner), _converged(b, learner)
+        fp = _fisher_two_sided(ca, na, cb, nb) if learner else None
+        conv = f"{ca}/{na} / {cb}/{nb}" if learner else "-"
+        print(f"| {' | '.join(key)} | {na} / {nb} | {_velocity(a)} | {_velocity(b)} | {z:+.2f} "
+              f"| {conv} | {'-' if fp is None else f'{fp:.2f}'} |")  # fmt: skip
+        out.append(",".join(str(x) for x in (
+            *key, na, nb, a["velocity_mean"], a["velocity_ci_lo"], a["velocity_ci_hi"],
+            b["velocity_mean"], b["velocity_ci_lo"], b["velocity_ci_hi"], f"{z:.3f}",
+            "" if ca is None else ca, "" if cb is None else cb,
+            "" if fp is None else f"{fp:.4f}")))  # fmt: skip
+    zs = np.abs(np.array(zs))
+    print(f"\n{len(cells)} cells: share abs z < 2 {np.mean(zs < 2):.0%}, max abs z {zs.max():.2f}")
+    if args.out:
+        with open(args.out, "w") as f:
+            f.write("\n".join(out) + "\n")
+        print(f"wrote {args.out}")
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -159,8 +234,12 @@ def main(argv=None) -> int:
     c.add_argument("--repeats", type=int, default=8)
     c.add_argument("--se-floor", type=float, default=1e-4,
                    help="the smallest standard error a difference is measured in (m/s)")
+    w = sub.add_parser("sweeps")
+    w.add_argument("files", nargs=2, help="LABEL=summary.csv (of mjx-atron report)")
+    w.add_argument("--physics", default="", help="only this preset's cells")
+    w.add_argument("--out", default="", help="also write the table as CSV")
     args = p.parse_args(argv)
-    native(args) if args.cmd == "native" else compare(args)
+    {"native": native, "compare": compare, "sweeps": sweeps}[args.cmd](args)
     return 0
 
 

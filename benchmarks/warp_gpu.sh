@@ -23,13 +23,19 @@
 #   det        resume and lane checks (a run stopped by SIGTERM and resumed; --lanes 64 / 128)
 #   variants   benchmarks/warp_variants.py: CUDA-graph modes and XLA's graph size
 #   pack       a 1-minute paper study, groups one after another and packed 8 to a world
-#   paper      sweeps/paper.toml on warp (continued with --resume when a folder is there), packed
+#   paper      sweeps/paper.toml on warp (continued with --resume when a folder is there), packed;
+#              PAPER_S: its time limit, PAPER_PHYSICS: the presets' order
 #
 # Done on an H100 (2026-12-21, results/warp-h100-2026-12-21): smoke, land, bench, quick, det
-# (its resume unstopped), 80 of paper's 514 periods. Stage times there, after a fresh start of
-# about 150 s: install 10-20 s a call, smoke 96 s, land 49 s, bench 107 s, quick 90 s, det 70 s,
-# paper's compile about 150 s, then about 28 s a chunk of 16 periods (both presets about 23 min).
-# Still to run: engines (it needs more than 250 s: give it 400), det, pack, paper to its end.
+# (its resume unstopped), 80 of paper's 514 periods; on an H200 (the same day,
+# results/warp-h200-2026-12-21): engines (EROBOTS=two-wheeler,quadrupedal,walker, 390 s),
+# bench of millipede-12 (118 s), det (91 s), paper's ussr2008 half and 112 periods of its
+# realistic one. Stage times after a fresh start (40-150 s): install 5-20 s a call, smoke 96 s,
+# land 49 s, quick 90 s; paper's compile 84-150 s cold, 5-10 s warm, then about 15 s (ussr2008)
+# or 29 s (realistic) a chunk of 16 periods: the whole study about 25 minutes, so three calls
+# with --resume on one warm machine. Still to run: paper's realistic half to its end (fresh:
+# PAPER_PHYSICS=ussr2008,realistic as before, or carry the folder back), engines for millipede-12
+# with jax (its jax rows take over 170 s at 4,096).
 set -uo pipefail
 out=${OUT:-$PWD/runs/warp-gpu-out}
 w=$PWD/runs/warp-gpu
@@ -147,6 +153,8 @@ print('resume identical:', *same(f, s)); print('lanes 64 vs 128 identical:', *sa
     paper)
         resume=()
         [ -d "$w/paper" ] && resume=(--resume)
+        # PAPER_PHYSICS=ussr2008,realistic runs that preset's pack first (the same study)
+        [ -n "${PAPER_PHYSICS:-}" ] && resume+=(--set "physics=$PAPER_PHYSICS")
         TAIL=20 stage paper timeout -s TERM -k 90 "${PAPER_S:-500}" "$py" -m mjx_atron sweep \
             sweeps/paper.toml --engine warp --pack ${PACK:-8} --out "$w/paper" "${resume[@]}"
         tar czf "$out/paper-warp.tgz" -C "$w" --exclude=report paper
