@@ -22,6 +22,7 @@
 #   quick      sweeps/quick.toml on warp, and its report
 #   det        resume and lane checks (a run stopped by SIGTERM and resumed; --lanes 64 / 128)
 #   variants   benchmarks/warp_variants.py: CUDA-graph modes and XLA's graph size
+#   packs      the realistic half's programs at pack sizes PACKS (default "4 8"), timed, not run
 #   pack       a 1-minute paper study, groups one after another and packed 8 to a world
 #   paper      sweeps/paper.toml on warp (continued with --resume when a folder is there), packed;
 #              PAPER_S: its time limit, PAPER_PHYSICS: the presets' order
@@ -149,6 +150,14 @@ print('resume identical:', *same(f, s)); print('lanes 64 vs 128 identical:', *sa
         TAIL=3 stage pack0 mx sweep "$w/paper-1min.toml" --engine warp --out "$w/pack0" --quiet
         TAIL=3 stage pack8 mx sweep "$w/paper-1min.toml" --engine warp --pack 8 --out "$w/pack8" \
             --quiet
+        ;;
+    packs)  # the realistic preset's programs at each pack size in PACKS, compiled and timed
+        # (sweep --estimate: two chunks a program, nothing written): does a smaller world with
+        # the dense Jacobian (4 robots: about 50 dofs) step faster than the sparse world of 8?
+        for n in ${PACKS:-4 8}; do
+            TAIL=8 stage packs-$n mx sweep sweeps/paper.toml --set physics=realistic --engine warp \
+                --pack $n --dry-run --estimate --out "$w/packs-estimate"
+        done
         ;;
     paper)
         resume=()
