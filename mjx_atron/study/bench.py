@@ -119,12 +119,18 @@ def physics_only_seconds(trial: Trial, settled, n_steps: int, calls: int = 2) ->
     return times[-1]
 
 
+NATIVE_REPEATS = 3  # native rollouts timed per row: the row is their median (run_s_each: all)
+
+
 def native_throughput(
-    robot: str, physics: str, batch: int, steps: int, threads: int = 0, period_s: float = PERIOD_S
-):
+    robot: str, physics: str, batch: int, steps: int, threads: int = 0, period_s: float = PERIOD_S,
+    repeats: int = NATIVE_REPEATS,
+):  # fmt: skip
     """Native MuJoCo (C) stepping `batch` trials of the same model on `threads` host threads
     (all cores when 0) with `mujoco.rollout`: open-loop motor speeds that turn every module,
-    no learner (which favours native MuJoCo a little).
+    no learner (which favours native MuJoCo a little). The rollout runs `repeats` times and the
+    row is the median run's (a host's other load moves a single run of a few seconds by tens of
+    per cent).
     """
     threads = threads or os.cpu_count() or 1
     morph = get_robot(robot)
@@ -142,9 +148,12 @@ def native_throughput(
     datas = [mujoco.MjData(m) for _ in range(threads)]
     with rollout.Rollout(nthread=threads) as r:
         r.rollout(m, datas, initial[:1], control[:1, :10])  # warm the pool
-        t = time.perf_counter()
-        r.rollout(m, datas, initial, control)
-        run_s = time.perf_counter() - t
+        each = []
+        for _ in range(repeats):
+            t = time.perf_counter()
+            r.rollout(m, datas, initial, control)
+            each.append(time.perf_counter() - t)
+    run_s = float(np.median(each))
     total = batch * steps
     return {
         "engine": f"native-{threads}threads",
@@ -157,6 +166,7 @@ def native_throughput(
         "period_s": period_s,
         "steps": total,
         "run_s": run_s,
+        "run_s_each": each,
         "compile_s": 0.0,
         "steps_per_s": total / run_s,
         "periods_per_s": total / run_s / round(period_s / m.opt.timestep),

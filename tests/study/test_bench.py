@@ -28,6 +28,8 @@ def test_bench_measures_mjx_and_native_mujoco_and_writes_json(tmp_path):
         np.testing.assert_allclose(row["periods_per_s"], row["steps_per_s"] / 200)
         sim_h = row["steps"] * row["timestep"] / 3600
         np.testing.assert_allclose(row["trial_hours_per_hour"], sim_h / (row["run_s"] / 3600))
+    native = result["rows"][0]  # the median of its timed rollouts, all of them recorded
+    assert len(native["run_s_each"]) == 3 and native["run_s"] == np.median(native["run_s_each"])
     mjx_row = next(row for row in result["rows"] if row["engine"] == "jax-cpu")
     assert mjx_row["compile_s"] > 0 and mjx_row["batch"] == 2 and mjx_row["steps"] == 2 * 200
     # the bare physics of the same number of steps was timed beside the chunk (on a CPU, where
