@@ -9,11 +9,6 @@
 #   install    keep what this call carried in .dev or .dev2 (site.tar.xz: mujoco, mujoco-mjx,
 #              trimesh and mcap unpacked from their wheels; warp-lang's parts) in /tmp/.wpkeep, and
 #              unpack each into /tmp/site once it is all there
-#
-# Transfer (a call carries 64 MiB with the tree): `bash ../shared/gpu/warp-parts.sh 1.18.0 30`
-# makes .wpall/warp.part.{a,b,c}; .dev holds site.tar.xz, part a, assemble.sh and warp.sha256
-# (call A: `install`, carry [".dev"]), .dev2 parts b and c with assemble.sh and warp.sha256
-# (call B, within 30 s of A's end, on the warm machine: `install smoke ...`, carry [".dev2"]).
 #   engines    jax, warp and native MuJoCo in one bench (the committed engine table); EROBOTS,
 #              EBATCHES and ETIMEOUT split it over calls (e.g. EROBOTS=walker,millipede-12)
 #   smoke      two identical warp runs (cold and warm caches): compile times, rerun identity
@@ -26,6 +21,11 @@
 #   pack       a 1-minute paper study, groups one after another and packed 8 to a world
 #   paper      sweeps/paper.toml on warp (continued with --resume when a folder is there), packed;
 #              PAPER_S: its time limit, PAPER_PHYSICS: the presets' order
+#
+# Transfer (a call carries 64 MiB with the tree): `bash benchmarks/warp_transfer.sh` builds .dev
+# (site.tar.xz: mujoco, mujoco-mjx, trimesh, mcap; warp part a) and .dev2 (warp parts b and c).
+# Call A: `install`, carry [".dev"]; call B, within 30 s of A's end on the warm machine:
+# `install STAGE...`, carry [".dev2"]; later calls on that machine: stages only.
 #
 # Done on an H100 (2026-12-21, results/warp-h100-2026-12-21): smoke, land, bench, quick, det
 # (its resume unstopped), 80 of paper's 514 periods; on an H200 (the same day,
