@@ -347,6 +347,13 @@ def test_an_unfinished_sweep_is_not_compared_with_the_paper(tmp_path):
     assert numeric and all(r["status"] == document.NOT_COMPARABLE for r in numeric)
     welch = next(r for r in rows if r["result"].endswith("faster than normal (Welch P)"))
     assert "unfinished: 1 group(s) have run" in welch["note"]
+    # the report's first lines say which group is not done, and how far it has got
+    answer = json.loads((out / "summary.json").read_text())["answer"]
+    running = [a for a in answer if a.startswith("two-wheeler (ussr2008)")]
+    assert running and all(a.startswith(f"two-wheeler (ussr2008) [running, {meta['periods_done']} "
+                                         f"of {meta['config']['n_periods']} periods]:")
+                           for a in running)  # fmt: skip
+    assert not any("[" in a.split(":")[0] for a in answer if a not in running)
 
 
 def test_the_setup_names_the_engine_and_what_warp_does_not_keep():

@@ -17,11 +17,11 @@ def answer_lines(groups: list[Group]) -> list[str]:
     """Up to two sentences a group: its learning trials' window velocity against its random
     trials' (one-sided Welch), and its landscape's best controller with how many learning trials
     ended in the optimal set (converged at the end) and how many converged by the paper's rule.
-    Groups with neither say nothing.
+    Groups with neither say nothing; a group not yet complete says so after its name.
     """
     lines = []
     for g in groups:
-        name = g.label
+        name = g.label + (f" [{g.unfinished}]" if g.unfinished else "")
         a, b = g.window
         learned = [t for t in g.trials if t["strategy"] in LEARNING]
         rnd = [t for t in g.trials if t["strategy"] == "random"]

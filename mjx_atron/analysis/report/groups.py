@@ -68,6 +68,7 @@ class Group:
     trials: list = field(default_factory=list)  # per-trial dicts
     executed: np.ndarray | None = None  # (trials, periods) executed controller codes
     check: dict | None = None  # landscape_check, once the trials are analysed
+    unfinished: str = ""  # e.g. "running, 112 of 514 periods" for a group not yet complete
 
     @property
     def label(self) -> str:
@@ -518,10 +519,9 @@ def build_groups(sweep, sweep_dir: Path, landscape_limit: int, landscape_periods
             window=summary_window(n_periods, run.period_s),  # the CLI summary's window
         )
         if run.meta.get("status") != "complete":
-            missing.append(
-                f"group {name} is {run.meta.get('status', 'incomplete')}: "
-                f"{n_periods} of {cfg.get('n_periods', '?')} periods"
-            )
+            status, of = run.meta.get("status", "incomplete"), cfg.get("n_periods", "?")
+            missing.append(f"group {name} is {status}: {n_periods} of {of} periods")
+            g.unfinished = f"{status}, {n_periods} of {of} periods"
         g.land, g.land_note = cached_or_computed(
             sweep_dir, g.name, g.robot, g.physics, g.morph, cfg, final_controllers(g),
             landscape_limit, landscape_periods, landscape_repeats, log, refine_top, refine_repeats,
