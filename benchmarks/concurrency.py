@@ -1,7 +1,7 @@
 """Several small batches on one GPU at once: processes, threads, or one after another?
 
     python benchmarks/concurrency.py --out DIR [--robot quadrupedal] [--batch 40]
-        [--processes 1,2,4,8] [--threads 1,2,4] [--calls 2]
+        [--processes 1,2,4,8] [--threads 1,2,4] [--calls 2] [--engine jax|warp]
 
 A paper-sized sweep group (30-40 trials) is latency-bound on a GPU: a batched step costs about
 1 ms whatever the batch. This measures whether independent groups overlap when run at the same
@@ -30,12 +30,12 @@ def child(args):
 
     from mjx_atron.batch.runner import BatchRunner
     from mjx_atron.core.learner import stack_params, strategy_params, trial_key
-    from mjx_atron.core.trial import Trial
+    from mjx_atron.core.trial import Trial, TrialConfig
     from mjx_atron.sim.model import build_robot
     from mjx_atron.sim.morphology import get_robot
 
     morph = get_robot(args.robot)
-    trial = Trial(build_robot(morph, args.physics))
+    trial = Trial(build_robot(morph, args.physics), TrialConfig(engine=args.engine))
     params = stack_params([strategy_params("accelerated", 0.1, 0.2, morph.n_modules)] * args.batch)
     keys = jax.vmap(lambda i: trial_key(args.seed, i))(jax.numpy.arange(args.batch))
     runner = BatchRunner(trial, 1)
@@ -44,7 +44,8 @@ def child(args):
         import gzip
 
         with gzip.open(args.hlo, "wt") as f:
-            f.write(chunk.as_text())
+            # (an exported program's CompiledProgram wraps the jax Compiled)
+            f.write(getattr(chunk, "compiled", chunk).as_text())
     state = init(keys, params)
     state, rec = chunk(state, params)
     jax.block_until_ready(rec)
@@ -69,7 +70,8 @@ def processes(args, n: int, tmp: Path) -> dict:
         ready = tmp / f"ready-{n}-{i}"
         cmd = [sys.executable, __file__, "--child", "--robot", args.robot, "--physics",
                args.physics, "--batch", str(args.batch), "--calls", str(args.calls),
-               "--seed", str(i), "--ready", str(ready), "--go", str(go)]  # fmt: skip
+               "--seed", str(i), "--ready", str(ready), "--go", str(go),
+               "--engine", args.engine]  # fmt: skip
         if n == 1:
             cmd += ["--hlo", str(tmp.parent / f"chunk-{args.robot}-{args.batch}.hlo.gz")]
         env = dict(os.environ, **CHILD_ENV)
@@ -99,12 +101,12 @@ def threads(args, n: int) -> dict:
 
     from mjx_atron.batch.runner import BatchRunner
     from mjx_atron.core.learner import stack_params, strategy_params, trial_key
-    from mjx_atron.core.trial import Trial
+    from mjx_atron.core.trial import Trial, TrialConfig
     from mjx_atron.sim.model import build_robot
     from mjx_atron.sim.morphology import get_robot
 
     morph = get_robot(args.robot)
-    trial = Trial(build_robot(morph, args.physics))
+    trial = Trial(build_robot(morph, args.physics), TrialConfig(engine=args.engine))
     params = stack_params([strategy_params("accelerated", 0.1, 0.2, morph.n_modules)] * args.batch)
     runner = BatchRunner(trial, 1)
     states = []
@@ -140,6 +142,7 @@ def main():
     ap.add_argument("--physics", default="realistic")
     ap.add_argument("--batch", type=int, default=40)
     ap.add_argument("--calls", type=int, default=2)
+    ap.add_argument("--engine", default="jax", help="jax or warp")
     ap.add_argument("--processes", default="1,2,4,8")
     ap.add_argument("--threads", default="1,2,4")
     ap.add_argument("--child", action="store_true")
@@ -156,7 +159,7 @@ def main():
     tmp.mkdir(exist_ok=True)
     rows = []
     for n in [int(x) for x in args.processes.split(",") if x]:
-        rows.append(processes(args, n, tmp))
+        rows.append(dict(processes(args, n, tmp), engine=args.engine))
         print(rows[-1], flush=True)
         (out / "concurrency.json").write_text(json.dumps(rows, indent=1))
     if args.threads:
@@ -164,11 +167,11 @@ def main():
 
         configure()
         for n in [int(x) for x in args.threads.split(",") if x]:
-            rows.append(threads(args, n))
+            rows.append(dict(threads(args, n), engine=args.engine))
             print(rows[-1], flush=True)
             (out / "concurrency.json").write_text(json.dumps(rows, indent=1))
     base = {r["mode"]: r["steps_per_s"] for r in rows if r.get("n") == 1 and "steps_per_s" in r}
-    print(f"\n{args.robot} {args.physics}, batch {args.batch} each")
+    print(f"\n{args.robot} {args.physics}, {args.engine} engine, batch {args.batch} each")
     print(f"{'mode':<10} {'n':>3} {'steps/s':>12} {'vs n=1':>7}")
     for r in rows:
         if "steps_per_s" in r:

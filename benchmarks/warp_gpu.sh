@@ -17,6 +17,7 @@
 #   quick      sweeps/quick.toml on warp, and its report
 #   det        resume and lane checks (a run stopped by SIGTERM and resumed; --lanes 64 / 128)
 #   variants   benchmarks/warp_variants.py: CUDA-graph modes and XLA's graph size
+#   concurrency  benchmarks/concurrency.py on warp: small batches in processes or threads at once
 #   packs      the realistic half's programs at pack sizes PACKS (default "4 8"), timed, not run
 #   pack       a 1-minute paper study, groups one after another and packed 8 to a world
 #   paper      sweeps/paper.toml on warp (continued with --resume when a folder is there), packed;
@@ -150,6 +151,13 @@ print('resume identical:', *same(f, s)); print('lanes 64 vs 128 identical:', *sa
         TAIL=3 stage pack0 mx sweep "$w/paper-1min.toml" --engine warp --out "$w/pack0" --quiet
         TAIL=3 stage pack8 mx sweep "$w/paper-1min.toml" --engine warp --pack 8 --out "$w/pack8" \
             --quiet
+        ;;
+    concurrency)  # small warp batches side by side: N processes (each its own CUDA context,
+        # no MPS) and N threads of one process, against one alone (the jax engine's result:
+        # results/concurrency-h100-2026-12-14.json, no overlap either way)
+        TAIL=12 stage concurrency "$py" benchmarks/concurrency.py --engine warp \
+            --robot ${CROBOT:-quadrupedal} --batch ${CBATCH:-40} --processes 1,2,4 --threads 1,2 \
+            --calls ${CCALLS:-4} --out "$w/concurrency"
         ;;
     packs)  # the realistic preset's programs at each pack size in PACKS, compiled and timed
         # (sweep --estimate: two chunks a program, nothing written): does a smaller world with
