@@ -1,6 +1,8 @@
 """`mjx-atron runs DIR`: run and sweep folders found, with status and progress from their JSON."""
 
 import json
+import os
+import time
 
 from cli_helpers import assert_usage_error, cli_inline
 
@@ -35,6 +37,15 @@ def test_runs_and_sweeps_are_listed_with_their_progress(tmp_path):
     assert (entries["s"].kind, entries["s"].done, entries["s"].total) == ("sweep", 40 + 20, 80)
     table = "\n".join(describe(list(entries.values()), tmp_path))
     assert "deep/b" in table and "mjx-atron sweep s.toml" in table and "75%" in table
+    # when each was last written: a "running" folder untouched for hours was stopped
+    now = time.time()
+    for f in (tmp_path / "deep" / "b").iterdir():
+        os.utime(f, (now - 2 * 3600, now - 2 * 3600))
+    rows = describe(find_runs(tmp_path), tmp_path, now=now)
+    assert "last written" in rows[0]
+    row = next(r for r in rows if r.startswith("deep/b"))
+    assert "running" in row and "2 h ago" in row
+    assert "2 h ago" not in next(r for r in rows if r.startswith("a "))
 
 
 def test_the_command_lists_them_and_refuses_a_missing_folder(tmp_path):
