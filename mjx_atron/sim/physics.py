@@ -20,6 +20,7 @@ import copy
 import dataclasses
 import io
 import os
+import warnings
 from functools import cache
 from pathlib import Path
 
@@ -215,8 +216,6 @@ def put_model(mj_model, impl: str = "jax"):
     """The MJX model on this process's first device (MJX's default is global device 0, which
     in a jax.distributed cluster is process 0's).
     """
-    import warnings
-
     with warnings.catch_warnings():
         # The dome's flat base is one 24-gon face; only plane-convex collisions are used, which
         # read vertices, not faces.
