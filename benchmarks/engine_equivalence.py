@@ -23,12 +23,14 @@ same landscapes, e.g. one folder's landscapes/ copied into the other, for the co
 from __future__ import annotations
 
 import argparse
+import csv
 import itertools
 import math
 import multiprocessing
 import sys
 
 import numpy as np
+from scipy import stats
 
 from mjx_atron.core.trial import TrialConfig
 from mjx_atron.sim.model import build_robot
@@ -148,24 +150,9 @@ def compare(args) -> None:
               f"{np.median(s) / math.sqrt(args.repeats):.4f}")  # fmt: skip
 
 
-def _fisher_two_sided(a: int, n1: int, b: int, n2: int) -> float:
-    """Fisher's exact test of a/n1 against b/n2: the summed probability of every table with the
-    same margins that is no more likely than the one seen.
-    """
-    k, n = a + b, n1 + n2
-
-    def p(x):
-        return math.comb(n1, x) * math.comb(n2, k - x) / math.comb(n, k)
-
-    seen = p(a)
-    tables = range(max(0, k - n2), min(k, n1) + 1)
-    return min(1.0, sum(p(x) for x in tables if p(x) <= seen * (1 + 1e-9)))
-
-
 def _summary(path: str, physics: str) -> dict[tuple, dict]:
-    with open(path) as f:
-        head = f.readline().strip().split(",")
-        rows = [dict(zip(head, line.rstrip("\n").split(","), strict=True)) for line in f]
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
     return {(r["robot"], r["physics"], r["strategy"]): r for r in rows
             if not physics or r["physics"] == physics}  # fmt: skip
 
@@ -183,8 +170,9 @@ def sweeps(args) -> None:
     (la, pa), (lb, pb) = (spec.partition("=")[::2] for spec in args.files)
     ta, tb = _summary(pa, args.physics), _summary(pb, args.physics)
     cells = [k for k in ta if k in tb]
-    out = [f"robot,physics,strategy,trials_{la},trials_{lb},velocity_{la},ci_lo_{la},ci_hi_{la},"
-           f"velocity_{lb},ci_lo_{lb},ci_hi_{lb},welch_z,converged_{la},converged_{lb},fisher_p"]
+    out = [["robot", "physics", "strategy", f"trials_{la}", f"trials_{lb}", f"velocity_{la}",
+            f"ci_lo_{la}", f"ci_hi_{la}", f"velocity_{lb}", f"ci_lo_{lb}", f"ci_hi_{lb}",
+            "welch_z", f"converged_{la}", f"converged_{lb}", "fisher_p"]]  # fmt: skip
     print(f"| robot | physics | strategy | trials | {la} velocity (95% CI) "
           f"| {lb} velocity (95% CI) | z | converged {la} / {lb} | Fisher P |")  # fmt: skip
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
@@ -200,20 +188,20 @@ def sweeps(args) -> None:
         learner = key[2] != "random" and "" not in (a.get("n_converged", ""),
                                                     b.get("n_converged", ""))  # fmt: skip
         ca, cb = _converged(a, learner), _converged(b, learner)
-        fp = _fisher_two_sided(ca, na, cb, nb) if learner else None
+        fp = float(stats.fisher_exact([[ca, na - ca], [cb, nb - cb]])[1]) if learner else None
         conv = f"{ca}/{na} / {cb}/{nb}" if learner else "-"
         print(f"| {' | '.join(key)} | {na} / {nb} | {_velocity(a)} | {_velocity(b)} | {z:+.2f} "
               f"| {conv} | {'-' if fp is None else f'{fp:.2f}'} |")  # fmt: skip
-        out.append(",".join(str(x) for x in (
+        out.append([
             *key, na, nb, a["velocity_mean"], a["velocity_ci_lo"], a["velocity_ci_hi"],
             b["velocity_mean"], b["velocity_ci_lo"], b["velocity_ci_hi"], f"{z:.3f}",
             "" if ca is None else ca, "" if cb is None else cb,
-            "" if fp is None else f"{fp:.4f}")))  # fmt: skip
+            "" if fp is None else f"{fp:.4f}"])  # fmt: skip
     zs = np.abs(np.array(zs))
     print(f"\n{len(cells)} cells: share abs z < 2 {np.mean(zs < 2):.0%}, max abs z {zs.max():.2f}")
     if args.out:
-        with open(args.out, "w") as f:
-            f.write("\n".join(out) + "\n")
+        with open(args.out, "w", newline="") as f:
+            csv.writer(f, lineterminator="\n").writerows(out)
         print(f"wrote {args.out}")
 
 
