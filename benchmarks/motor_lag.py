@@ -10,16 +10,21 @@ periods with RightRotate or LeftRotate) that gave up (fell 1/4 turn behind). A r
 went non-finite or past 100 rad/s is marked unstable. The servo torque is the one the implicit
 integrator applies over a step, kv (control - speed after the step): the control is clipped so
 that kv (control - speed before) is within MOTOR_TORQUE, which a stiff servo under load exceeds.
+With --gaits it prints instead each named controller's speed (the mean over --headings random
+headings of the periods after the first, as a landscape runs it) at each gain.
 
     python benchmarks/motor_lag.py --robots walker,quadrupedal --controllers 6 --periods 3
+    python benchmarks/motor_lag.py --robots two-wheeler --gaits SLR,RLR,LLR,RRL --kv 10,30,50,100
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import time
 
+import mujoco
 import numpy as np
 
 from mjx_atron.core.trial import TrialConfig
@@ -88,6 +93,43 @@ def measure(robot: Robot, ctrls: np.ndarray, periods: int, config: TrialConfig |
     return lags, gave, torques, stable
 
 
+def gait_speed(robot: Robot, letters: str, headings: int, periods: int, seed: int = 1) -> float:
+    """m/s of one fixed controller: the mean over random headings of its periods after the
+    first (the transient), from the settled robot turned about the vertical.
+    """
+    config = TrialConfig()
+    action = np.array([actions.ACTION_LETTERS.index(c) for c in letters])
+    speeds = []
+    for yaw in np.random.default_rng(seed).uniform(0, 2 * math.pi, headings):
+        sim = NativeSim(robot, config)
+        q0 = robot.mj_model.qpos0
+        turn = np.array([math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)])
+        sim.data.qpos[:] = q0
+        mujoco.mju_mulQuat(sim.data.qpos[3:7], turn, q0[3:7])
+        mujoco.mj_forward(sim.model, sim.data)
+        sim.settle()
+        for p in range(periods):
+            start = sim.data.subtree_com[0].copy()
+            sim.run(action, config.period_steps(robot))
+            if p:
+                speeds.append(np.linalg.norm(sim.data.subtree_com[0] - start) / config.period_s)
+    return float(np.mean(speeds))
+
+
+def gaits_table(args) -> None:
+    gaits = args.gaits.split(",")
+    print(f"| preset | robot | kv (N m s/rad) | {' | '.join(gaits)} (m/s) |")
+    print("| --- | --- | --- |" + " --- |" * len(gaits))
+    for physics in args.presets.split(","):
+        for name in args.robots.split(","):
+            morph = get_robot(name)
+            for kv in (float(k) for k in args.kv.split(",")):
+                robot = robot_with_kv(morph, physics, kv)
+                speeds = [gait_speed(robot, g, args.headings, args.periods) for g in gaits]
+                print(f"| {physics} | {name} | {kv:g} | "
+                      + " | ".join(f"{v:.4f}" for v in speeds) + " |", flush=True)  # fmt: skip
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robots", default="walker,quadrupedal")
@@ -96,7 +138,12 @@ def main(argv=None) -> None:
     parser.add_argument("--controllers", type=int, default=6)
     parser.add_argument("--periods", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--gaits", default="", help="controllers (letters) whose speed to print")
+    parser.add_argument("--headings", type=int, default=4)
     args = parser.parse_args(argv)
+    if args.gaits:
+        gaits_table(args)
+        return
     print("| preset | robot | kv (N m s/rad) | lag median | lag p95 | rotations given up | "
           "torque p99 (N m) | steps over 3.3 N m | stable | seconds |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")

@@ -35,9 +35,10 @@
 # realistic one. Stage times after a fresh start (40-150 s): install 5-20 s a call, smoke 96 s,
 # land 49 s, quick 90 s; paper's compile 84-150 s cold, 5-10 s warm, then about 15 s (ussr2008)
 # or 29 s (realistic) a chunk of 16 periods: the whole study about 25 minutes, so three calls
-# with --resume on one warm machine. Still to run: paper's realistic half to its end (fresh:
-# PAPER_PHYSICS=ussr2008,realistic as before, or carry the folder back), engines for millipede-12
-# with jax (its jax rows take over 170 s at 4,096).
+# with --resume on one warm machine. On 2026-12-22 (H200) the realistic half reached 384 of 514.
+# Still to run: its last 130 periods (about 4 minutes: carry the folder back and unpack it into
+# runs/warp-gpu/paper, then PAPER_PHYSICS=ussr2008,realistic as before), engines for
+# millipede-12 with jax (its jax rows take over 170 s at 4,096).
 set -uo pipefail
 out=${OUT:-$PWD/runs/warp-gpu-out}
 w=$PWD/runs/warp-gpu

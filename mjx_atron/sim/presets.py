@@ -5,6 +5,8 @@ from __future__ import annotations
 import dataclasses
 
 DEFAULT_PRESET = "realistic"
+# the servo gain of every preset before run folders and landscapes recorded it (2026-12-21)
+UNRECORDED_MOTOR_KV = 10.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -19,7 +21,7 @@ class PhysicsPreset:
         float  # per-step factor on every hemisphere's linear velocity (1 = none)
     )
     description: str
-    motor_kv: float = 10.0  # N m s/rad, the joints' velocity-servo gain (within MOTOR_TORQUE)
+    motor_kv: float = UNRECORDED_MOTOR_KV  # N m s/rad: the velocity servo's gain
 
 
 PRESETS = {

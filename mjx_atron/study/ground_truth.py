@@ -33,7 +33,7 @@ import numpy as np
 from mjx_atron.core.defaults import PERIOD_S, REWARD, SETTLE_S
 from mjx_atron.core.trial import TrialConfig
 from mjx_atron.sim.actions import ACTION_LETTERS, code_to_letters, letters_to_code
-from mjx_atron.sim.presets import PRESETS
+from mjx_atron.sim.presets import PRESETS, UNRECORDED_MOTOR_KV
 from mjx_atron.study import landscape as ls
 from mjx_atron.study import refine as second_stage
 from mjx_atron.study.refine import Refinement
@@ -343,6 +343,11 @@ def with_second_stage(land: GroundTruth | None, morph, cfg: dict, extra: list[st
     if r is not None and r.runs >= refine_repeats and not r.lacks(land.codes, land.mean_velocity,
                                                                    refine_top, include):
         return ""  # (it holds every controller asked, with as many runs or more)
+    ran_kv = float(cfg.get("motor_kv", UNRECORDED_MOTOR_KV))
+    now_kv = PRESETS[land.physics].motor_kv if land.physics in PRESETS else ran_kv
+    if ran_kv != now_kv:  # runs computed now would not be the trials' physics
+        return (f"; no second stage: the trials ran the servo kv = {ran_kv:g}, this version's "
+                f"`{land.physics}` preset has kv = {now_kv:g}")  # fmt: skip
     known = r if r is not None and r.runs == repeats else None
     lacking = "all" if known is None else len(known.lacks(land.codes, land.mean_velocity,
                                                           refine_top, include))  # fmt: skip
@@ -388,12 +393,17 @@ def _cached_or_computed(sweep_dir: Path, group: str, robot: str, physics: str, m
     """cached_or_computed without the second stage."""
     k = int(morph.active.sum())
     note = ""
+    ran_kv = float(cfg.get("motor_kv", UNRECORDED_MOTOR_KV))  # the servo the trials ran
     csv_path, json_path = landscape_paths(sweep_dir, robot, physics)
     if csv_path.is_file() and json_path.is_file():
         try:
             land, meta = read_landscape_cache(csv_path, json_path, k)
             if "morphology" in meta and meta["morphology"] != morph.to_dict():
                 raise ValueError("it was computed for a different morphology")
+            cached_kv = float(meta.get("config", {}).get("motor_kv", UNRECORDED_MOTOR_KV))
+            if cached_kv != ran_kv:
+                raise ValueError(f"it was computed with the servo kv = {cached_kv:g}, the "
+                                 f"trials ran kv = {ran_kv:g}")  # fmt: skip
             lacks = [] if land.enumerated else sorted(set(extra) - set(land.controllers))
             if lacks:  # (an earlier report's trials had not ended there yet)
                 raise ValueError(f"it lacks {len(lacks)} controller(s) the trials ended on, "
@@ -409,6 +419,12 @@ def _cached_or_computed(sweep_dir: Path, group: str, robot: str, physics: str, m
         except (ValueError, KeyError, OSError) as e:
             note = f"the cached landscape was not used ({e}); recomputed. "
             log(f"{group}: cached landscape not used: {e}")
+    now_kv = PRESETS[physics].motor_kv
+    if ran_kv != now_kv:  # a landscape computed now would not be the trials' physics
+        log(f"{group}: no landscape: its trials ran the servo kv = {ran_kv:g}, this version's "
+            f"{physics} has kv = {now_kv:g}")  # fmt: skip
+        return None, (f"{note}not computed: the trials ran the servo kv = {ran_kv:g}, this "
+                      f"version's `{physics}` preset has kv = {now_kv:g}")  # fmt: skip
     space = 3**k
     what = f"all {space}" if space <= limit else f"{limit} sampled + {len(extra)} final"
     log(
@@ -448,7 +464,8 @@ def compute_into_cache(morph, physics, cfg, limit, extra, periods, repeats, acti
         "active_modules": active,
         "extras": extra if not land.enumerated else [],
         "sample_size": None if land.enumerated else limit,
-        "config": {k: cfg.get(k) for k in ("period_s", "settle_s", "reward", "timestep")},
+        "config": {k: cfg.get(k) for k in ("period_s", "settle_s", "reward", "timestep")}
+        | {"motor_kv": PRESETS[physics].motor_kv},
         "morphology": morph.to_dict(),
     }
     try:
@@ -537,7 +554,8 @@ def prepare_landscapes(
             lines.append(f"{name}: cached already")
             continue
         cfg = {"period_s": sweep.period_s, "settle_s": sweep.settle_s, "reward": sweep.reward,
-               "timestep": PRESETS[physics].timestep, "landscape_engine": engine}  # fmt: skip
+               "timestep": PRESETS[physics].timestep, "landscape_engine": engine,
+               "motor_kv": PRESETS[physics].motor_kv}  # (trials not run yet: this version's)
         if space > landscape_limit:
             log(f"computing the sample of the landscape of {morph.name} ({physics}): "
                 f"{landscape_limit} of {space} controllers x {landscape_repeats} repeats x "

@@ -18,6 +18,7 @@ from mjx_atron.core.trial import Trial
 from mjx_atron.sim.model import build_robot
 from mjx_atron.sim.morphology import Morphology
 from mjx_atron.sim.physics import BudgetError
+from mjx_atron.sim.presets import UNRECORDED_MOTOR_KV
 from mjx_atron.study.progress import Bar, summary_velocity
 from mjx_atron.study.reconfiguration import carried_learners
 from mjx_atron.study.results import (
@@ -190,6 +191,7 @@ def group_meta(meta: dict, morph, robot, config, n_periods: int, chunk: int, n_t
         chunk_periods=chunk,
         n_trials=n_trials,
         engine=config.engine,
+        motor_kv=robot.preset.motor_kv,
     )
     if trial is not None and trial.engine.budget is not None:
         meta["config"]["budget"] = trial.engine.budget.as_dict()
@@ -246,6 +248,11 @@ def group_result(folder: Path, period_s: float) -> GroupResult:
                        len(run.diverged_trials))  # fmt: skip
 
 
+# what a run folder from before a config key was recorded ran: the jax engine, the servo gain
+# both presets had then (a resume of such a folder on a changed preset is refused)
+UNRECORDED = {"engine": "jax", "motor_kv": UNRECORDED_MOTOR_KV}
+
+
 def resume_check(out: Path, meta: dict) -> dict | None:
     """The recorded run.json of a run to continue (None: nothing there yet, start afresh);
     raises RunFolderError when the folder holds something else than this request.
@@ -278,7 +285,7 @@ def resume_check(out: Path, meta: dict) -> dict | None:
     for key, value in meta["config"].items():
         if key == "command":
             continue
-        was = recorded["config"].get(key, "jax" if key == "engine" else None)  # (before engines)
+        was = recorded["config"].get(key, UNRECORDED.get(key))
         if json.loads(json.dumps(was)) != json.loads(json.dumps(value)):
             hint = ""
             if key == "engine":

@@ -40,7 +40,7 @@ from mjx_atron.sim.actions import ACTION_LETTERS, codes_to_digits, letters_to_co
 from mjx_atron.sim.mjx import mjx
 from mjx_atron.sim.model import build_robot
 from mjx_atron.sim.morphology import Morphology
-from mjx_atron.sim.presets import DEFAULT_PRESET
+from mjx_atron.sim.presets import DEFAULT_PRESET, UNRECORDED_MOTOR_KV
 from mjx_atron.study import refine as second_stage
 from mjx_atron.study.refine import Refinement, refine
 
@@ -371,6 +371,9 @@ def _plan(morph, physics, periods, repeats, limit, extra, seed, config, checkpoi
     }
     if warmup:  # (absent at 0: the checkpoints of landscapes from before the warm-up match)
         settings["warmup"] = warmup
+    kv = ev.trial.robot.preset.motor_kv
+    if kv != UNRECORDED_MOTOR_KV:  # (absent at the old gain: the checkpoints from before match)
+        settings["motor_kv"] = kv
 
     def warm(codes):
         return warmup_actions(codes, repeats, warmup, k, seed) if warmup else None

@@ -197,8 +197,9 @@ def execute_sweep(
                     job = group_job(sweep, [groups[m] for m in members],
                                     [out / "groups" / m for m in members], meta, resume,
                                     lanes)  # fmt: skip
-                    bar.note(f"{physics}: {len(members)} robots packed, {job.n_trials} trials in "
-                             "one batch; compiling ...")  # fmt: skip
+                    if not all(run_complete(out / "groups" / m) for m in members):
+                        bar.note(f"{physics}: {len(members)} robots packed, {job.n_trials} trials "
+                                 "in one batch; compiling ...")  # fmt: skip
                     results.update(zip(members, run_group(job, bar), strict=True))
                     # every member is complete now, not when the loop reaches it: a stop during the
                     # next pack must not leave sweep.json saying they are pending

@@ -248,7 +248,8 @@ def test_landscapes_only_computes_the_ground_truth_of_groups_not_run_yet(tmp_pat
     assert land.enumerated and len(land.controllers) == 27 and land.repeats == 1
     meta = json.loads(json_path.read_text())
     assert meta["morphology"] == get_robot("two-wheeler").to_dict()  # what run.json records
-    assert meta["config"] == {"period_s": 0.5, "settle_s": 0.5, "reward": "3d", "timestep": 0.005}
+    assert meta["config"] == {"period_s": 0.5, "settle_s": 0.5, "reward": "3d", "timestep": 0.005,
+                              "motor_kv": 10.0}  # fmt: skip
     assert not ground_truth.landscape_paths(sweep_dir, "snake-4", "realistic")[0].exists()
     assert checkpoint_progress(partial) == (27, 27)
     mtime = csv_path.stat().st_mtime_ns

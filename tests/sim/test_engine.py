@@ -74,6 +74,15 @@ def test_a_run_resumes_only_with_the_engine_it_was_started_with(tmp_path):
         resume_check(tmp_path, {"config": {"robot": "two-wheeler", "engine": "warp"}})
 
 
+def test_a_run_resumes_only_with_the_servo_gain_it_was_started_with(tmp_path):
+    recorded = {"status": "running", "layout": "chunks", "config": {"physics": "ussr2008"}}
+    (tmp_path / "run.json").write_text(json.dumps(recorded))
+    # a folder from before the gain was recorded ran kv = 10, both presets' gain then
+    assert resume_check(tmp_path, {"config": {"physics": "ussr2008", "motor_kv": 10.0}})
+    with pytest.raises(RunFolderError, match=r"motor_kv=10.0, not 50.0"):
+        resume_check(tmp_path, {"config": {"physics": "ussr2008", "motor_kv": 50.0}})
+
+
 def test_bench_refuses_an_unknown_engine():
     assert_usage_error(cli_inline("bench", "--engine", "jax,cuda"), "unknown engine 'cuda'")
 

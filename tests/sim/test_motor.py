@@ -32,7 +32,7 @@ def test_realistic_model_unchanged(name):
     assert hashlib.sha256(text.encode()).hexdigest() == REALISTIC_MJCF_0743A94[name]
 
 
-STIFF_KV = 50.0  # the gain docs/design.md chose for ussr2008's motor, to take with the rerun
+STIFF_KV = 50.0  # the gain docs/design.md tried for ussr2008's motor (and did not keep)
 
 
 def test_preset_gain_reaches_model_and_servo():
