@@ -21,7 +21,8 @@
 #   packs      the realistic half's programs at pack sizes PACKS (default "4 8"), timed, not run
 #   pack       a 1-minute paper study, groups one after another and packed 8 to a world
 #   paper      sweeps/paper.toml on warp (continued with --resume when a folder is there), packed;
-#              PAPER_S: its time limit, PAPER_PHYSICS: the presets' order
+#              PAPER_S: its time limit, PAPER_PHYSICS: the presets' order, PAPER_FROM: a
+#              paper-warp.tgz to continue on a fresh machine
 #
 # Transfer (a call carries 64 MiB with the tree): `bash benchmarks/warp_transfer.sh` builds .dev
 # (site.tar.xz: mujoco, mujoco-mjx, trimesh, mcap; warp part a) and .dev2 (warp parts b and c).
@@ -36,9 +37,9 @@
 # land 49 s, quick 90 s; paper's compile 84-150 s cold, 5-10 s warm, then about 15 s (ussr2008)
 # or 29 s (realistic) a chunk of 16 periods: the whole study about 25 minutes, so three calls
 # with --resume on one warm machine. On 2026-12-22 (H200) the realistic half reached 384 of 514.
-# Still to run: its last 130 periods (about 4 minutes: carry the folder back and unpack it into
-# runs/warp-gpu/paper, then PAPER_PHYSICS=ussr2008,realistic as before), engines for
-# millipede-12 with jax (its jax rows take over 170 s at 4,096).
+# Still to run: its last 130 periods (about 4 minutes: carry the folder's paper-warp.tgz in an
+# ignored folder and give it as PAPER_FROM, with PAPER_PHYSICS=ussr2008,realistic as before),
+# engines for millipede-12 with jax (its jax rows take over 170 s at 4,096).
 set -uo pipefail
 out=${OUT:-$PWD/runs/warp-gpu-out}
 w=$PWD/runs/warp-gpu
@@ -169,6 +170,9 @@ print('resume identical:', *same(f, s)); print('lanes 64 vs 128 identical:', *sa
         done
         ;;
     paper)
+        # PAPER_FROM=FILE.tgz (a paper-warp.tgz carried back, e.g. in an ignored folder): the folder
+        # to continue on a fresh machine, unpacked once
+        if [ -n "${PAPER_FROM:-}" ] && [ ! -d "$w/paper" ]; then tar xzf "$PAPER_FROM" -C "$w"; fi
         resume=()
         [ -d "$w/paper" ] && resume=(--resume)
         # PAPER_PHYSICS=ussr2008,realistic runs that preset's pack first (the same study)
