@@ -11,10 +11,12 @@ went non-finite or past 100 rad/s is marked unstable. The servo torque is the on
 integrator applies over a step, kv (control - speed after the step): the control is clipped so
 that kv (control - speed before) is within MOTOR_TORQUE, which a stiff servo under load exceeds.
 With --gaits it prints instead each named controller's speed (the mean over --headings random
-headings of the periods after the first, as a landscape runs it) at each gain.
+headings of the periods after the first, as a landscape runs it) at each gain; with --trace, one
+controller period by period from the spawn heading (gait_trace).
 
     python benchmarks/motor_lag.py --robots walker,quadrupedal --controllers 6 --periods 3
     python benchmarks/motor_lag.py --robots two-wheeler --gaits SLR,RLR,LLR,RRL --kv 10,30,50,100
+    python benchmarks/motor_lag.py --robots two-wheeler --presets ussr2008 --trace SLR --kv 10,50
 """
 
 from __future__ import annotations
@@ -116,6 +118,35 @@ def gait_speed(robot: Robot, letters: str, headings: int, periods: int, seed: in
     return float(np.mean(speeds))
 
 
+def gait_trace(robot: Robot, letters: str, periods: int) -> list[str]:
+    """Per period of one controller from the spawn heading: distance moved, each joint's travel,
+    the give-ups, each rotating joint's median lag at full command, and the range of the root
+    body's quaternion w (a robot that turns over sweeps it).
+    """
+    config = TrialConfig()
+    action = np.array([actions.ACTION_LETTERS.index(c) for c in letters])
+    sim = NativeSim(robot, config).settle()
+    lines = []
+    for p in range(periods):
+        qpos, motor = [], []
+        start = sim.data.subtree_com[0].copy()
+        sim.run(action, config.period_steps(robot), record=qpos, motor=motor)
+        q = np.array(qpos)
+        joints = q[:, robot.joint_qpos]
+        cmd, speed = np.array([m[0] for m in motor]), np.array([m[2] for m in motor])
+        lags = []
+        for k in range(len(action)):
+            full = np.abs(cmd[:, k]) >= 0.5 * MOTOR_SPEED
+            if full.any():
+                lags.append(f"{np.median(1 - speed[full, k] / cmd[full, k]):.1%}")
+        moved = np.linalg.norm(sim.data.subtree_com[0] - start)
+        lines.append(f"period {p}: moved {moved:.3f} m, joint travel "
+                     f"{np.round(joints[-1] - joints[0], 2).tolist()} rad, gave up "
+                     f"{int(sim.gave_up.sum())}, lag {', '.join(lags) or '-'}, root quaternion w "
+                     f"{q[:, 3].min():.2f} to {q[:, 3].max():.2f}")  # fmt: skip
+    return lines
+
+
 def gaits_table(args) -> None:
     gaits = args.gaits.split(",")
     print(f"| preset | robot | kv (N m s/rad) | {' | '.join(gaits)} (m/s) |")
@@ -140,7 +171,17 @@ def main(argv=None) -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--gaits", default="", help="controllers (letters) whose speed to print")
     parser.add_argument("--headings", type=int, default=4)
+    parser.add_argument("--trace", default="", help="one controller, period by period")
     args = parser.parse_args(argv)
+    if args.trace:
+        for physics in args.presets.split(","):
+            for name in args.robots.split(","):
+                for kv in (float(k) for k in args.kv.split(",")):
+                    robot = robot_with_kv(get_robot(name), physics, kv)
+                    print(f"{physics} {name} kv {kv:g} {args.trace}:")
+                    for line in gait_trace(robot, args.trace, args.periods):
+                        print("  " + line, flush=True)
+        return
     if args.gaits:
         gaits_table(args)
         return
