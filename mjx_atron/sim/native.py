@@ -4,6 +4,7 @@ the slow, obvious reference the MJX engines are tested against.
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 
 from mjx_atron.sim import actions
@@ -11,8 +12,6 @@ from mjx_atron.sim import actions
 
 def native_linear_damping(robot, model, data) -> np.ndarray:
     """The 2008 damping as a generalized force: -c v at each hemisphere's centre of mass."""
-    import mujoco
-
     force = np.zeros(model.nv)
     jacp = np.zeros((3, model.nv))
     for g in robot.hemisphere_geoms:
@@ -25,8 +24,6 @@ class NativeSim:
     """The robot in C MuJoCo (float64), driven by the same action rules as the batched engine."""
 
     def __init__(self, robot, config):
-        import mujoco
-
         self.robot, self.config = robot, config
         self.model = robot.mj_model
         self.data = mujoco.MjData(self.model)
@@ -40,8 +37,6 @@ class NativeSim:
         integrator's servo torque over the step is kv (control - speed after). The give-up
         flags at the end are left in self.gave_up.
         """
-        import mujoco
-
         robot, model, data = self.robot, self.model, self.data
         qadr, dadr = robot.joint_qpos, robot.joint_dof
         dt = robot.preset.timestep
