@@ -125,8 +125,8 @@ def test_pack_order_puts_the_member_with_most_trials_first():
 
 SWEEP = {
     "name": "pk",
-    "minutes": 0.1,
-    "period_s": 1.0,
+    "minutes": 0.05,  # 6 periods of 0.5 s, two chunks: five sweeps of half the steps of 1 s ones
+    "period_s": 0.5,
     "settle_s": 0.2,
     "chunk_periods": 3,
     "seed": 4,
