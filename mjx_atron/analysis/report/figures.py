@@ -267,8 +267,9 @@ def fig_traces(g: Group, picks: dict, out_dir: Path) -> str:
                 fontsize=7,
                 family="monospace",
             )
-        if start:
-            ax.axvspan(0, t_min[start - 1], color="#dddddd", alpha=0.6, label="initial phase")
+        if start:  # (a trial shorter than the initial phase is shaded to its end)
+            ax.axvspan(0, t_min[min(start, len(t_min)) - 1], color="#dddddd", alpha=0.6,
+                       label="initial phase")  # fmt: skip
         if t["converged"]:
             ax.axvline(
                 t["convergence_time_s"] / 60,
@@ -284,8 +285,9 @@ def fig_traces(g: Group, picks: dict, out_dir: Path) -> str:
             else f"converged at {t['convergence_time_s']:.0f} s"
         ) + ("; in the optimal set at the end" if t["converged_at_end"] else "")
         ax.set_title(
-            f"{strategy}, trial {t['index']} (cell {t['cell']}): {conv}, final controller "
-            f"{t['final_controller']}",
+            f"{strategy}, trial {t['index']} (cell {t['cell']}): {conv}, "
+            + (f"final controller {t['final_controller']}" if t["final_controller"] is not None
+               else "still in the initial phase"),  # fmt: skip
             fontsize=10,
         )
         ax.set_ylabel("velocity (m/s)")
