@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mjx_atron.analysis import report
 from mjx_atron.analysis.stats import code_to_letters, letters_to_code
 from mjx_atron.sim.morphology import get_robot, parse_morphology
 from mjx_atron.study import ground_truth
@@ -335,3 +336,21 @@ def make_sweep(tmp_path):
         },
     )
     return sweep_dir, expected
+
+
+def report_asking_landscapes(sweep_dir, out, **kwargs):
+    """The report of sweep_dir into out with every landscape computation refused (no physics
+    in these tests) and recorded: (report folder, the (robot, physics, limit, extra) of each
+    landscape the report asked to compute, in order).
+    """
+    asked = []
+
+    def record(morph, physics, config, limit, extra, periods, repeats, **kw):
+        asked.append((morph.name, physics, limit, extra))
+        raise RuntimeError("no physics in this test")
+
+    old, ground_truth.compute_ground_truth = ground_truth.compute_ground_truth, record
+    try:
+        return report.write_report(sweep_dir, out, log=lambda m: None, **kwargs), asked
+    finally:
+        ground_truth.compute_ground_truth = old

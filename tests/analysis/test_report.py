@@ -19,6 +19,7 @@ from report_sweep import (
     planted_landscape,
     quad_4active,
     quad_paths,
+    report_asking_landscapes,
     wheel_paths,
     write_group,
     write_landscape,
@@ -165,19 +166,8 @@ def test_the_landscape_limit_reaches_the_landscape(tmp_path):
     sweep_dir, _ = make_sweep(tmp_path)
     for p in (sweep_dir / "landscapes").glob("landscape-quadrupedal-*"):
         p.unlink()
-    seen = []
-
-    def record(morph, physics, config, limit, extra, periods, repeats, **kw):
-        seen.append((morph.name, limit))
-        raise RuntimeError("no physics in this test")
-
-    old = ground_truth.compute_ground_truth
-    ground_truth.compute_ground_truth = record
-    try:
-        report.write_report(sweep_dir, tmp_path / "r", landscape_limit=6561, log=lambda m: None)
-    finally:
-        ground_truth.compute_ground_truth = old
-    assert seen and all(limit == 6561 for _, limit in seen), seen
+    _, asked = report_asking_landscapes(sweep_dir, tmp_path / "r", landscape_limit=6561)
+    assert asked and all(limit == 6561 for _, _, limit, _ in asked), asked
     r = cli_inline("report", sweep_dir, "--out", tmp_path / "r2", "--landscape-limit", "0")
     assert_usage_error(r, "landscape limit")
     assert not (tmp_path / "r2").exists()
@@ -505,27 +495,12 @@ def test_a_cached_sampled_landscape_lacking_a_trials_final_controller_is_recompu
     meta = json.loads(json_path.read_text())
     meta.update(method="sampled uniformly, plus extras", controller_space=27)
     json_path.write_text(json.dumps(meta))
-    seen = {}
-
-    def record(morph, physics, config, limit, extra, periods, repeats, **kw):
-        seen[(morph.name, physics)] = extra
-        raise RuntimeError("no physics in this test")
-
-    old, ground_truth.compute_ground_truth = ground_truth.compute_ground_truth, record
-    try:
-        out = report.write_report(sweep_dir, tmp_path / "r", landscape_limit=10, log=lambda m: None)
-    finally:
-        ground_truth.compute_ground_truth = old
-    assert seen == {}  # the cache holds every controller the trials ended on
+    _, asked = report_asking_landscapes(sweep_dir, tmp_path / "r", landscape_limit=10)
+    assert asked == []  # the cache holds every controller the trials ended on
     rows = [ln for ln in csv_path.read_text().splitlines()[1:] if not ln.startswith("SRL")]
     csv_path.write_text("controller,mean_velocity,std_velocity,optimal\n" + "\n".join(rows) + "\n")
-    ground_truth.compute_ground_truth = record
-    try:
-        out = report.write_report(
-            sweep_dir, tmp_path / "r2", landscape_limit=10, log=lambda m: None
-        )
-    finally:
-        ground_truth.compute_ground_truth = old
+    out, asked = report_asking_landscapes(sweep_dir, tmp_path / "r2", landscape_limit=10)
+    seen = {(robot, physics): extra for robot, physics, _, extra in asked}
     assert list(seen) == [("two-wheeler", "realistic")] and "SRL" in seen[list(seen)[0]]
     md = (out / "report.md").read_text()
     assert "it lacks 1 controller(s) the trials ended on, e.g. SRL" in md
@@ -541,18 +516,8 @@ def test_a_cached_landscape_of_another_morphology_is_recomputed(tmp_path):
         json_path = ground_truth.landscape_paths(sweep_dir, robot, "realistic")[1]
         meta = json.loads(json_path.read_text())
         json_path.write_text(json.dumps({**meta, "morphology": morph}))
-    seen = []
-
-    def record(morph, physics, config, limit, extra, periods, repeats, **kw):
-        seen.append((morph.name, physics))
-        raise RuntimeError("no physics in this test")
-
-    old, ground_truth.compute_ground_truth = ground_truth.compute_ground_truth, record
-    try:
-        out = report.write_report(sweep_dir, tmp_path / "r", log=lambda m: None)
-    finally:
-        ground_truth.compute_ground_truth = old
-    assert seen == [("two-wheeler", "realistic")]
+    out, asked = report_asking_landscapes(sweep_dir, tmp_path / "r")
+    assert [(robot, physics) for robot, physics, _, _ in asked] == [("two-wheeler", "realistic")]
     notes = json.loads((out / "summary.json").read_text())["landscape_notes"]
     assert "it was computed for a different morphology" in notes["two-wheeler__realistic"]
     assert notes["quadrupedal-4active__realistic"].startswith("read from the cache")

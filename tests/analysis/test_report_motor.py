@@ -3,9 +3,8 @@
 import dataclasses
 import json
 
-from report_sweep import make_sweep
+from report_sweep import make_sweep, report_asking_landscapes
 
-from mjx_atron.analysis import report
 from mjx_atron.sim import presets
 from mjx_atron.study import ground_truth
 
@@ -25,18 +24,9 @@ def test_landscapes_of_another_servo_gain_are_neither_read_nor_computed(tmp_path
     json_path.write_text(json.dumps({**meta, "config": {"motor_kv": 50.0}}))
     for path in ground_truth.landscape_paths(sweep_dir, "two-wheeler", "ussr2008"):
         path.unlink()
-    seen = []
-
-    def record(morph, physics, config, limit, extra, periods, repeats, **kw):
-        seen.append((morph.name, physics))
-        raise RuntimeError("no physics in this test")
-
-    old, ground_truth.compute_ground_truth = ground_truth.compute_ground_truth, record
-    try:
-        out = report.write_report(sweep_dir, tmp_path / "r", log=lambda m: None)
-    finally:
-        ground_truth.compute_ground_truth = old
-    assert seen == [("two-wheeler", "realistic")]  # the 4-active one's cache (kv = 10) is read
+    out, asked = report_asking_landscapes(sweep_dir, tmp_path / "r")
+    # (the 4-active quadrupedal's cache, kv = 10, is read)
+    assert [(robot, physics) for robot, physics, _, _ in asked] == [("two-wheeler", "realistic")]
     notes = json.loads((out / "summary.json").read_text())["landscape_notes"]
     assert "computed with the servo kv = 50, the trials ran kv = 10" in notes[
         "two-wheeler__realistic"]  # fmt: skip
