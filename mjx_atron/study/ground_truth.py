@@ -327,6 +327,24 @@ def sweep_refine_settings(sweep_dir: Path) -> tuple[int, int]:
         raise ReportError(str(e)) from None
 
 
+def recorded_motor_kv(cfg: dict) -> float:
+    """The servo gain a run.json's or a landscape cache's config records (10 where it predates
+    the key: every preset's gain then).
+    """
+    return float(cfg.get("motor_kv", UNRECORDED_MOTOR_KV))
+
+
+def servo_mismatch(cfg: dict, physics: str) -> str:
+    """'' where the trials ran the gain this version's `physics` preset has; else why what is
+    computed now would not be their physics.
+    """
+    ran, now = recorded_motor_kv(cfg), PRESETS[physics].motor_kv
+    if ran == now:
+        return ""
+    return (f"the trials ran the servo kv = {ran:g}, "
+            f"this version's `{physics}` preset has kv = {now:g}")
+
+
 def with_second_stage(land: GroundTruth | None, morph, cfg: dict, extra: list[str],
                       refine_top: int, refine_repeats: int, log) -> str:  # fmt: skip
     """Give a landscape its second stage (study/refine.py), or complete the one it has, where
@@ -343,11 +361,9 @@ def with_second_stage(land: GroundTruth | None, morph, cfg: dict, extra: list[st
     if r is not None and r.runs >= refine_repeats and not r.lacks(land.codes, land.mean_velocity,
                                                                    refine_top, include):
         return ""  # (it holds every controller asked, with as many runs or more)
-    ran_kv = float(cfg.get("motor_kv", UNRECORDED_MOTOR_KV))
-    now_kv = PRESETS[land.physics].motor_kv if land.physics in PRESETS else ran_kv
-    if ran_kv != now_kv:  # runs computed now would not be the trials' physics
-        return (f"; no second stage: the trials ran the servo kv = {ran_kv:g}, this version's "
-                f"`{land.physics}` preset has kv = {now_kv:g}")  # fmt: skip
+    why = servo_mismatch(cfg, land.physics) if land.physics in PRESETS else ""
+    if why:  # runs computed now would not be the trials' physics
+        return f"; no second stage: {why}"
     known = r if r is not None and r.runs == repeats else None
     lacking = "all" if known is None else len(known.lacks(land.codes, land.mean_velocity,
                                                           refine_top, include))  # fmt: skip
@@ -393,14 +409,14 @@ def _cached_or_computed(sweep_dir: Path, group: str, robot: str, physics: str, m
     """cached_or_computed without the second stage."""
     k = int(morph.active.sum())
     note = ""
-    ran_kv = float(cfg.get("motor_kv", UNRECORDED_MOTOR_KV))  # the servo the trials ran
+    ran_kv = recorded_motor_kv(cfg)
     csv_path, json_path = landscape_paths(sweep_dir, robot, physics)
     if csv_path.is_file() and json_path.is_file():
         try:
             land, meta = read_landscape_cache(csv_path, json_path, k)
             if "morphology" in meta and meta["morphology"] != morph.to_dict():
                 raise ValueError("it was computed for a different morphology")
-            cached_kv = float(meta.get("config", {}).get("motor_kv", UNRECORDED_MOTOR_KV))
+            cached_kv = recorded_motor_kv(meta.get("config", {}))
             if cached_kv != ran_kv:
                 raise ValueError(f"it was computed with the servo kv = {cached_kv:g}, the "
                                  f"trials ran kv = {ran_kv:g}")  # fmt: skip
@@ -419,12 +435,10 @@ def _cached_or_computed(sweep_dir: Path, group: str, robot: str, physics: str, m
         except (ValueError, KeyError, OSError) as e:
             note = f"the cached landscape was not used ({e}); recomputed. "
             log(f"{group}: cached landscape not used: {e}")
-    now_kv = PRESETS[physics].motor_kv
-    if ran_kv != now_kv:  # a landscape computed now would not be the trials' physics
-        log(f"{group}: no landscape: its trials ran the servo kv = {ran_kv:g}, this version's "
-            f"{physics} has kv = {now_kv:g}")  # fmt: skip
-        return None, (f"{note}not computed: the trials ran the servo kv = {ran_kv:g}, this "
-                      f"version's `{physics}` preset has kv = {now_kv:g}")  # fmt: skip
+    why = servo_mismatch(cfg, physics)
+    if why:  # a landscape computed now would not be the trials' physics
+        log(f"{group}: no landscape: {why}")
+        return None, f"{note}not computed: {why}"
     space = 3**k
     what = f"all {space}" if space <= limit else f"{limit} sampled + {len(extra)} final"
     log(
