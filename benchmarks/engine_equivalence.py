@@ -39,17 +39,6 @@ from mjx_atron.sim.native import NativeSim
 from mjx_atron.study.landscape import _digits, letters
 
 
-def _quat_mul(a, b):
-    w1, x1, y1, z1 = a
-    w2, x2, y2, z2 = b
-    return np.array([
-        w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-        w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-        w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-        w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
-    ])  # fmt: skip
-
-
 def _robot(name: str, disable: str, physics: str):
     morph = get_robot(name)
     if disable:
@@ -59,17 +48,10 @@ def _robot(name: str, disable: str, physics: str):
 
 def _run(job):
     """Velocities (periods,) of one controller from one heading, as landscape.Evaluator runs it."""
-    import mujoco
-
     name, disable, physics, periods, action, yaw = job
     _, robot = _robot(name, disable, physics)
     config = TrialConfig()
-    sim = NativeSim(robot, config)
-    q0 = robot.mj_model.qpos0
-    sim.data.qpos[:] = q0
-    sim.data.qpos[3:7] = _quat_mul([math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)], q0[3:7])
-    mujoco.mj_forward(sim.model, sim.data)
-    sim.settle()
+    sim = NativeSim(robot, config).facing(yaw).settle()
     out = []
     for _ in range(periods):
         start = sim.data.subtree_com[0].copy()

@@ -26,7 +26,6 @@ import dataclasses
 import math
 import time
 
-import mujoco
 import numpy as np
 
 from mjx_atron.core.trial import TrialConfig
@@ -103,13 +102,7 @@ def gait_speed(robot: Robot, letters: str, headings: int, periods: int, seed: in
     action = np.array([actions.ACTION_LETTERS.index(c) for c in letters])
     speeds = []
     for yaw in np.random.default_rng(seed).uniform(0, 2 * math.pi, headings):
-        sim = NativeSim(robot, config)
-        q0 = robot.mj_model.qpos0
-        turn = np.array([math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)])
-        sim.data.qpos[:] = q0
-        mujoco.mju_mulQuat(sim.data.qpos[3:7], turn, q0[3:7])
-        mujoco.mj_forward(sim.model, sim.data)
-        sim.settle()
+        sim = NativeSim(robot, config).facing(yaw).settle()
         for p in range(periods):
             start = sim.data.subtree_com[0].copy()
             sim.run(action, config.period_steps(robot))

@@ -29,6 +29,17 @@ class NativeSim:
         self.data = mujoco.MjData(self.model)
         mujoco.mj_forward(self.model, self.data)
 
+    def facing(self, yaw: float):
+        """The robot at its spawn pose turned by yaw about the vertical, as a landscape run
+        starts (before its settle).
+        """
+        q0 = self.model.qpos0
+        self.data.qpos[:] = q0
+        turn = np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
+        mujoco.mju_mulQuat(self.data.qpos[3:7], turn, q0[3:7])
+        mujoco.mj_forward(self.model, self.data)
+        return self
+
     def run(self, action, n_steps, record=None, motor=None):
         """Execute one period's (or the settle phase's) actions for n_steps physics steps.
 
