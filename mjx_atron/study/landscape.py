@@ -20,6 +20,7 @@ numbers are those of an uninterrupted computation.
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import itertools
 import json
@@ -137,6 +138,8 @@ def _load_checkpoint(path: Path, settings: dict, n: int, periods: int):
     except (OSError, ValueError, KeyError) as e:
         raise CheckpointError(f"cannot read the landscape checkpoint {path}: {e}") from None
     differ = sorted(k for k in settings.keys() | saved.keys() if settings.get(k) != saved.get(k))
+    if "config" in differ and _same_config(settings.get("config"), saved.get("config")):
+        differ.remove("config")  # one config, its repr from before a field was added
     if differ:
         was = ", ".join(f"{k}={saved[k]!r}" if k in saved else f"no {k}" for k in differ
                         if k != "runs")  # fmt: skip
@@ -148,6 +151,27 @@ def _load_checkpoint(path: Path, settings: dict, n: int, periods: int):
     if out.shape != (n, periods) or not 0 <= done <= n or batch < 1:
         raise CheckpointError(f"the landscape checkpoint {path} is damaged (shape {out.shape})")
     return out, done, batch, spent, calls
+
+
+def _config_of(text) -> TrialConfig | None:
+    """The TrialConfig a checkpoint's `repr` names (its keywords read as literals, never run);
+    None where the text is no such repr.
+    """
+    try:
+        call = ast.parse(str(text), mode="eval").body
+        if not (isinstance(call, ast.Call) and getattr(call.func, "id", "") == "TrialConfig"):
+            return None
+        return TrialConfig(**{kw.arg: ast.literal_eval(kw.value) for kw in call.keywords})
+    except (SyntaxError, ValueError, TypeError):
+        return None
+
+
+def _same_config(ours, theirs) -> bool:
+    """Whether two checkpoints' trial configs are one: equal as TrialConfigs, so that the repr of
+    a checkpoint written before a field was added (its default then implied) still matches.
+    """
+    a, b = _config_of(ours), _config_of(theirs)
+    return a is not None and a == b
 
 
 def checkpoint_progress(path: Path) -> tuple[int, int] | None:

@@ -7,10 +7,13 @@ import numpy as np
 import pytest
 
 from mjx_atron.analysis.stats import code_to_letters
+from mjx_atron.core.trial import TrialConfig
 from mjx_atron.sim.morphology import get_robot
 from mjx_atron.study.landscape import (
     CheckpointError,
     Evaluator,
+    _load_checkpoint,
+    _save_checkpoint,
     checkpoint_files,
     checkpoint_progress,
     compute_landscape,
@@ -143,3 +146,26 @@ def test_a_warm_up_runs_its_actions_before_the_controller(landscape_program):
     assert a.shape == (4, 4, 3) and set(np.unique(a)) <= {0, 1, 2}
     np.testing.assert_array_equal(a[2:], warmup_actions(np.array([7]), 2, 4, 3, seed=1))
     assert not np.array_equal(a[0], a[1])  # the repeats differ
+
+
+def test_a_checkpoint_from_before_a_config_field_was_added_still_matches(tmp_path):
+    """A checkpoint names its trial config by repr; one written before TrialConfig gained a field
+    (the paper study's walker samples: no engine, contacts, rows or module_clocks) holds that
+    field's default, so it continues; a config that differs in a real field does not.
+    """
+    path = tmp_path / "land.partial.npz"
+    old = {"robot": "walker", "config": "TrialConfig(period_s=7.0, settle_s=2.0, reward='3d')"}
+    _save_checkpoint(path, old, np.zeros((4, 3), np.float32), 2, 8, 1.5, 1)
+    now = dict(old, config=repr(TrialConfig(period_s=7.0, settle_s=2.0)))
+    assert now["config"] != old["config"]
+    out, done, batch, spent, calls = _load_checkpoint(path, now, 4, 3)
+    assert (out.shape, done, batch, spent, calls) == ((4, 3), 2, 8, 1.5, 1)
+    for other in (
+        TrialConfig(period_s=7.0, settle_s=2.0, engine="warp"),
+        TrialConfig(period_s=3.5),
+    ):
+        with pytest.raises(CheckpointError, match=r"\(config differ: it has config="):
+            _load_checkpoint(path, dict(old, config=repr(other)), 4, 3)
+    for text in ("__import__('os').getcwd()", "TrialConfig(gravity=1)", "TrialConfig(period_s=x)"):
+        with pytest.raises(CheckpointError, match="config differ"):
+            _load_checkpoint(path, dict(old, config=text), 4, 3)
