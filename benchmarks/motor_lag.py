@@ -94,20 +94,23 @@ def measure(robot: Robot, ctrls: np.ndarray, periods: int, config: TrialConfig |
     return lags, gave, torques, stable
 
 
-def gait_speed(robot: Robot, letters: str, headings: int, periods: int, seed: int = 1) -> float:
+def gait_speed(
+    robot: Robot, letters: str, headings: int, periods: int, seed: int = 1, sim=NativeSim
+) -> float:
     """m/s of one fixed controller: the mean over random headings of its periods after the
-    first (the transient), from the settled robot turned about the vertical.
+    first (the transient), from the settled robot turned about the vertical; `sim` makes the
+    simulation from (robot, config) (motor_clutch.py's model has a loop of its own).
     """
     config = TrialConfig()
     action = np.array([actions.ACTION_LETTERS.index(c) for c in letters])
     speeds = []
     for yaw in np.random.default_rng(seed).uniform(0, 2 * math.pi, headings):
-        sim = NativeSim(robot, config).facing(yaw).settle()
+        one = sim(robot, config).facing(yaw).settle()
         for p in range(periods):
-            start = sim.data.subtree_com[0].copy()
-            sim.run(action, config.period_steps(robot))
+            start = one.data.subtree_com[0].copy()
+            one.run(action, config.period_steps(robot))
             if p:
-                speeds.append(np.linalg.norm(sim.data.subtree_com[0] - start) / config.period_s)
+                speeds.append(np.linalg.norm(one.data.subtree_com[0] - start) / config.period_s)
     return float(np.mean(speeds))
 
 
