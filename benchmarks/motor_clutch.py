@@ -245,6 +245,10 @@ class ClutchSim(NativeSim):
     with B = 2 / (d tc), K = 1 / (d tc)^2 and imp = d (solref "tc 1", solimp dmin = dmax = d).
     """
 
+    def __init__(self, robot, config):
+        super().__init__(robot, config)
+        self.iterations = []  # the Newton solver's iterations each step (largest island)
+
     def drive(self, cmd) -> None:
         """Set the rotors' drive (equality targets, or the servo's control) for command cmd."""
         robot, model, data = self.robot, self.model, self.data
@@ -271,8 +275,6 @@ class ClutchSim(NativeSim):
         dt = robot.preset.timestep
         base = actions.period_base(np, self.module_angle())
         gave_up = np.zeros(robot.n_modules, bool)
-        if not hasattr(self, "iterations"):
-            self.iterations = []  # the Newton solver's iterations each step (largest island)
         for i in range(n_steps):
             cmd, gave_up = actions.motor_command(
                 np, np.asarray(action), self.module_angle(), i * dt, self.config.period_s, base,
@@ -524,78 +526,80 @@ def gaits_table(args, rows: list[dict]) -> None:
         print(f"| {physics} | {name} | {motor} | {cells} | {secs:.0f} |")
 
 
+def cases(args):
+    """(preset, robot name, its seeded random controllers, motor, the robot with that motor) for
+    every preset, robot and motor the options name, in that order.
+    """
+    for physics in args.presets.split(","):
+        for name in args.robots.split(","):
+            morph = get_robot(name)
+            ctrls = motor_lag.controllers(morph.n_modules, args.controllers, args.seed)
+            for motor in args.motors.split(","):
+                yield physics, name, ctrls, motor, make_robot(morph, physics, motor)
+
+
 def lag_table(args, rows: list[dict]) -> None:
     print("| preset | robot | motor | lag median | lag p95 | rotations given up | "
           "torque p99 (N m) | steps over 3.3 N m | clutch slipping | drive torque p99 (N m) | "
           "slip reversals | Newton iterations mean, max | stable | seconds |")  # fmt: skip
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-    for physics in args.presets.split(","):
-        for name in args.robots.split(","):
-            morph = get_robot(name)
-            ctrls = motor_lag.controllers(morph.n_modules, args.controllers, args.seed)
-            for motor in args.motors.split(","):
-                robot = make_robot(morph, physics, motor)
-                start = time.perf_counter()
-                lags, gave, torque, stable, extras = measure(robot, ctrls, args.periods)
-                drive, its = extras.get("drive", np.zeros(0)), extras.get("iterations")
-                seconds = time.perf_counter() - start
-                med, p95 = np.percentile(lags, [50, 95]) if lags.size else (np.nan, np.nan)
-                share = f"{gave.mean():.1%} of {gave.size}" if gave.size else "-"
-                clutch = isinstance(robot, ClutchRobot)
-                slipping = (torque >= SLIP_SHARE * MOTOR_TORQUE).mean() if clutch else np.nan
-                drive99 = np.percentile(drive, 99) if drive.size else np.nan
-                over = (torque > 1.1 * MOTOR_TORQUE).mean()
-                print(f"| {physics} | {name} | {motor} | {med:.1%} | {p95:.1%} | {share} | "
-                      f"{np.percentile(torque, 99):.2f} | {over:.2%} | "
-                      + (f"{slipping:.2%} | {drive99:.2f} | {extras['reversals']:.1%} | "
-                         f"{its.mean():.1f}, {its.max()}" if clutch else "- | - | - | -")
-                      + f" | {'yes' if stable else 'NO'} | {seconds:.0f} |",
-                      flush=True)  # fmt: skip
-                rows.append(dict(table="lag", preset=physics, robot=name, motor=motor,
-                                 controllers=args.controllers, periods=args.periods,
-                                 lag_median=f"{med:.4f}", lag_p95=f"{p95:.4f}",
-                                 gave_up=f"{gave.mean():.4f}" if gave.size else "",
-                                 rotations=gave.size,
-                                 torque_p99=f"{np.percentile(torque, 99):.3f}",
-                                 torque_max=f"{torque.max():.3f}", over_3_3=f"{over:.4f}",
-                                 slipping="" if not clutch else f"{slipping:.4f}",
-                                 drive_torque_p99="" if not clutch else f"{drive99:.3f}",
-                                 reversals="" if not clutch else f"{extras['reversals']:.4f}",
-                                 iterations_mean="" if not clutch else f"{its.mean():.2f}",
-                                 iterations_max="" if not clutch else its.max(),
-                                 stable=stable, seconds=f"{seconds:.1f}"))  # fmt: skip
+    for physics, name, ctrls, motor, robot in cases(args):
+        start = time.perf_counter()
+        lags, gave, torque, stable, extras = measure(robot, ctrls, args.periods)
+        drive, its = extras.get("drive", np.zeros(0)), extras.get("iterations")
+        seconds = time.perf_counter() - start
+        med, p95 = np.percentile(lags, [50, 95]) if lags.size else (np.nan, np.nan)
+        share = f"{gave.mean():.1%} of {gave.size}" if gave.size else "-"
+        clutch = isinstance(robot, ClutchRobot)
+        slipping = (torque >= SLIP_SHARE * MOTOR_TORQUE).mean() if clutch else np.nan
+        drive99 = np.percentile(drive, 99) if drive.size else np.nan
+        over = (torque > 1.1 * MOTOR_TORQUE).mean()
+        print(f"| {physics} | {name} | {motor} | {med:.1%} | {p95:.1%} | {share} | "
+              f"{np.percentile(torque, 99):.2f} | {over:.2%} | "
+              + (f"{slipping:.2%} | {drive99:.2f} | {extras['reversals']:.1%} | "
+                 f"{its.mean():.1f}, {its.max()}" if clutch else "- | - | - | -")
+              + f" | {'yes' if stable else 'NO'} | {seconds:.0f} |",
+              flush=True)  # fmt: skip
+        rows.append(dict(table="lag", preset=physics, robot=name, motor=motor,
+                         controllers=args.controllers, periods=args.periods,
+                         lag_median=f"{med:.4f}", lag_p95=f"{p95:.4f}",
+                         gave_up=f"{gave.mean():.4f}" if gave.size else "",
+                         rotations=gave.size,
+                         torque_p99=f"{np.percentile(torque, 99):.3f}",
+                         torque_max=f"{torque.max():.3f}", over_3_3=f"{over:.4f}",
+                         slipping="" if not clutch else f"{slipping:.4f}",
+                         drive_torque_p99="" if not clutch else f"{drive99:.3f}",
+                         reversals="" if not clutch else f"{extras['reversals']:.4f}",
+                         iterations_mean="" if not clutch else f"{its.mean():.2f}",
+                         iterations_max="" if not clutch else its.max(),
+                         stable=stable, seconds=f"{seconds:.1f}"))  # fmt: skip
 
 
 def cost_table(args, rows: list[dict]) -> None:
     """The cost of each motor: steps a second of the whole loop (action rules, the ussr2008
-    damping, no logging) and the microseconds of mj_step alone, over the first --controllers
+    damping, no logging) and the microseconds of one of its steps, over the first --controllers
     seeded random controllers for --periods periods after the settle.
     """
     print("| preset | robot | motor | nv | loop steps/s | a loop step (us) | seconds |")
     print("| --- | --- | --- | --- | --- | --- | --- |")
-    for physics in args.presets.split(","):
-        for name in args.robots.split(","):
-            morph = get_robot(name)
-            ctrls = motor_lag.controllers(morph.n_modules, args.controllers, args.seed)
-            for motor in args.motors.split(","):
-                robot = make_robot(morph, physics, motor)
-                config = TrialConfig()
-                steps, loop = 0, 0.0
-                for action in ctrls:
-                    sim = make_sim(robot, config).settle()
-                    n = args.periods * config.period_steps(robot)
-                    start = time.perf_counter()
-                    sim.run(action, n)
-                    loop += time.perf_counter() - start
-                    steps += n
-                print(f"| {physics} | {name} | {motor} | {robot.mj_model.nv} | "
-                      f"{steps / loop:,.0f} | {1e6 * loop / steps:.1f} | {loop:.1f} |",
-                      flush=True)  # fmt: skip
-                rows.append(dict(table="cost", preset=physics, robot=name, motor=motor,
-                                 controllers=args.controllers, periods=args.periods,
-                                 steps_per_s=f"{steps / loop:.0f}",
-                                 step_us=f"{1e6 * loop / steps:.2f}",
-                                 seconds=f"{loop:.2f}"))  # fmt: skip
+    for physics, name, ctrls, motor, robot in cases(args):
+        config = TrialConfig()
+        steps, loop = 0, 0.0
+        for action in ctrls:
+            sim = make_sim(robot, config).settle()
+            n = args.periods * config.period_steps(robot)
+            start = time.perf_counter()
+            sim.run(action, n)
+            loop += time.perf_counter() - start
+            steps += n
+        print(f"| {physics} | {name} | {motor} | {robot.mj_model.nv} | "
+              f"{steps / loop:,.0f} | {1e6 * loop / steps:.1f} | {loop:.1f} |",
+              flush=True)  # fmt: skip
+        rows.append(dict(table="cost", preset=physics, robot=name, motor=motor,
+                         controllers=args.controllers, periods=args.periods,
+                         steps_per_s=f"{steps / loop:.0f}",
+                         step_us=f"{1e6 * loop / steps:.2f}",
+                         seconds=f"{loop:.2f}"))  # fmt: skip
 
 
 CSV_FIELDS = ("table", "preset", "robot", "motor", "controller", "headings", "periods",
@@ -630,20 +634,17 @@ def main(argv=None) -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--trace", default="", help="one controller, period by period")
     parser.add_argument("--check", action="store_true", help="validate the clutch model")
-    parser.add_argument("--cost", action="store_true", help="steps/s and mj_step time instead")
+    parser.add_argument("--cost", action="store_true", help="steps/s of the loop instead")
     parser.add_argument("--csv", default="", help="append the rows to this CSV")
     args = parser.parse_args(argv)
     rows: list[dict] = []
     if args.check:
         check(args)
     elif args.trace:
-        for physics in args.presets.split(","):
-            for name in args.robots.split(","):
-                for motor in args.motors.split(","):
-                    robot = make_robot(get_robot(name), physics, motor)
-                    print(f"{physics} {name} {motor} {args.trace}:")
-                    for line in clutch_trace(robot, args.trace, args.periods):
-                        print("  " + line, flush=True)
+        for physics, name, _, motor, robot in cases(args):
+            print(f"{physics} {name} {motor} {args.trace}:")
+            for line in clutch_trace(robot, args.trace, args.periods):
+                print("  " + line, flush=True)
     elif args.lag:
         lag_table(args, rows)
     elif args.cost:
